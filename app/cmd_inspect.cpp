@@ -1,0 +1,176 @@
+// `cmg inspect`: load a problem, report its meshes, normalization, SDF build and the start and
+// goal clearance.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "app/options.h"
+#include "models/problem.h"
+#include "planner/problem_setup.h"
+
+namespace cmg::app {
+namespace {
+
+using nlohmann::json;
+
+struct InspectOptions {
+  std::string problem_file;
+  bool json_output = false;
+  SetupOptions setup;
+};
+
+json mesh_json(const MeshReport& r) {
+  return {{"source", r.source},
+          {"triangles", r.triangles},
+          {"vertices", r.vertices},
+          {"input_triangles", r.input_triangles},
+          {"welded_vertices", r.welded_vertices},
+          {"degenerate_triangles", r.degenerate_triangles},
+          {"duplicate_triangles", r.duplicate_triangles},
+          {"open_edges", r.open_edges},
+          {"nonmanifold_edges", r.nonmanifold_edges},
+          {"misoriented_edges", r.misoriented_edges},
+          {"watertight", r.watertight()},
+          {"area", r.area},
+          {"volume", r.volume}};
+}
+
+json sdf_json(const SdfGrid& g, const SdfBuildStats& s) {
+  return {{"dims", {g.dims()[0], g.dims()[1], g.dims()[2]}},
+          {"spacing", g.spacing()},
+          {"band", g.band()},
+          {"far_error_bound", g.far_error_bound()},
+          {"lipschitz", g.lipschitz()},
+          {"memory_mb", g.memory_bytes() / 1e6},
+          {"seconds", s.seconds},
+          {"band_seconds", s.band_seconds},
+          {"sign_seconds", s.sign_seconds},
+          {"far_seconds", s.far_seconds},
+          {"band_nodes", s.band_nodes},
+          {"sign_disagreements", s.sign_disagreements},
+          {"cache_hit", s.cache_hit},
+          {"cache_file", s.cache_file}};
+}
+
+json clearance_json(const PreparedProblem& p, const Pose& pose) {
+  const auto iso = pose.isometry();
+  const double f = p.oracle->clearance(iso);
+  const double r = p.oracle->reverse_clearance(iso);
+  const double combined = p.oracle->combined_clearance(iso);
+  std::vector<Contact> contacts;
+  p.oracle->contacts(pose_to_config(pose), contacts);
+  const double scale = p.normalized.normalization.scale;
+  json j = {{"clearance", f},
+            {"clearance_input_units", f / scale},
+            {"combined_clearance", combined},
+            {"valid", p.oracle->is_valid(iso)},
+            {"contacts", contacts.size()}};
+  j["reverse_clearance"] = std::isfinite(r) ? json(r) : json(nullptr);
+  if (combined <= -p.oracle->config().delta) j["penetration_input_units"] = -combined / scale;
+  return j;
+}
+
+void print_human(const json& j) {
+  const auto& pr = j["problem"];
+  std::printf("problem   %s (%s)\n", pr["name"].get<std::string>().c_str(),
+              pr["file"].get<std::string>().c_str());
+  for (const char* part : {"static", "moving"}) {
+    const auto& m = j["meshes"][part];
+    std::printf("%-9s %zu triangles, %zu vertices, %s", part, m["triangles"].get<std::size_t>(),
+                m["vertices"].get<std::size_t>(),
+                m["watertight"].get<bool>() ? "watertight" : "NOT watertight");
+    if (!m["watertight"].get<bool>())
+      std::printf(" (%zu open, %zu non-manifold edges)", m["open_edges"].get<std::size_t>(),
+                  m["nonmanifold_edges"].get<std::size_t>());
+    if (m["misoriented_edges"].get<std::size_t>())
+      std::printf(", %zu misoriented edges", m["misoriented_edges"].get<std::size_t>());
+    if (m["degenerate_triangles"].get<std::size_t>())
+      std::printf(", %zu degenerate triangles removed", m["degenerate_triangles"].get<std::size_t>());
+    std::printf("  [%s]\n", m["source"].get<std::string>().c_str());
+  }
+  const auto& n = j["normalization"];
+  std::printf("normalize scale %.6g (1 normalized unit = %.6g input units), centre (%.4g %.4g %.4g)\n",
+              n["scale"].get<double>(), 1.0 / n["scale"].get<double>(), n["center"][0].get<double>(),
+              n["center"][1].get<double>(), n["center"][2].get<double>());
+  for (const char* part : {"static", "moving"}) {
+    if (!j["sdf"].contains(part)) continue;
+    const auto& s = j["sdf"][part];
+    std::printf(
+        "sdf %-6s %dx%dx%d, spacing %.4g, %.0f MB, %s %.2f s (band %.2f, sign %.2f, far %.2f), "
+        "far-field error <= %.3g, L = %.3f\n",
+        part, s["dims"][0].get<int>(), s["dims"][1].get<int>(), s["dims"][2].get<int>(),
+        s["spacing"].get<double>(), s["memory_mb"].get<double>(),
+        s["cache_hit"].get<bool>() ? "cache hit" : "built", s["seconds"].get<double>(),
+        s["band_seconds"].get<double>(), s["sign_seconds"].get<double>(),
+        s["far_seconds"].get<double>(), s["far_error_bound"].get<double>(),
+        s["lipschitz"].get<double>());
+  }
+  std::printf("samples   %d per part (seed %llu), %.3f s\n", j["config"]["samples"].get<int>(),
+              static_cast<unsigned long long>(j["config"]["sample_seed"].get<std::uint64_t>()),
+              j["sampling_seconds"].get<double>());
+  for (const char* which : {"start", "goal"}) {
+    const auto& c = j[which];
+    std::printf("%-9s F = %+.5f (input units %+.5g)", which, c["clearance"].get<double>(),
+                c["clearance_input_units"].get<double>());
+    if (!c["reverse_clearance"].is_null())
+      std::printf(", reverse %+.5f", c["reverse_clearance"].get<double>());
+    std::printf(", %zu contacts, %s\n", c["contacts"].get<std::size_t>(),
+                c["valid"].get<bool>() ? "valid" : "IN COLLISION");
+  }
+}
+
+int run_inspect(const InspectOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Problem problem = load_problem(o.problem_file);
+  const double load_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const SetupConfig config = resolve(o.setup);
+  PreparedProblem p = prepare_problem(std::move(problem), config);
+
+  const auto& norm = p.normalized.normalization;
+  json j;
+  j["problem"] = {{"name", p.problem.name},
+                  {"file", p.problem.source_file.string()},
+                  {"category", p.problem.category},
+                  {"units", p.problem.units},
+                  {"puzzle", p.problem.puzzle}};
+  j["meshes"] = {{"static", mesh_json(p.problem.static_report)},
+                 {"moving", mesh_json(p.problem.moving_report)}};
+  j["load_seconds"] = load_seconds;
+  j["normalization"] = {
+      {"scale", norm.scale},
+      {"center", {norm.center.x(), norm.center.y(), norm.center.z()}},
+      {"moving_offset", {norm.moving_offset.x(), norm.moving_offset.y(), norm.moving_offset.z()}}};
+  j["sdf"]["static"] = sdf_json(*p.static_sdf, p.static_sdf_stats);
+  if (p.moving_sdf) j["sdf"]["moving"] = sdf_json(*p.moving_sdf, p.moving_sdf_stats);
+  j["sampling_seconds"] = p.sampling_seconds;
+  j["config"] = to_json(config);
+  j["start"] = clearance_json(p, p.normalized.start);
+  j["goal"] = clearance_json(p, p.normalized.goal);
+
+  if (o.json_output) std::cout << j.dump(2) << "\n";
+  else print_human(j);
+  const bool ok = j["start"]["valid"].get<bool>() && j["goal"]["valid"].get<bool>();
+  if (!ok)
+    std::cerr << "warning: start or goal is in collision beyond delta = " << config.oracle.delta
+              << "\n";
+  return ok ? kOk : kFailed;
+}
+
+}  // namespace
+
+Runner register_inspect(CLI::App& root) {
+  auto opts = std::make_shared<InspectOptions>();
+  CLI::App* sub = root.add_subcommand(
+      "inspect", "Load a problem; report meshes, normalization, SDF build and start/goal clearance");
+  sub->add_option("problem", opts->problem_file, "instance.json or scene file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_flag("--json", opts->json_output, "print the report as JSON on stdout");
+  add_setup_options(*sub, opts->setup);
+  return [opts]() { return run_inspect(*opts); };
+}
+
+}  // namespace cmg::app

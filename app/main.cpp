@@ -1,0 +1,37 @@
+// cmg: plan, prove and show tight two-part assembly motions. One executable, subcommands.
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <map>
+
+#include "app/commands.h"
+#include "app/options.h"
+#include "models/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cmg: CMG-RRT planning of tight two-part assemblies, with verified paths"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "cmg 0.1.0");
+  std::map<CLI::App*, cmg::app::Runner> runners;
+  auto add = [&](cmg::app::Runner (*reg)(CLI::App&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    cmg::app::Runner r = reg(app);
+    runners[app.get_subcommands({})[before]] = std::move(r);
+  };
+  add(&cmg::app::register_inspect);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : cmg::app::kInputError;
+  }
+  try {
+    for (auto* sub : app.get_subcommands()) return runners.at(sub)();
+  } catch (const cmg::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return cmg::app::kInputError;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return cmg::app::kFailed;
+  }
+  return cmg::app::kInputError;
+}

@@ -1,0 +1,55 @@
+#include "app/options.h"
+
+#include "models/error.h"
+
+namespace cmg::app {
+
+void add_setup_options(CLI::App& app, SetupOptions& o) {
+  auto& c = o.config;
+  app.add_option("--sdf-resolution", c.sdf.resolution, "SDF grid nodes along the longest axis")
+      ->capture_default_str()
+      ->group("SDF");
+  app.add_option("--sdf-padding", c.sdf.padding,
+                 "padding around each part's bounding box (normalized units)")
+      ->capture_default_str()
+      ->group("SDF");
+  app.add_option("--sdf-band", c.sdf.band_voxels, "exact-distance band half-width (voxels)")
+      ->capture_default_str()
+      ->group("SDF");
+  app.add_option("--threads", c.sdf.threads, "worker threads (0 = all cores)")
+      ->capture_default_str();
+  app.add_option("--cache-dir", o.cache_dir,
+                 "SDF cache folder (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or ~/.cache/cmg)")
+      ->group("SDF");
+  app.add_flag("--no-cache", o.no_cache, "always rebuild the SDF grids")->group("SDF");
+  app.add_option("--samples", c.samples, "surface samples per part")
+      ->capture_default_str()
+      ->group("Oracle");
+  app.add_option("--sample-seed", c.sample_seed, "surface sampling seed")
+      ->capture_default_str()
+      ->group("Oracle");
+  app.add_option("--delta", c.oracle.delta,
+                 "allowed penetration (normalized units): valid iff F(q) > -delta")
+      ->capture_default_str()
+      ->group("Oracle");
+  app.add_option("--reverse", c.oracle.reverse,
+                 "also check static samples in the moving part's SDF (true/false)")
+      ->capture_default_str()
+      ->group("Oracle");
+}
+
+SetupConfig resolve(const SetupOptions& o) {
+  SetupConfig c = o.config;
+  if (o.no_cache) c.cache_dir.clear();
+  else c.cache_dir = o.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(o.cache_dir);
+  if (c.samples < 1 || c.samples > 10'000'000)
+    throw InputError("--samples must be in [1, 10000000], got " + std::to_string(c.samples));
+  if (!(c.oracle.delta >= 0.0 && c.oracle.delta < 1.0))
+    throw InputError("--delta must be in [0, 1) (normalized units), got " +
+                     std::to_string(c.oracle.delta));
+  if (c.sdf.threads < 0)
+    throw InputError("--threads must be >= 0, got " + std::to_string(c.sdf.threads));
+  return c;
+}
+
+}  // namespace cmg::app

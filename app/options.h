@@ -1,0 +1,29 @@
+#pragma once
+// The one place where configuration structs meet the command line (JSON mapping lives next to
+// each struct). Every option shows its default in --help.
+#include <CLI/CLI.hpp>
+
+#include "planner/problem_setup.h"
+
+namespace cmg::app {
+
+/// Exit codes shared by every subcommand.
+enum ExitCode : int {
+  kOk = 0,
+  kFailed = 1,       ///< ran, but the outcome is negative (no path, verification failed)
+  kInputError = 2,   ///< bad input, parameters or usage
+  kInterrupted = 130,
+};
+
+struct SetupOptions {
+  SetupConfig config;
+  bool no_cache = false;
+  std::string cache_dir;
+};
+
+/// Adds the SDF, sampling and oracle options to a subcommand.
+void add_setup_options(CLI::App& app, SetupOptions& options);
+/// Resolves SetupOptions into a SetupConfig (cache folder default, validation).
+SetupConfig resolve(const SetupOptions& options);
+
+}  // namespace cmg::app

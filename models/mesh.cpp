@@ -1,0 +1,262 @@
+#include "models/mesh.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <array>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <tuple>
+#include <unordered_map>
+
+#include "models/atomic_file.h"
+#include "models/error.h"
+
+namespace cmg {
+
+Eigen::AlignedBox3d Mesh::bounds() const {
+  Eigen::AlignedBox3d box;
+  for (const auto& t : triangles)
+    for (int c = 0; c < 3; ++c) box.extend(vertices[t[c]]);
+  return box;
+}
+
+double Mesh::area() const {
+  double a = 0.0;
+  for (const auto& t : triangles)
+    a += 0.5 * (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).norm();
+  return a;
+}
+
+double Mesh::volume() const {
+  double v = 0.0;
+  for (const auto& t : triangles)
+    v += vertices[t[0]].dot(vertices[t[1]].cross(vertices[t[2]])) / 6.0;
+  return v;
+}
+
+Eigen::Vector3d Mesh::centroid() const {
+  // Solid centroid from signed tetrahedra against the bounding-box centre (better conditioned
+  // than against the origin for meshes far from it).
+  const Eigen::Vector3d o = bounds().center();
+  double volume_sum = 0.0;
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  double area_sum = 0.0;
+  Eigen::Vector3d area_moment = Eigen::Vector3d::Zero();
+  for (const auto& t : triangles) {
+    const Eigen::Vector3d a = vertices[t[0]] - o, b = vertices[t[1]] - o, c = vertices[t[2]] - o;
+    const double v = a.dot(b.cross(c)) / 6.0;
+    volume_sum += v;
+    moment += v * (a + b + c) / 4.0;
+    const double ar = 0.5 * (b - a).cross(c - a).norm();
+    area_sum += ar;
+    area_moment += ar * (a + b + c) / 3.0;
+  }
+  const double scale = bounds().diagonal().norm();
+  if (std::abs(volume_sum) > 1e-9 * scale * scale * scale) return o + moment / volume_sum;
+  if (area_sum > 0) return o + area_moment / area_sum;
+  return o;
+}
+
+Mesh Mesh::transformed(const Eigen::Isometry3d& transform) const {
+  Mesh m = *this;
+  for (auto& v : m.vertices) v = transform * v;
+  return m;
+}
+
+Mesh Mesh::translated_scaled(const Eigen::Vector3d& translation, double scale) const {
+  Mesh m = *this;
+  for (auto& v : m.vertices) v = scale * (v + translation);
+  return m;
+}
+
+std::string MeshReport::summary() const {
+  std::ostringstream s;
+  s << triangles << " triangles, " << vertices << " vertices";
+  if (watertight() && misoriented_edges == 0) {
+    s << ", watertight";
+  } else {
+    s << ", NOT watertight:";
+    if (open_edges) s << " " << open_edges << " open edges";
+    if (nonmanifold_edges) s << " " << nonmanifold_edges << " non-manifold edges";
+    if (misoriented_edges) s << " " << misoriented_edges << " misoriented edges";
+  }
+  if (degenerate_triangles) s << ", " << degenerate_triangles << " degenerate triangles removed";
+  if (duplicate_triangles) s << ", " << duplicate_triangles << " duplicate triangles removed";
+  return s.str();
+}
+
+void count_edge_defects(const Mesh& mesh, MeshReport& report) {
+  // Key: (min vertex, max vertex). Value: number of uses, and signed traversal sum (+1 for
+  // lo->hi, -1 for hi->lo); a consistently oriented manifold edge has sum 0.
+  struct Use {
+    int count = 0;
+    int direction = 0;
+  };
+  std::unordered_map<std::uint64_t, Use> edges;
+  edges.reserve(mesh.triangles.size() * 2);
+  for (const auto& t : mesh.triangles) {
+    for (int c = 0; c < 3; ++c) {
+      const int a = t[c], b = t[(c + 1) % 3];
+      const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+      const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+      Use& u = edges[(lo << 32) | hi];
+      ++u.count;
+      u.direction += (a < b) ? 1 : -1;
+    }
+  }
+  report.open_edges = report.nonmanifold_edges = report.misoriented_edges = 0;
+  for (const auto& [key, u] : edges) {
+    if (u.count == 1) ++report.open_edges;
+    else if (u.count > 2) ++report.nonmanifold_edges;
+    else if (u.direction != 0) ++report.misoriented_edges;
+  }
+}
+
+Mesh clean_mesh(const Mesh& input, MeshReport& report) {
+  report.input_vertices = input.vertices.size();
+  report.input_triangles = input.triangles.size();
+
+  // Weld exactly coincident vertices (CAD exports repeat positions bit for bit).
+  std::vector<int> order(input.vertices.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  auto less = [&](int a, int b) {
+    const auto& p = input.vertices[a];
+    const auto& q = input.vertices[b];
+    return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<int> remap(input.vertices.size(), -1);
+  std::vector<Eigen::Vector3d> welded;
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    if (n == 0 || input.vertices[order[n]] != input.vertices[order[n - 1]])
+      welded.push_back(input.vertices[order[n]]);
+    remap[order[n]] = static_cast<int>(welded.size()) - 1;
+  }
+  report.welded_vertices = input.vertices.size() - welded.size();
+
+  // Drop degenerate triangles (repeated index or zero area) and duplicates (same vertex set).
+  Mesh out;
+  std::map<std::array<int, 3>, int> seen;
+  report.degenerate_triangles = report.duplicate_triangles = 0;
+  for (const auto& t0 : input.triangles) {
+    for (int c = 0; c < 3; ++c) {
+      if (t0[c] < 0 || static_cast<std::size_t>(t0[c]) >= input.vertices.size())
+        throw InputError("triangle index " + std::to_string(t0[c]) + " out of range (" +
+                         std::to_string(input.vertices.size()) + " vertices)");
+    }
+    const Eigen::Vector3i t(remap[t0[0]], remap[t0[1]], remap[t0[2]]);
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      ++report.degenerate_triangles;
+      continue;
+    }
+    const Eigen::Vector3d e1 = welded[t[1]] - welded[t[0]], e2 = welded[t[2]] - welded[t[0]];
+    const double cross = e1.cross(e2).norm();
+    if (!(cross > 1e-14 * e1.norm() * e2.norm())) {
+      ++report.degenerate_triangles;
+      continue;
+    }
+    std::array<int, 3> key{t[0], t[1], t[2]};
+    std::sort(key.begin(), key.end());
+    if (!seen.emplace(key, 1).second) {
+      ++report.duplicate_triangles;
+      continue;
+    }
+    out.triangles.push_back(t);
+  }
+
+  // Compact: keep only referenced vertices.
+  std::vector<int> used(welded.size(), -1);
+  for (auto& t : out.triangles) {
+    for (int c = 0; c < 3; ++c) {
+      if (used[t[c]] < 0) {
+        used[t[c]] = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(welded[t[c]]);
+      }
+      t[c] = used[t[c]];
+    }
+  }
+  report.vertices = out.vertices.size();
+  report.triangles = out.triangles.size();
+  count_edge_defects(out, report);
+  report.area = out.area();
+  report.volume = out.volume();
+  return out;
+}
+
+Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
+  const std::string name = file.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw InputError("mesh file not found: " + name);
+  if (std::filesystem::is_directory(file, ec))
+    throw InputError("mesh path is a directory, not a file: " + name);
+  if (std::filesystem::file_size(file, ec) == 0)
+    throw InputError("mesh file is empty: " + name);
+  {
+    std::ifstream probe(file, std::ios::binary);
+    if (!probe) throw InputError("mesh file cannot be opened: " + name);
+  }
+
+  Assimp::Importer importer;
+  // Normals and colours are dropped so that STL's per-face vertices weld; we weld again ourselves.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_COLORS |
+                                                          aiComponent_TEXCOORDS |
+                                                          aiComponent_TANGENTS_AND_BITANGENTS);
+  const aiScene* scene =
+      importer.ReadFile(name, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_RemoveComponent | aiProcess_PreTransformVertices);
+  if (!scene || !scene->mRootNode)
+    throw InputError("cannot read mesh " + name + ": " + importer.GetErrorString());
+
+  Mesh raw;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    const int base = static_cast<int>(raw.vertices.size());
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+      const aiVector3D& p = mesh->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        std::ostringstream s;
+        s << "mesh " << name << ": vertex " << v << " has a non-finite coordinate (" << p.x << ", "
+          << p.y << ", " << p.z << ")";
+        throw InputError(s.str());
+      }
+      raw.vertices.emplace_back(p.x, p.y, p.z);
+    }
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
+      raw.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
+                                 base + static_cast<int>(face.mIndices[1]),
+                                 base + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  if (raw.triangles.empty()) throw InputError("mesh " + name + " has no triangles");
+
+  Mesh clean;
+  try {
+    clean = clean_mesh(raw, report);
+  } catch (const InputError& e) {
+    throw InputError("mesh " + name + ": " + e.what());
+  }
+  report.source = name;
+  if (clean.triangles.empty())
+    throw InputError("mesh " + name + ": all " + std::to_string(raw.triangles.size()) +
+                     " triangles are degenerate");
+  return clean;
+}
+
+void write_obj(const Mesh& mesh, const std::filesystem::path& file) {
+  std::ostringstream s;
+  s.precision(17);
+  for (const auto& v : mesh.vertices) s << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const auto& t : mesh.triangles)
+    s << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+  write_file_atomic(file, s.str());
+}
+
+}  // namespace cmg

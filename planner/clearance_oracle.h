@@ -1,0 +1,106 @@
+#pragma once
+// The clearance oracle F_{M2->M1}(q) of the CMG-RRT paper (section 2.4): the smallest signed
+// distance of the moving part's surface samples, placed at q, in the static part's SDF grid.
+// Optionally also the reverse direction (static samples in the moving part's SDF), which catches
+// sharp static features poking between moving samples.
+//
+// Speed: samples are Morton-ordered and grouped into clusters (32 points) and groups (16
+// clusters) with bounding spheres. Since the grid interpolant is L-Lipschitz (L measured by the
+// grid), a sphere of radius r whose centre reads G(c) holds only values >= G(c) - L r: whole
+// clusters are skipped when that bound already decides the query. All queries are exact with
+// respect to the grid (skips are never approximations), const, thread-safe, allocation-free.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <vector>
+
+#include "planner/configuration.h"
+#include "planner/sdf_grid.h"
+
+namespace cmg {
+
+struct OracleConfig {
+  double delta = 0.005;  ///< allowance: valid iff F(q) > -delta; contacts: |d| < delta
+  bool reverse = true;   ///< also check static samples in the moving part's SDF (if given)
+};
+
+/// One contact: a sample within delta of the other part's surface, with its constraint row
+/// d(distance)/d(chart coordinates) at q.
+struct Contact {
+  int sample = 0;           ///< index into the oracle's (Morton-ordered) sample array
+  float distance = 0.0f;    ///< signed distance at q
+  Eigen::Vector3f point = Eigen::Vector3f::Zero();   ///< world position of the sample at q
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< SDF gradient at that point (world)
+  ConstraintRow row = ConstraintRow::Zero();          ///< gradient w.r.t. (x,y,z,roll,pitch,yaw)
+};
+
+/// A sample set with its bounding-sphere hierarchy, in the frame of the part it lies on.
+class SampleHierarchy {
+ public:
+  static constexpr int kClusterSize = 32;
+  static constexpr int kGroupSize = 16;  ///< clusters per group
+
+  SampleHierarchy() = default;
+  explicit SampleHierarchy(const std::vector<Eigen::Vector3f>& points);
+
+  const std::vector<Eigen::Vector3f>& points() const { return points_; }
+  std::size_t size() const { return points_.size(); }
+
+  struct Sphere {
+    Eigen::Vector3f center;
+    float radius;
+    int begin, end;  ///< point range (cluster) or cluster range (group)
+  };
+  const std::vector<Sphere>& clusters() const { return clusters_; }
+  const std::vector<Sphere>& groups() const { return groups_; }
+  const Sphere& root() const { return root_; }
+
+ private:
+  std::vector<Eigen::Vector3f> points_;
+  std::vector<Sphere> clusters_;
+  std::vector<Sphere> groups_;
+  Sphere root_{};
+};
+
+class ClearanceOracle {
+ public:
+  /// `static_sdf` is the static part's grid (world frame); `moving_samples` lie on the moving
+  /// part in its own frame. The optional `moving_sdf` (moving frame) and `static_samples` (world
+  /// frame) enable the reverse direction.
+  ClearanceOracle(std::shared_ptr<const SdfGrid> static_sdf,
+                  const std::vector<Eigen::Vector3f>& moving_samples, OracleConfig config = {},
+                  std::shared_ptr<const SdfGrid> moving_sdf = nullptr,
+                  const std::vector<Eigen::Vector3f>& static_samples = {});
+
+  /// F(q): exact minimum over the moving samples of the static grid's value.
+  double clearance(const Eigen::Isometry3d& pose) const;
+  double clearance(const Config& q) const { return clearance(config_to_isometry(q)); }
+  /// Reverse direction: minimum over static samples in the moving part's grid (+inf if absent).
+  double reverse_clearance(const Eigen::Isometry3d& pose) const;
+  /// min(clearance, reverse_clearance) when the reverse direction is enabled.
+  double combined_clearance(const Eigen::Isometry3d& pose) const;
+
+  /// F(q) > threshold, deciding as early as possible (both directions when enabled).
+  bool is_above(const Eigen::Isometry3d& pose, double threshold) const;
+  /// Validity in the delta-free space: F(q) > -delta.
+  bool is_valid(const Eigen::Isometry3d& pose) const { return is_above(pose, -config_.delta); }
+  bool is_valid(const Config& q) const { return is_valid(config_to_isometry(q)); }
+
+  /// Appends the contacts of the moving samples (|d| < delta) at chart point q to `out`
+  /// (cleared first; reserve it once to avoid allocation). Returns the number found.
+  std::size_t contacts(const Config& q, std::vector<Contact>& out) const;
+
+  const OracleConfig& config() const { return config_; }
+  const SdfGrid& static_sdf() const { return *static_sdf_; }
+  const SampleHierarchy& moving_samples() const { return moving_; }
+  bool has_reverse() const { return moving_sdf_ && !reverse_.points().empty() && config_.reverse; }
+
+ private:
+  std::shared_ptr<const SdfGrid> static_sdf_;
+  std::shared_ptr<const SdfGrid> moving_sdf_;
+  SampleHierarchy moving_;   ///< moving samples, moving frame
+  SampleHierarchy reverse_;  ///< static samples, world frame
+  OracleConfig config_;
+};
+
+}  // namespace cmg

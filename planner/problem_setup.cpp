@@ -1,0 +1,63 @@
+#include "planner/problem_setup.h"
+
+#include <chrono>
+#include <cstdlib>
+
+namespace cmg {
+
+nlohmann::json to_json(const SdfGridConfig& c) {
+  return {{"resolution", c.resolution},
+          {"padding", c.padding},
+          {"band_voxels", c.band_voxels},
+          {"threads", c.threads}};
+}
+
+nlohmann::json to_json(const OracleConfig& c) {
+  return {{"delta", c.delta}, {"reverse", c.reverse}};
+}
+
+nlohmann::json to_json(const SetupConfig& c) {
+  return {{"sdf", to_json(c.sdf)},
+          {"oracle", to_json(c.oracle)},
+          {"samples", c.samples},
+          {"sample_seed", c.sample_seed},
+          {"cache_dir", c.cache_dir.string()}};
+}
+
+std::filesystem::path default_cache_dir() {
+  if (const char* d = std::getenv("CMG_CACHE_DIR"); d && *d) return d;
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return std::filesystem::path(d) / "cmg";
+  if (const char* d = std::getenv("HOME"); d && *d)
+    return std::filesystem::path(d) / ".cache" / "cmg";
+  return std::filesystem::temp_directory_path() / "cmg-cache";
+}
+
+PreparedProblem prepare_problem(Problem problem, const SetupConfig& config) {
+  using clock = std::chrono::steady_clock;
+  PreparedProblem out;
+  out.problem = std::move(problem);
+  out.normalized = normalize(out.problem);
+
+  auto build = [&](const Mesh& mesh, SdfBuildStats& stats) {
+    if (config.cache_dir.empty())
+      return std::make_shared<const SdfGrid>(SdfGrid::build(mesh, config.sdf, &stats));
+    return std::make_shared<const SdfGrid>(
+        SdfGrid::build_cached(mesh, config.sdf, config.cache_dir, &stats));
+  };
+  out.static_sdf = build(out.normalized.static_part, out.static_sdf_stats);
+  if (config.oracle.reverse) out.moving_sdf = build(out.normalized.moving_part, out.moving_sdf_stats);
+
+  const auto t0 = clock::now();
+  out.moving_samples = sample_surface(out.normalized.moving_part, config.samples, config.sample_seed);
+  if (config.oracle.reverse)
+    out.static_samples =
+        sample_surface(out.normalized.static_part, config.samples, config.sample_seed + 1);
+  out.sampling_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+
+  out.oracle = std::make_unique<ClearanceOracle>(out.static_sdf, out.moving_samples.points,
+                                                 config.oracle, out.moving_sdf,
+                                                 out.static_samples.points);
+  return out;
+}
+
+}  // namespace cmg

@@ -1,0 +1,48 @@
+#pragma once
+// From a loaded Problem to everything a query needs: normalization, SDF grids (cached), surface
+// samples and the clearance oracle. Shared by every command (inspect, plan, bench).
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "models/problem.h"
+#include "models/surface_sampler.h"
+#include "planner/clearance_oracle.h"
+#include "planner/sdf_grid.h"
+
+namespace cmg {
+
+struct SetupConfig {
+  SdfGridConfig sdf;                 ///< both parts' grids
+  OracleConfig oracle;
+  int samples = 10000;               ///< surface samples per part (paper: 10,000)
+  std::uint64_t sample_seed = 1;     ///< surface sampling seed
+  std::filesystem::path cache_dir;   ///< empty: no SDF cache
+};
+
+nlohmann::json to_json(const SdfGridConfig& c);
+nlohmann::json to_json(const OracleConfig& c);
+nlohmann::json to_json(const SetupConfig& c);
+
+/// Default cache folder: $CMG_CACHE_DIR, else $XDG_CACHE_HOME/cmg, else $HOME/.cache/cmg.
+std::filesystem::path default_cache_dir();
+
+struct PreparedProblem {
+  Problem problem;              ///< input units
+  NormalizedProblem normalized;
+  std::shared_ptr<const SdfGrid> static_sdf;
+  std::shared_ptr<const SdfGrid> moving_sdf;  ///< null when the reverse direction is off
+  SurfaceSamples moving_samples;  ///< moving part, centroid frame, normalized
+  SurfaceSamples static_samples;  ///< static part, world frame, normalized
+  std::unique_ptr<ClearanceOracle> oracle;
+  SdfBuildStats static_sdf_stats;
+  SdfBuildStats moving_sdf_stats;
+  double sampling_seconds = 0.0;
+  double load_seconds = 0.0;
+};
+
+/// Normalizes, builds or loads the grids, samples both surfaces and builds the oracle.
+PreparedProblem prepare_problem(Problem problem, const SetupConfig& config);
+
+}  // namespace cmg
