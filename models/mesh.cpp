@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <fstream>
@@ -188,6 +189,47 @@ Mesh clean_mesh(const Mesh& input, MeshReport& report) {
   return out;
 }
 
+namespace {
+
+// assimp's number parser reads "nan" and "inf" as ordinary numbers, so text formats are scanned
+// first: any vertex coordinate token spelling a non-finite value is an error with its line.
+void reject_non_finite_text(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char head[4096];
+  in.read(head, sizeof head);
+  const std::streamsize n = in.gcount();
+  for (std::streamsize i = 0; i < n; ++i)
+    if (head[i] == '\0') return;  // binary file: assimp reads IEEE floats, checked afterwards
+  in.clear();
+  in.seekg(0);
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    std::istringstream tokens(line);
+    std::string first;
+    if (!(tokens >> first)) continue;
+    std::string t = first;
+    const bool vertex_line = first == "v" || first == "vertex";
+    const bool numeric_line =
+        !first.empty() && (std::isdigit(static_cast<unsigned char>(first[0])) || first[0] == '-' ||
+                           first[0] == '+' || first[0] == '.' || first[0] == 'n' ||
+                           first[0] == 'N' || first[0] == 'i' || first[0] == 'I');
+    if (!vertex_line && !numeric_line) continue;
+    do {
+      std::string lower;
+      for (char c : t) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (!lower.empty() && (lower[0] == '-' || lower[0] == '+')) lower.erase(0, 1);
+      if (lower == "nan" || lower.rfind("nan(", 0) == 0 || lower == "inf" || lower == "infinity" ||
+          lower.find("#inf") != std::string::npos || lower.find("#ind") != std::string::npos)
+        throw InputError("mesh " + file.string() + ": line " + std::to_string(number) +
+                         " has a non-finite coordinate \"" + t + "\"");
+    } while (tokens >> t);
+  }
+}
+
+}  // namespace
+
 Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
   const std::string name = file.string();
   std::error_code ec;
@@ -201,6 +243,8 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
     std::ifstream probe(file, std::ios::binary);
     if (!probe) throw InputError("mesh file cannot be opened: " + name);
   }
+
+  reject_non_finite_text(file);
 
   Assimp::Importer importer;
   // Normals and colours are dropped so that STL's per-face vertices weld; we weld again ourselves.

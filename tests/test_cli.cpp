@@ -1,0 +1,103 @@
+// End-to-end: the `cmg` executable's inspect command and its error exits.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "models/mesh.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+struct CliRun {
+  int code;
+  std::string out, err;
+};
+
+CliRun run(const std::string& args, const std::string& name) {
+  const auto dir = test::scratch_dir("cli_" + name);
+  const std::string cmd = std::string(CMG_EXE) + " " + args + " >" + (dir / "out").string() +
+                          " 2>" + (dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  auto slurp = [](const std::filesystem::path& f) {
+    std::ifstream in(f);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out"), slurp(dir / "err")};
+}
+
+const std::string kFast = " --sdf-resolution 48 --samples 2000 --no-cache";
+
+TEST(Cli, InspectBuiltInSceneAsJson) {
+  const CliRun r = run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json --json" + kFast,
+                    "inspect_json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["meshes"]["static"]["watertight"].get<bool>());
+  EXPECT_TRUE(j["meshes"]["moving"]["watertight"].get<bool>());
+  EXPECT_EQ(j["sdf"]["static"]["dims"].size(), 3u);
+  EXPECT_TRUE(j["start"]["valid"].get<bool>());
+  EXPECT_TRUE(j["goal"]["valid"].get<bool>());
+  EXPECT_GT(j["goal"]["clearance"].get<double>(), 0.1);
+  EXPECT_EQ(j["config"]["sdf"]["resolution"].get<int>(), 48);
+}
+
+TEST(Cli, InspectHumanSummaryAndHelp) {
+  const CliRun r = run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json" + kFast,
+                    "inspect_text");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("watertight"), std::string::npos);
+  EXPECT_NE(r.out.find("start"), std::string::npos);
+  const CliRun h = run("inspect --help", "help");
+  EXPECT_EQ(h.code, 0);
+  EXPECT_NE(h.out.find("--sdf-resolution"), std::string::npos);
+  EXPECT_NE(h.out.find("240"), std::string::npos);  // defaults are shown
+}
+
+TEST(Cli, BadInputsExitWithCodeTwoAndAClearMessage) {
+  const auto dir = test::scratch_dir("cli_bad_inputs");
+  EXPECT_EQ(run("inspect " + (dir / "none.json").string(), "missing").code, 2);
+  EXPECT_EQ(run("frobnicate", "unknown_cmd").code, 2);
+  EXPECT_EQ(run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json --samples 0",
+                "bad_samples")
+                .code,
+            2);
+  std::ofstream(dir / "typo.json")
+      << R"({"puzzle": {"type": "peg_in_hole", "parameters": {"clearence": 0.01}}})";
+  const CliRun t = run("inspect " + (dir / "typo.json").string() + kFast, "typo");
+  EXPECT_EQ(t.code, 2);
+  EXPECT_NE(t.err.find("clearence"), std::string::npos) << t.err;
+  std::ofstream(dir / "quat.json") << R"({"puzzle": {"type": "peg_in_hole"},
+      "moving": {"start": {"position": [0,0,0], "quaternion_wxyz": [1, 1, 0, 0]}}})";
+  const CliRun q = run("inspect " + (dir / "quat.json").string() + kFast, "quat");
+  EXPECT_EQ(q.code, 2);
+  EXPECT_NE(q.err.find("not a unit quaternion"), std::string::npos) << q.err;
+  std::ofstream(dir / "empty.obj") << "";
+  std::ofstream(dir / "inst.json") << R"({"static": {"mesh": "empty.obj"}, "moving": {"mesh": "empty.obj",
+      "start": {"position": [0,0,0], "quaternion_wxyz": [1,0,0,0]},
+      "goal": {"position": [0,0,0], "quaternion_wxyz": [1,0,0,0]}}})";
+  const CliRun e = run("inspect " + (dir / "inst.json").string() + kFast, "empty_mesh");
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("empty"), std::string::npos) << e.err;
+}
+
+TEST(Cli, StartInCollisionIsReported) {
+  const auto dir = test::scratch_dir("cli_collision");
+  write_obj(test::box_mesh({-1, -1, -1}, {1, 1, 1}), dir / "0.obj");
+  write_obj(test::box_mesh({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}), dir / "1.obj");
+  std::ofstream(dir / "inst.json") << R"({"static": {"mesh": "0.obj"}, "moving": {"mesh": "1.obj",
+      "start": {"position": [0.9,0,0], "quaternion_wxyz": [1,0,0,0]},
+      "goal": {"position": [5,0,0], "quaternion_wxyz": [1,0,0,0]}}})";
+  const CliRun r = run("inspect " + (dir / "inst.json").string() + " --json" + kFast, "collision");
+  EXPECT_EQ(r.code, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["start"]["valid"].get<bool>());
+  EXPECT_NEAR(j["start"]["penetration_input_units"].get<double>(), 0.3, 0.03);
+  EXPECT_NE(r.err.find("collision"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cmg

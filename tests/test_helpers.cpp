@@ -1,0 +1,78 @@
+#include "tests/test_helpers.h"
+
+#include <cmath>
+
+#include "planner/sdf_grid.h"
+
+namespace cmg::test {
+
+Mesh box_mesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  Mesh m;
+  for (int k = 0; k < 8; ++k)
+    m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.triangles.emplace_back(q[0], q[1], q[2]);
+    m.triangles.emplace_back(q[0], q[2], q[3]);
+  }
+  return m;
+}
+
+Mesh sphere_mesh(const Eigen::Vector3d& c, double r, int slices, int stacks) {
+  Mesh m;
+  m.vertices.push_back(c + Eigen::Vector3d(0, 0, r));
+  for (int i = 1; i < stacks; ++i) {
+    const double th = M_PI * i / stacks;
+    for (int j = 0; j < slices; ++j) {
+      const double ph = 2 * M_PI * j / slices;
+      m.vertices.push_back(c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph),
+                                                   std::sin(th) * std::sin(ph), std::cos(th)));
+    }
+  }
+  m.vertices.push_back(c + Eigen::Vector3d(0, 0, -r));
+  const int bottom = static_cast<int>(m.vertices.size()) - 1;
+  auto ring = [&](int i, int j) { return 1 + (i - 1) * slices + (j % slices); };
+  for (int j = 0; j < slices; ++j) m.triangles.emplace_back(0, ring(1, j), ring(1, j + 1));
+  for (int i = 1; i < stacks - 1; ++i)
+    for (int j = 0; j < slices; ++j) {
+      m.triangles.emplace_back(ring(i, j), ring(i + 1, j), ring(i + 1, j + 1));
+      m.triangles.emplace_back(ring(i, j), ring(i + 1, j + 1), ring(i, j + 1));
+    }
+  for (int j = 0; j < slices; ++j)
+    m.triangles.emplace_back(bottom, ring(stacks - 1, j + 1), ring(stacks - 1, j));
+  return m;
+}
+
+Mesh torus_mesh(double R, double r, int major, int minor) {
+  Mesh m;
+  for (int i = 0; i < major; ++i) {
+    const double u = 2 * M_PI * i / major;
+    for (int j = 0; j < minor; ++j) {
+      const double v = 2 * M_PI * j / minor;
+      m.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
+                              r * std::sin(v));
+    }
+  }
+  auto id = [&](int i, int j) { return (i % major) * minor + (j % minor); };
+  for (int i = 0; i < major; ++i)
+    for (int j = 0; j < minor; ++j) {
+      m.triangles.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+      m.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+    }
+  return m;
+}
+
+std::filesystem::path scratch_dir(const std::string& name) {
+  const auto dir = std::filesystem::path(CMG_BINARY_DIR) / "test-scratch" / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+double brute_signed_distance(const Mesh& mesh, const Eigen::Vector3d& p) {
+  const double d = brute_force_distance(mesh, p);
+  return winding_number(mesh, p) > 0.5 ? -d : d;
+}
+
+}  // namespace cmg::test

@@ -1,0 +1,171 @@
+// Mesh loading, welding and validation: every bad input gives the documented error.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "models/atomic_file.h"
+#include "models/error.h"
+#include "models/mesh.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+void write_text(const std::filesystem::path& f, const std::string& s) {
+  std::ofstream out(f, std::ios::binary);
+  out << s;
+}
+
+std::string cube_obj() {
+  std::string s;
+  const Mesh m = test::box_mesh({0, 0, 0}, {1, 1, 1});
+  for (const auto& v : m.vertices)
+    s += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+  for (const auto& t : m.triangles)
+    s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " +
+         std::to_string(t[2] + 1) + "\n";
+  return s;
+}
+
+// Expects InputError whose message contains every fragment.
+template <typename F>
+void expect_error(F f, std::initializer_list<std::string> fragments) {
+  try {
+    f();
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    for (const auto& frag : fragments)
+      EXPECT_NE(std::string(e.what()).find(frag), std::string::npos)
+          << "message \"" << e.what() << "\" lacks \"" << frag << "\"";
+  }
+}
+
+TEST(MeshIo, LoadsObjCubeWatertight) {
+  const auto dir = test::scratch_dir("mesh_obj");
+  write_text(dir / "cube.obj", cube_obj());
+  MeshReport r;
+  const Mesh m = load_mesh(dir / "cube.obj", r);
+  EXPECT_EQ(m.triangles.size(), 12u);
+  EXPECT_EQ(m.vertices.size(), 8u);
+  EXPECT_TRUE(r.watertight());
+  EXPECT_EQ(r.misoriented_edges, 0u);
+  EXPECT_NEAR(m.volume(), 1.0, 1e-12);
+  EXPECT_NEAR(m.area(), 6.0, 1e-12);
+  EXPECT_TRUE(m.centroid().isApprox(Eigen::Vector3d(0.5, 0.5, 0.5), 1e-12));
+}
+
+TEST(MeshIo, LoadsStlPlyOffAndWelds) {
+  const auto dir = test::scratch_dir("mesh_formats");
+  const Mesh cube = test::box_mesh({0, 0, 0}, {2, 1, 1});
+  // ASCII STL repeats vertices per facet: welding must close it.
+  std::string stl = "solid c\n";
+  for (const auto& t : cube.triangles) {
+    stl += "facet normal 0 0 0\nouter loop\n";
+    for (int c = 0; c < 3; ++c) {
+      const auto& v = cube.vertices[t[c]];
+      stl += "vertex " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " +
+             std::to_string(v.z()) + "\n";
+    }
+    stl += "endloop\nendfacet\n";
+  }
+  stl += "endsolid c\n";
+  write_text(dir / "c.stl", stl);
+  std::string off = "OFF\n8 12 0\n";
+  for (const auto& v : cube.vertices)
+    off += std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+  for (const auto& t : cube.triangles)
+    off += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+  write_text(dir / "c.off", off);
+  std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 12\nproperty list uchar int vertex_indices\n"
+                    "end_header\n";
+  for (const auto& v : cube.vertices)
+    ply += std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+  for (const auto& t : cube.triangles)
+    ply += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+  write_text(dir / "c.ply", ply);
+  for (const char* f : {"c.stl", "c.off", "c.ply"}) {
+    MeshReport r;
+    const Mesh m = load_mesh(dir / f, r);
+    EXPECT_EQ(m.vertices.size(), 8u) << f;
+    EXPECT_EQ(m.triangles.size(), 12u) << f;
+    EXPECT_TRUE(r.watertight()) << f;
+    EXPECT_NEAR(std::abs(m.volume()), 2.0, 1e-5) << f;
+  }
+}
+
+TEST(MeshIo, BadFilesGiveClearErrors) {
+  const auto dir = test::scratch_dir("mesh_bad");
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "missing.obj", r); }, {"not found", "missing.obj"});
+  write_text(dir / "empty.obj", "");
+  expect_error([&] { load_mesh(dir / "empty.obj", r); }, {"empty", "empty.obj"});
+  write_text(dir / "garbage.stl", "this is not a mesh at all\n\x01\x02\x03");
+  expect_error([&] { load_mesh(dir / "garbage.stl", r); }, {"garbage.stl"});
+  write_text(dir / "nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
+  expect_error([&] { load_mesh(dir / "nan.obj", r); }, {"nan.obj", "non-finite"});
+  write_text(dir / "degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n");
+  expect_error([&] { load_mesh(dir / "degenerate.obj", r); }, {"degenerate.obj", "degenerate"});
+  write_text(dir / "points.obj", "v 0 0 0\nv 1 0 0\n");
+  expect_error([&] { load_mesh(dir / "points.obj", r); }, {"points.obj"});
+  expect_error([&] { load_mesh(dir, r); }, {"directory"});
+}
+
+TEST(MeshIo, CountsOpenAndNonManifoldEdges) {
+  Mesh open = test::box_mesh({0, 0, 0}, {1, 1, 1});
+  open.triangles.pop_back();  // a hole: 3 open edges
+  MeshReport r;
+  clean_mesh(open, r);
+  EXPECT_EQ(r.open_edges, 3u);
+  EXPECT_EQ(r.nonmanifold_edges, 0u);
+  EXPECT_FALSE(r.watertight());
+  EXPECT_NE(r.summary().find("NOT watertight"), std::string::npos);
+
+  // Two cubes sharing one edge: that edge is used by 4 triangles.
+  Mesh a = test::box_mesh({0, 0, 0}, {1, 1, 1});
+  const Mesh b = test::box_mesh({1, 1, 0}, {2, 2, 1});
+  const int base = static_cast<int>(a.vertices.size());
+  for (const auto& v : b.vertices) a.vertices.push_back(v);
+  for (const auto& t : b.triangles) a.triangles.emplace_back(t + Eigen::Vector3i::Constant(base));
+  MeshReport r2;
+  const Mesh welded = clean_mesh(a, r2);
+  EXPECT_EQ(r2.welded_vertices, 2u);
+  EXPECT_EQ(r2.nonmanifold_edges, 1u);
+  EXPECT_EQ(r2.open_edges, 0u);
+  EXPECT_EQ(welded.vertices.size(), 14u);
+
+  Mesh flipped = test::box_mesh({0, 0, 0}, {1, 1, 1});
+  std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
+  MeshReport r3;
+  clean_mesh(flipped, r3);
+  EXPECT_EQ(r3.misoriented_edges, 3u);
+}
+
+TEST(MeshIo, RemovesDuplicateAndDegenerateTriangles) {
+  Mesh m = test::box_mesh({0, 0, 0}, {1, 1, 1});
+  m.triangles.push_back(m.triangles[0]);
+  m.triangles.emplace_back(0, 0, 1);
+  MeshReport r;
+  const Mesh c = clean_mesh(m, r);
+  EXPECT_EQ(c.triangles.size(), 12u);
+  EXPECT_EQ(r.duplicate_triangles, 1u);
+  EXPECT_EQ(r.degenerate_triangles, 1u);
+  EXPECT_TRUE(r.watertight());
+}
+
+TEST(MeshIo, WriteObjRoundTripsAtomically) {
+  const auto dir = test::scratch_dir("mesh_write");
+  const Mesh cube = test::torus_mesh(1.0, 0.25);
+  write_obj(cube, dir / "t.obj");
+  EXPECT_FALSE(std::filesystem::exists(dir / "t.obj.tmp"));
+  MeshReport r;
+  const Mesh back = load_mesh(dir / "t.obj", r);
+  EXPECT_EQ(back.triangles.size(), cube.triangles.size());
+  EXPECT_TRUE(r.watertight());
+  EXPECT_NEAR(back.volume(), cube.volume(), 1e-5);  // assimp reads single precision
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cmg

@@ -1,0 +1,153 @@
+// Clearance oracle against brute force: exact F(q) over the grid, F(q) against exact geometry
+// within the grid's error bound, validity decisions, contacts and constraint rows.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "models/surface_sampler.h"
+#include "planner/clearance_oracle.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+struct Fixture {
+  Mesh static_mesh = test::torus_mesh(0.5, 0.15, 40, 20);
+  Mesh moving_mesh = test::box_mesh({-0.1, -0.05, -0.05}, {0.1, 0.05, 0.05});
+  std::shared_ptr<const SdfGrid> static_sdf;
+  std::shared_ptr<const SdfGrid> moving_sdf;
+  SurfaceSamples moving_samples, static_samples;
+  std::unique_ptr<ClearanceOracle> oracle;
+
+  explicit Fixture(int samples = 3000) {
+    SdfGridConfig c;
+    c.resolution = 72;
+    c.padding = 0.15;
+    static_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(static_mesh, c));
+    moving_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(moving_mesh, c));
+    moving_samples = sample_surface(moving_mesh, samples, 3);
+    static_samples = sample_surface(static_mesh, samples, 4);
+    oracle = std::make_unique<ClearanceOracle>(static_sdf, moving_samples.points, OracleConfig{},
+                                               moving_sdf, static_samples.points);
+  }
+
+  // Configurations whose box centre lies near the torus surface, random orientation.
+  Config near_contact(std::mt19937_64& rng) const {
+    std::uniform_real_distribution<double> u(-M_PI, M_PI), s(-0.12, 0.12);
+    const double a = u(rng), b = u(rng);
+    const double r = 0.5 + (0.15 + 0.05 + s(rng)) * std::cos(b);
+    Config q;
+    q << r * std::cos(a), r * std::sin(a), (0.2 + s(rng)) * std::sin(b), u(rng), u(rng) / 2, u(rng);
+    return q;
+  }
+};
+
+float brute_grid_min(const SdfGrid& grid, const std::vector<Eigen::Vector3f>& points,
+                     const Eigen::Isometry3d& pose) {
+  float m = std::numeric_limits<float>::infinity();
+  for (const auto& p : points) m = std::min(m, grid.value((pose * p.cast<double>()).cast<float>()));
+  return m;
+}
+
+TEST(Oracle, ClearanceEqualsBruteForceOverTheGrid) {
+  const Fixture f;
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> wide(-1.2, 1.2), ang(-M_PI, M_PI);
+  for (int n = 0; n < 400; ++n) {
+    Config q = f.near_contact(rng);
+    if (n % 4 == 0) q << wide(rng), wide(rng), wide(rng), ang(rng), ang(rng) / 2, ang(rng);
+    const auto pose = config_to_isometry(q);
+    const float brute = brute_grid_min(*f.static_sdf, f.moving_samples.points, pose);
+    EXPECT_NEAR(f.oracle->clearance(pose), brute, 2e-6) << "config " << q.transpose();
+    const float brute_rev = brute_grid_min(*f.moving_sdf, f.static_samples.points, pose.inverse());
+    EXPECT_NEAR(f.oracle->reverse_clearance(pose), brute_rev, 2e-6);
+  }
+}
+
+TEST(Oracle, ClearanceMatchesExactGeometryWithinGridBound) {
+  // |trilinear - d| <= h*sqrt(3)/2 where all 8 corners are exact (band), and adds the far-field
+  // node error h*sqrt(3)/2 otherwise: bound h*sqrt(3) everywhere. The minimum over samples of
+  // values each within the bound is itself within the bound.
+  const Fixture f(400);
+  const double bound = f.static_sdf->spacing() * std::sqrt(3.0) + 1e-5;
+  std::mt19937_64 rng(5);
+  double worst = 0;
+  for (int n = 0; n < 40; ++n) {
+    const auto pose = config_to_isometry(f.near_contact(rng));
+    double exact = std::numeric_limits<double>::infinity();
+    for (const auto& p : f.moving_samples.points)
+      exact = std::min(exact, test::brute_signed_distance(f.static_mesh, pose * p.cast<double>()));
+    const double err = std::abs(f.oracle->clearance(pose) - exact);
+    worst = std::max(worst, err);
+    EXPECT_LE(err, bound) << "exact " << exact;
+  }
+  RecordProperty("worst_error_over_spacing", std::to_string(worst / f.static_sdf->spacing()));
+}
+
+TEST(Oracle, ValidityDecisionsAgreeWithClearance) {
+  const Fixture f;
+  std::mt19937_64 rng(8);
+  int valid = 0, invalid = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const auto pose = config_to_isometry(f.near_contact(rng));
+    const double F = f.oracle->combined_clearance(pose);
+    for (double t : {F - 1e-4, F + 1e-4, -0.005, 0.0, 0.02}) {
+      if (std::abs(F - t) < 1e-5 && t != F - 1e-4 && t != F + 1e-4) continue;  // float ties
+      EXPECT_EQ(f.oracle->is_above(pose, t), F > t) << "F " << F << " threshold " << t;
+    }
+    (F > -0.005 ? valid : invalid)++;
+  }
+  // The fixture must exercise both outcomes, or this test proves nothing.
+  EXPECT_GT(valid, 200);
+  EXPECT_GT(invalid, 200);
+}
+
+TEST(Oracle, ContactsMatchBruteForceAndRowsMatchFiniteDifferences) {
+  const Fixture f;
+  std::mt19937_64 rng(13);
+  std::vector<Contact> contacts;
+  contacts.reserve(4096);
+  const auto& pts = f.oracle->moving_samples().points();
+  int rows_checked = 0, rows_bad = 0;
+  for (int n = 0; n < 300; ++n) {
+    const Config q = f.near_contact(rng);
+    const auto pose = config_to_isometry(q);
+    f.oracle->contacts(q, contacts);
+    std::size_t brute = 0;
+    for (const auto& p : pts)
+      if (std::abs(f.static_sdf->value((pose * p.cast<double>()).cast<float>())) < 0.005f) ++brute;
+    EXPECT_EQ(contacts.size(), brute);
+    for (const auto& c : contacts) {
+      const Eigen::Vector3d local = pts[c.sample].cast<double>();
+      for (int a = 0; a < 6; ++a) {
+        const double eps = 2e-4;
+        Config hi = q, lo = q;
+        hi[a] += eps;
+        lo[a] -= eps;
+        const double fd = (f.static_sdf->value((config_to_isometry(hi) * local).cast<float>()) -
+                           f.static_sdf->value((config_to_isometry(lo) * local).cast<float>())) /
+                          (2 * eps);
+        ++rows_checked;
+        // Float lookups limit FD precision to ~1e-3; a step across a cell face may hit a kink.
+        if (std::abs(fd - c.row[a]) > 5e-3 * (1 + std::abs(fd))) ++rows_bad;
+      }
+    }
+  }
+  EXPECT_GT(rows_checked, 1000);
+  EXPECT_LT(rows_bad, rows_checked / 100) << rows_bad << " of " << rows_checked;
+}
+
+TEST(Oracle, FarAndDeepConfigurations) {
+  const Fixture f;
+  Config far;
+  far << 3, 3, 3, 0.1, 0.2, 0.3;
+  EXPECT_TRUE(f.oracle->is_valid(far));
+  EXPECT_GT(f.oracle->clearance(far), 3.0);
+  Config deep;  // box centre on the torus core circle
+  deep << 0.5, 0, 0, 0, 0, 0;
+  EXPECT_FALSE(f.oracle->is_valid(deep));
+  EXPECT_LT(f.oracle->clearance(deep), -0.05);
+}
+
+}  // namespace
+}  // namespace cmg
