@@ -10,6 +10,12 @@
 #include "planner/grid_lookup.h"
 
 namespace cmg {
+
+OracleCounters& oracle_counters() {
+  thread_local OracleCounters counters;
+  return counters;
+}
+
 namespace {
 
 // Spreads the low 10 bits of v so that two zero bits separate each (for 30-bit Morton codes).
@@ -31,45 +37,232 @@ SampleHierarchy::Sphere bounding_sphere(const Eigen::Vector3f* begin, const Eige
   return s;
 }
 
-// Pose as float matrix + translation for the hot loops.
-struct FloatPose {
-  Eigen::Matrix3f r;
-  Eigen::Vector3f t;
-  explicit FloatPose(const Eigen::Isometry3d& p)
-      : r(p.rotation().cast<float>()), t(p.translation().cast<float>()) {}
-  Eigen::Vector3f operator()(const Eigen::Vector3f& x) const { return r * x + t; }
+// A pose folded into the grid's index space: u = A p + b with A = R / h, b = (t - origin) / h.
+struct IndexPose {
+  Eigen::Matrix3f a;
+  Eigen::Vector3f b;
+  IndexPose(const Eigen::Isometry3d& pose, const SdfGrid& grid) {
+    const double inv_h = 1.0 / grid.spacing();
+    a = (pose.rotation() * inv_h).cast<float>();
+    b = ((pose.translation() - grid.origin().cast<double>()) * inv_h).cast<float>();
+  }
+  Eigen::Vector3f operator()(const Eigen::Vector3f& p) const { return a * p + b; }
 };
 
-// The interpolant is L-Lipschitz; float rounding of the lookups adds a little slack.
-float skip_constant(const SdfGrid& grid) { return static_cast<float>(grid.lipschitz()) * 1.0001f; }
+// Everything the skip tests and kernels need about one grid, precomputed per query.
+struct GridContext {
+  const float* data;
+  int nx, ny, nz;
+  int sy, sz;
+  float h, max_u, max_v, max_w;
+  float lipschitz;      // interpolant Lipschitz bound (with float slack)
+  float two_eps;        // 2 x guaranteed |G - d|
+  GridLookup lookup;
+  const CoarseGrid& coarse;
+  float coarse_slack;   // fine |G - d| bound + coarse error
+  float coarse_max_u, coarse_max_v, coarse_max_w;  // fine index-space extent covered
+  GridContext(const SdfGrid& g, const CoarseGrid& c)
+      : data(g.data().data()),
+        nx(g.dims()[0]),
+        ny(g.dims()[1]),
+        nz(g.dims()[2]),
+        sy(g.dims()[0]),
+        sz(g.dims()[0] * g.dims()[1]),
+        h(static_cast<float>(g.spacing())),
+        max_u(static_cast<float>(nx - 1)),
+        max_v(static_cast<float>(ny - 1)),
+        max_w(static_cast<float>(nz - 1)),
+        lipschitz(static_cast<float>(g.lipschitz()) * 1.0001f),
+        two_eps(static_cast<float>(2.0 * std::sqrt(3.0) * g.spacing()) + 2e-6f),
+        lookup(g),
+        coarse(c),
+        coarse_slack(0.5f * two_eps + c.error),
+        coarse_max_u(static_cast<float>(CoarseGrid::kFactor * (c.nx - 1))),
+        coarse_max_v(static_cast<float>(CoarseGrid::kFactor * (c.ny - 1))),
+        coarse_max_w(static_cast<float>(CoarseGrid::kFactor * (c.nz - 1))) {}
 
-// True iff every sample's value exceeds `threshold`, descending the sphere hierarchy.
-bool all_above(const SampleHierarchy& s, const GridLookup& grid, float lipschitz, const FloatPose& pose,
+  // Lower bound of G over a sphere from the coarse grid alone, or -inf when the centre is outside
+  // the coarse box: G(x) >= d(x) - eps >= d(c) - r - eps >= Gc(c) - r - eps - eps_c.
+  float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
+    return coarse_value(u) - r - coarse_slack;  // NaN outside: every comparison is false
+  }
+  // Upper bound of G over the sphere (NaN outside the coarse box).
+  float coarse_upper_bound(const Eigen::Vector3f& u, float r) const {
+    return coarse_value(u) + r + coarse_slack;
+  }
+  float coarse_value(const Eigen::Vector3f& u) const {
+    if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
+          u.y() <= coarse_max_v && u.z() <= coarse_max_w))
+      return std::numeric_limits<float>::quiet_NaN();
+    ++oracle_counters().sphere_tests;
+    constexpr float kInv = 1.0f / CoarseGrid::kFactor;
+    const float cu = u.x() * kInv, cv = u.y() * kInv, cw = u.z() * kInv;
+    const int i = std::min(static_cast<int>(cu), coarse.nx - 2);
+    const int j = std::min(static_cast<int>(cv), coarse.ny - 2);
+    const int k = std::min(static_cast<int>(cw), coarse.nz - 2);
+    const float fu = cu - i, fv = cv - j, fw = cw - k;
+    const int sy = coarse.nx, sz = coarse.nx * coarse.ny;
+    const float* p = coarse.data.data() + (k * sz + j * sy + i);
+    const float c00 = p[0] + fu * (p[1] - p[0]);
+    const float c10 = p[sy] + fu * (p[sy + 1] - p[sy]);
+    const float c01 = p[sz] + fu * (p[sz + 1] - p[sz]);
+    const float c11 = p[sz + sy] + fu * (p[sz + sy + 1] - p[sz + sy]);
+    const float c0 = c00 + fv * (c10 - c00), c1 = c01 + fv * (c11 - c01);
+    return c0 + fw * (c1 - c0);
+  }
+  // Best available bound for a large sphere: coarse first, the fine grid when that is undecided.
+  float large_sphere_bound(const Eigen::Vector3f& u, float r, float decide_above) const {
+    const float c = coarse_lower_bound(u, r);
+    if (c > decide_above) return c;
+    const float f = lower_bound(value_index(u), u, r);
+    return c > f ? c : f;  // c may be NaN (outside the coarse box)
+  }
+
+  // Value at an index-space point (outside: clamped value + distance to the box).
+  float value_index(const Eigen::Vector3f& u) const {
+    const Eigen::Vector3f c(std::clamp(u.x(), 0.0f, max_u), std::clamp(u.y(), 0.0f, max_v),
+                            std::clamp(u.z(), 0.0f, max_w));
+    const float extra = h * (u - c).norm();
+    const int i = std::min(static_cast<int>(c.x()), nx - 2);
+    const int j = std::min(static_cast<int>(c.y()), ny - 2);
+    const int k = std::min(static_cast<int>(c.z()), nz - 2);
+    const float fu = c.x() - i, fv = c.y() - j, fw = c.z() - k;
+    const float* p = data + (static_cast<std::size_t>(k) * sz + static_cast<std::size_t>(j) * sy + i);
+    const float c00 = p[0] + fu * (p[1] - p[0]);
+    const float c10 = p[sy] + fu * (p[sy + 1] - p[sy]);
+    const float c01 = p[sz] + fu * (p[sz + 1] - p[sz]);
+    const float c11 = p[sz + sy] + fu * (p[sz + sy + 1] - p[sz + sy]);
+    const float c0 = c00 + fv * (c10 - c00), c1 = c01 + fv * (c11 - c01);
+    return c0 + fw * (c1 - c0) + extra;
+  }
+  bool sphere_inside(const Eigen::Vector3f& u, float radius_index) const {
+    return u.x() - radius_index >= 0.0f && u.y() - radius_index >= 0.0f &&
+           u.z() - radius_index >= 0.0f && u.x() + radius_index <= max_u &&
+           u.y() + radius_index <= max_v && u.z() + radius_index <= max_w;
+  }
+  // Lower bound of G over a sphere (index-space centre u, radius r in mesh units) given G(u).
+  float lower_bound(float center_value, const Eigen::Vector3f& u, float r) const {
+    ++oracle_counters().sphere_tests;
+    const bool inside = sphere_inside(u, 0.0f);
+    return center_value - (inside ? std::min(lipschitz * r, r + two_eps) : std::max(lipschitz, 1.0f) * r);
+  }
+};
+
+// Values of up to 32 consecutive SoA points whose index-space images are all inside the grid
+// box (the caller checks via the cluster sphere). Written so the compiler vectorizes the
+// transform, index and interpolation steps; the 8 corner loads stay scalar (faster than gathers).
+__attribute__((target_clones("avx2", "default"))) void cluster_values_inside(
+    const float* __restrict xs, const float* __restrict ys, const float* __restrict zs,
+    const IndexPose& pose, const GridContext& g, float* __restrict out) {
+  constexpr int n = SampleHierarchy::kClusterSize;
+  float fu[n], fv[n], fw[n];
+  int base[n];
+  const float a00 = pose.a(0, 0), a01 = pose.a(0, 1), a02 = pose.a(0, 2), b0 = pose.b.x();
+  const float a10 = pose.a(1, 0), a11 = pose.a(1, 1), a12 = pose.a(1, 2), b1 = pose.b.y();
+  const float a20 = pose.a(2, 0), a21 = pose.a(2, 1), a22 = pose.a(2, 2), b2 = pose.b.z();
+  const int lim_i = g.nx - 2, lim_j = g.ny - 2, lim_k = g.nz - 2;
+  for (int p = 0; p < n; ++p) {
+    const float u = a00 * xs[p] + a01 * ys[p] + a02 * zs[p] + b0;
+    const float v = a10 * xs[p] + a11 * ys[p] + a12 * zs[p] + b1;
+    const float w = a20 * xs[p] + a21 * ys[p] + a22 * zs[p] + b2;
+    const int i = std::min(static_cast<int>(u), lim_i);
+    const int j = std::min(static_cast<int>(v), lim_j);
+    const int k = std::min(static_cast<int>(w), lim_k);
+    fu[p] = u - static_cast<float>(i);
+    fv[p] = v - static_cast<float>(j);
+    fw[p] = w - static_cast<float>(k);
+    base[p] = k * g.sz + j * g.sy + i;
+  }
+  const float* d = g.data;
+  const int sy = g.sy, sz = g.sz;
+  float c000[n], c100[n], c010[n], c110[n], c001[n], c101[n], c011[n], c111[n];
+  for (int p = 0; p < n; ++p) {
+    const float* c = d + base[p];
+    c000[p] = c[0];
+    c100[p] = c[1];
+    c010[p] = c[sy];
+    c110[p] = c[sy + 1];
+    c001[p] = c[sz];
+    c101[p] = c[sz + 1];
+    c011[p] = c[sz + sy];
+    c111[p] = c[sz + sy + 1];
+  }
+  for (int p = 0; p < n; ++p) {
+    const float c00 = c000[p] + fu[p] * (c100[p] - c000[p]);
+    const float c10 = c010[p] + fu[p] * (c110[p] - c010[p]);
+    const float c01 = c001[p] + fu[p] * (c101[p] - c001[p]);
+    const float c11 = c011[p] + fu[p] * (c111[p] - c011[p]);
+    const float c0 = c00 + fv[p] * (c10 - c00), c1 = c01 + fv[p] * (c11 - c01);
+    out[p] = c0 + fw[p] * (c1 - c0);
+  }
+}
+
+// Values of one cluster's points into out[0 .. cluster size); fast path when inside the box.
+inline void cluster_values(const SampleHierarchy& s, const SampleHierarchy::Sphere& cl,
+                           const Eigen::Vector3f& center_index, const IndexPose& pose,
+                           const GridContext& g, float* out) {
+  const int begin = cl.begin;
+  oracle_counters().points += cl.end - cl.begin;
+  if (g.sphere_inside(center_index, cl.radius / g.h * 1.0001f + 1e-4f)) {
+    // Padded SoA arrays make every cluster a full kClusterSize block.
+    cluster_values_inside(s.xs() + begin, s.ys() + begin, s.zs() + begin, pose, g, out);
+  } else {
+    const auto& pts = s.points();
+    for (int p = begin; p < cl.end; ++p) out[p - begin] = g.value_index(pose(pts[p]));
+  }
+}
+
+// True iff every sample's value exceeds `threshold`, descending the sphere hierarchy; the most
+// penetrated groups are visited first so invalid configurations exit early.
+bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose,
                float threshold) {
+  ++oracle_counters().queries;
   if (s.size() == 0) return true;
   const auto& root = s.root();
-  if (grid.value(pose(root.center)) - lipschitz * root.radius > threshold) return true;
+  const Eigen::Vector3f ru = pose(root.center);
+  if (g.large_sphere_bound(ru, root.radius, threshold) > threshold) return true;
+  const auto& groups = s.groups();
   const auto& clusters = s.clusters();
-  const auto& points = s.points();
-  for (const auto& group : s.groups()) {
-    if (grid.value(pose(group.center)) - lipschitz * group.radius > threshold) continue;
+  constexpr int kStack = 256;
+  std::pair<float, int> stack_order[kStack];
+  thread_local std::vector<std::pair<float, int>> heap_order;
+  std::pair<float, int>* order = stack_order;
+  if (groups.size() > kStack) {
+    if (heap_order.size() < groups.size()) heap_order.resize(groups.size());
+    order = heap_order.data();
+  }
+  int open = 0;
+  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+    const Eigen::Vector3f u = pose(groups[gi].center);
+    // A group wholly below the threshold decides at once (deep overlaps).
+    if (g.coarse_upper_bound(u, groups[gi].radius) <= threshold) return false;
+    const float lb = g.large_sphere_bound(u, groups[gi].radius, threshold);
+    if (lb > threshold) continue;
+    order[open++] = {lb, static_cast<int>(gi)};
+  }
+  std::sort(order, order + open);
+  float values[SampleHierarchy::kClusterSize];
+  for (int o = 0; o < open; ++o) {
+    const auto& group = groups[order[o].second];
     for (int c = group.begin; c < group.end; ++c) {
       const auto& cl = clusters[c];
-      if (grid.value(pose(cl.center)) - lipschitz * cl.radius > threshold) continue;
-      for (int p = cl.begin; p < cl.end; ++p)
-        if (!(grid.value(pose(points[p])) > threshold)) return false;
+      const Eigen::Vector3f u = pose(cl.center);
+      if (g.large_sphere_bound(u, cl.radius, threshold) > threshold) continue;
+      if (g.coarse_upper_bound(u, cl.radius) <= threshold) return false;
+      cluster_values(s, cl, u, pose, g, values);
+      for (int p = 0; p < cl.end - cl.begin; ++p)
+        if (!(values[p] > threshold)) return false;
     }
   }
   return true;
 }
 
 // Exact minimum of the sample values, skipping clusters whose lower bound cannot beat it.
-float minimum(const SampleHierarchy& s, const GridLookup& grid, float lipschitz, const FloatPose& pose) {
+float minimum(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
+  ++oracle_counters().queries;
   if (s.size() == 0) return std::numeric_limits<float>::infinity();
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
-  const auto& points = s.points();
-  // Group lower bounds; a fixed stack buffer covers up to 256 groups (131k samples).
   constexpr int kStack = 256;
   float stack_lb[kStack];
   thread_local std::vector<float> heap_lb;
@@ -79,25 +272,49 @@ float minimum(const SampleHierarchy& s, const GridLookup& grid, float lipschitz,
     lb = heap_lb.data();
   }
   std::size_t first = 0;
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    lb[g] = grid.value(pose(groups[g].center)) - lipschitz * groups[g].radius;
-    if (lb[g] < lb[first]) first = g;
+  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+    const Eigen::Vector3f u = pose(groups[gi].center);
+    lb[gi] = g.lower_bound(g.value_index(u), u, groups[gi].radius);
+    lb[gi] = std::max(lb[gi], g.coarse_lower_bound(u, groups[gi].radius));
+    if (lb[gi] < lb[first]) first = gi;
   }
   float best = std::numeric_limits<float>::infinity();
-  auto scan_group = [&](std::size_t g) {
-    for (int c = groups[g].begin; c < groups[g].end; ++c) {
+  float values[SampleHierarchy::kClusterSize];
+  auto scan_group = [&](std::size_t gi) {
+    for (int c = groups[gi].begin; c < groups[gi].end; ++c) {
       const auto& cl = clusters[c];
-      if (grid.value(pose(cl.center)) - lipschitz * cl.radius >= best) continue;
-      for (int p = cl.begin; p < cl.end; ++p) best = std::min(best, grid.value(pose(points[p])));
+      const Eigen::Vector3f u = pose(cl.center);
+      if (g.coarse_lower_bound(u, cl.radius) >= best) continue;
+      if (g.lower_bound(g.value_index(u), u, cl.radius) >= best) continue;
+      cluster_values(s, cl, u, pose, g, values);
+      for (int p = 0; p < cl.end - cl.begin; ++p) best = std::min(best, values[p]);
     }
   };
   scan_group(first);  // the most promising group first gives a tight bound early
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    if (g != first && lb[g] < best) scan_group(g);
+  for (std::size_t gi = 0; gi < groups.size(); ++gi)
+    if (gi != first && lb[gi] < best) scan_group(gi);
   return best;
 }
 
 }  // namespace
+
+CoarseGrid::CoarseGrid(const SdfGrid& fine) {
+  const Eigen::Vector3i& n = fine.dims();
+  nx = std::max(2, (n[0] - 1) / kFactor + 1);
+  ny = std::max(2, (n[1] - 1) / kFactor + 1);
+  nz = std::max(2, (n[2] - 1) / kFactor + 1);
+  data.resize(static_cast<std::size_t>(nx) * ny * nz);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        data[(static_cast<std::size_t>(k) * ny + j) * nx + i] =
+            fine.node(std::min(i * kFactor, n[0] - 1), std::min(j * kFactor, n[1] - 1),
+                      std::min(k * kFactor, n[2] - 1));
+  // Interpolating a 1-Lipschitz field from nodes H apart errs by <= H sqrt(3)/2; the sampled
+  // fine nodes carry at most the fine grid's far-field error.
+  const double big_h = kFactor * fine.spacing();
+  error = static_cast<float>(0.5 * std::sqrt(3.0) * big_h + fine.far_error_bound()) + 1e-6f;
+}
 
 SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
   if (input.empty()) return;
@@ -133,6 +350,17 @@ SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
     groups_.push_back(s);
   }
   root_ = bounding_sphere(points_.data(), points_.data() + n);
+  const std::size_t padded = clusters_.size() * kClusterSize;
+  xs_.resize(padded);
+  ys_.resize(padded);
+  zs_.resize(padded);
+  for (const auto& cl : clusters_)
+    for (int p = cl.begin; p < cl.begin + kClusterSize; ++p) {
+      const auto& q = points_[std::min(p, cl.end - 1)];
+      xs_[p] = q.x();
+      ys_[p] = q.y();
+      zs_[p] = q.z();
+    }
   root_.begin = 0;
   root_.end = static_cast<int>(groups_.size());
 }
@@ -148,20 +376,22 @@ ClearanceOracle::ClearanceOracle(std::shared_ptr<const SdfGrid> static_sdf,
       config_(config) {
   if (!static_sdf_ || static_sdf_->data().empty())
     throw InputError("clearance oracle needs a built static SDF grid");
+  static_coarse_ = CoarseGrid(*static_sdf_);
+  if (moving_sdf_) moving_coarse_ = CoarseGrid(*moving_sdf_);
   if (moving_samples.empty()) throw InputError("clearance oracle needs moving-part samples");
   if (!(config_.delta >= 0.0) || !std::isfinite(config_.delta))
     throw InputError("delta must be a finite number >= 0, got " + std::to_string(config_.delta));
 }
 
 double ClearanceOracle::clearance(const Eigen::Isometry3d& pose) const {
-  const GridLookup grid(*static_sdf_);
-  return minimum(moving_, grid, skip_constant(*static_sdf_), FloatPose(pose));
+  const GridContext g(*static_sdf_, static_coarse_);
+  return minimum(moving_, g, IndexPose(pose, *static_sdf_));
 }
 
 double ClearanceOracle::reverse_clearance(const Eigen::Isometry3d& pose) const {
   if (!moving_sdf_ || reverse_.size() == 0) return std::numeric_limits<double>::infinity();
-  const GridLookup grid(*moving_sdf_);
-  return minimum(reverse_, grid, skip_constant(*moving_sdf_), FloatPose(pose.inverse()));
+  const GridContext g(*moving_sdf_, moving_coarse_);
+  return minimum(reverse_, g, IndexPose(pose.inverse(), *moving_sdf_));
 }
 
 double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const {
@@ -171,28 +401,30 @@ double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const 
 
 bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) const {
   const float t = static_cast<float>(threshold);
-  if (!all_above(moving_, GridLookup(*static_sdf_), skip_constant(*static_sdf_), FloatPose(pose), t))
+  if (!all_above(moving_, GridContext(*static_sdf_, static_coarse_), IndexPose(pose, *static_sdf_), t))
     return false;
   if (!has_reverse()) return true;
-  return all_above(reverse_, GridLookup(*moving_sdf_), skip_constant(*moving_sdf_),
-                   FloatPose(pose.inverse()), t);
+  return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_), IndexPose(pose.inverse(), *moving_sdf_), t);
 }
 
 std::size_t ClearanceOracle::contacts(const Config& q, std::vector<Contact>& out) const {
   out.clear();
   const Eigen::Isometry3d iso = config_to_isometry(q);
-  const FloatPose pose(iso);
-  const GridLookup grid(*static_sdf_);
-  const float lipschitz = skip_constant(*static_sdf_);
+  const IndexPose index_pose(iso, *static_sdf_);
+  const GridContext g(*static_sdf_, static_coarse_);
+  const GridLookup& grid = g.lookup;
+  const Eigen::Matrix3f rot = iso.rotation().cast<float>();
+  const Eigen::Vector3f trans = iso.translation().cast<float>();
   const float delta = static_cast<float>(config_.delta);
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = moving_.points();
   for (const auto& cl : moving_.clusters()) {
-    const float center = grid.value(pose(cl.center));
-    const float reach = lipschitz * cl.radius;
+    const Eigen::Vector3f u = index_pose(cl.center);
+    const float center = g.value_index(u);
+    const float reach = center - g.lower_bound(center, u, cl.radius);
     if (center - reach >= delta || center + reach <= -delta) continue;  // no |d| < delta inside
     for (int p = cl.begin; p < cl.end; ++p) {
-      const Eigen::Vector3f x = pose(points[p]);
+      const Eigen::Vector3f x = rot * points[p] + trans;
       Eigen::Vector3f g;
       const float d = grid.value_and_gradient(x, g);
       if (!(std::abs(d) < delta)) continue;

@@ -5,12 +5,14 @@
 // sharp static features poking between moving samples.
 //
 // Speed: samples are Morton-ordered and grouped into clusters (32 points) and groups (16
-// clusters) with bounding spheres. Since the grid interpolant is L-Lipschitz (L measured by the
-// grid), a sphere of radius r whose centre reads G(c) holds only values >= G(c) - L r: whole
-// clusters are skipped when that bound already decides the query. All queries are exact with
+// clusters) with bounding spheres. A sphere of radius r whose centre reads G(c) holds only values
+// >= G(c) - min(L r, r + 2 eps): L is the interpolant's Lipschitz bound measured by the grid, and
+// the second form uses the true distance's 1-Lipschitz property with the grid's guaranteed error
+// eps = sqrt(3) h (docs/oracle.md). Whole clusters are skipped when that bound decides the query. All queries are exact with
 // respect to the grid (skips are never approximations), const, thread-safe, allocation-free.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -45,6 +47,11 @@ class SampleHierarchy {
 
   const std::vector<Eigen::Vector3f>& points() const { return points_; }
   std::size_t size() const { return points_.size(); }
+  /// Structure-of-arrays copy for the vectorized kernels, padded to whole clusters by repeating
+  /// each cluster's last point.
+  const float* xs() const { return xs_.data(); }
+  const float* ys() const { return ys_.data(); }
+  const float* zs() const { return zs_.data(); }
 
   struct Sphere {
     Eigen::Vector3f center;
@@ -57,9 +64,30 @@ class SampleHierarchy {
 
  private:
   std::vector<Eigen::Vector3f> points_;
+  std::vector<float> xs_, ys_, zs_;
   std::vector<Sphere> clusters_;
   std::vector<Sphere> groups_;
   Sphere root_{};
+};
+
+/// Per-thread work counters of the oracle (cheap, always on): how many queries, sphere tests and
+/// sample evaluations this thread has done. Planners read them for their reports.
+struct OracleCounters {
+  std::uint64_t queries = 0;
+  std::uint64_t sphere_tests = 0;
+  std::uint64_t points = 0;
+};
+OracleCounters& oracle_counters();
+
+/// Every 4th node of an SdfGrid: small enough to stay in cache, used to bound large spheres
+/// (root and groups) before touching the full grid. Guarantee: |value - d| <= error.
+struct CoarseGrid {
+  static constexpr int kFactor = 4;
+  std::vector<float> data;
+  int nx = 0, ny = 0, nz = 0;
+  float error = 0.0f;  ///< coarse interpolation error + fine node error
+  CoarseGrid() = default;
+  explicit CoarseGrid(const SdfGrid& fine);
 };
 
 class ClearanceOracle {
@@ -98,6 +126,8 @@ class ClearanceOracle {
  private:
   std::shared_ptr<const SdfGrid> static_sdf_;
   std::shared_ptr<const SdfGrid> moving_sdf_;
+  CoarseGrid static_coarse_;
+  CoarseGrid moving_coarse_;
   SampleHierarchy moving_;   ///< moving samples, moving frame
   SampleHierarchy reverse_;  ///< static samples, world frame
   OracleConfig config_;
