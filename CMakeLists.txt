@@ -27,6 +27,13 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(models)
 add_subdirectory(planner)
+# sim/ (MuJoCo, FCL, HACD) and render/ (OSMesa) bring the heavy dependencies; the planner
+# library builds without them.
+foreach(dir sim render)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
 add_subdirectory(app)
 
 if(CMG_BUILD_TESTS)

@@ -3,3 +3,8 @@ add_executable(cmg ${CMG_APP_SOURCES})
 target_link_libraries(cmg PRIVATE cmg_planner CLI11::CLI11)
 # The README promises the executable at build/cmg.
 set_target_properties(cmg PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+foreach(lib cmg_sim cmg_render)
+  if(TARGET ${lib})
+    target_link_libraries(cmg PRIVATE ${lib})
+  endif()
+endforeach()

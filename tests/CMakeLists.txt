@@ -6,4 +6,9 @@ target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
   CMG_EXE="$<TARGET_FILE:cmg>")
 add_dependencies(cmg_tests cmg)
+foreach(lib cmg_sim cmg_render)
+  if(TARGET ${lib})
+    target_link_libraries(cmg_tests PRIVATE ${lib})
+  endif()
+endforeach()
 gtest_discover_tests(cmg_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,100 @@
+#include "models/path.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "models/atomic_file.h"
+#include "models/error.h"
+
+namespace cmg {
+
+void write_path(const Path& path, const std::filesystem::path& file) {
+  std::ostringstream s;
+  s.precision(17);
+  for (const auto& p : path.poses) {
+    const auto& q = p.orientation;
+    s << p.position.x() << ' ' << p.position.y() << ' ' << p.position.z() << ' ' << q.x() << ' '
+      << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  }
+  write_file_atomic(file, s.str());
+}
+
+Path read_path(const std::filesystem::path& file) {
+  std::istringstream in(read_file(file));
+  Path path;
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream tokens(line);
+    std::vector<double> v;
+    std::string t;
+    while (tokens >> t) {
+      char* end = nullptr;
+      const double d = std::strtod(t.c_str(), &end);
+      if (end == t.c_str() || *end != '\0')
+        throw InputError(file.string() + ":" + std::to_string(number) + ": \"" + t +
+                         "\" is not a number");
+      if (!std::isfinite(d))
+        throw InputError(file.string() + ":" + std::to_string(number) + ": non-finite value \"" +
+                         t + "\"");
+      v.push_back(d);
+    }
+    if (v.size() != 7)
+      throw InputError(file.string() + ":" + std::to_string(number) + ": expected 7 numbers (x y z qx qy qz qw), got " +
+                       std::to_string(v.size()));
+    const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
+    if (std::abs(norm - 1.0) > 1e-4)
+      throw InputError(file.string() + ":" + std::to_string(number) +
+                       ": quaternion is not unit (norm " + std::to_string(norm) + ")");
+    Pose p = Pose::from_wxyz({v[0], v[1], v[2]}, v[6], v[3], v[4], v[5]);
+    p.orientation.normalize();
+    path.poses.push_back(p);
+  }
+  if (path.poses.empty()) throw InputError("path file " + file.string() + " has no poses");
+  return path;
+}
+
+std::filesystem::path sidecar_file(const std::filesystem::path& path_file) {
+  return path_file.string() + ".json";
+}
+
+nlohmann::json read_sidecar(const std::filesystem::path& path_file) {
+  const auto file = sidecar_file(path_file);
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw InputError("path sidecar not found: " + file.string() +
+                     " (it names the problem; written by `cmg plan`)");
+  try {
+    return nlohmann::json::parse(read_file(file));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError("path sidecar " + file.string() + " is not valid JSON: " + e.what());
+  }
+}
+
+Path densify(const Path& path, double max_translation, double max_rotation) {
+  if (!(max_translation > 0) || !(max_rotation > 0))
+    throw InputError("densify needs positive step limits");
+  Path out;
+  if (path.poses.empty()) return out;
+  out.poses.push_back(path.poses.front());
+  for (std::size_t i = 1; i < path.poses.size(); ++i) {
+    const Pose& a = path.poses[i - 1];
+    const Pose& b = path.poses[i];
+    const double dt = (b.position - a.position).norm();
+    const double dr = a.orientation.angularDistance(b.orientation);
+    const int steps = std::max(1, static_cast<int>(std::ceil(std::max(dt / max_translation, dr / max_rotation))));
+    for (int s = 1; s <= steps; ++s) {
+      const double t = static_cast<double>(s) / steps;
+      Pose p;
+      p.position = a.position + t * (b.position - a.position);
+      p.orientation = a.orientation.slerp(t, b.orientation);
+      out.poses.push_back(s == steps ? b : p);
+    }
+  }
+  return out;
+}
+
+}  // namespace cmg

@@ -1,0 +1,37 @@
+#pragma once
+// A motion of the moving part: poses of its mesh frame in the world, in the input's units and
+// frame (the same convention as instance.json's moving.start/goal). On disk: OMPL.app `.path`
+// text, one pose per line "x y z qx qy qz qw", plus a JSON sidecar "<file>.json" naming the
+// problem (docs/formats.md).
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "models/pose.h"
+
+namespace cmg {
+
+struct Path {
+  std::vector<Pose> poses;
+};
+
+/// Writes the text file atomically; 17 significant digits, so reading back is exact.
+void write_path(const Path& path, const std::filesystem::path& file);
+
+/// Reads a path file. Blank lines and lines starting with '#' are skipped. Throws InputError
+/// naming the file and line for: not 7 numbers, non-finite values, a quaternion whose norm is
+/// off by more than 1e-4 (text may be rounded; it is renormalized), or no poses at all.
+Path read_path(const std::filesystem::path& file);
+
+/// "<file>.json", the sidecar that describes the path.
+std::filesystem::path sidecar_file(const std::filesystem::path& path_file);
+
+/// Reads the sidecar as JSON (InputError if missing or not JSON). Keys: docs/formats.md.
+nlohmann::json read_sidecar(const std::filesystem::path& path_file);
+
+/// Linear interpolation of position and slerp of orientation between poses, so that no two
+/// consecutive poses differ by more than `max_translation` (input units) or `max_rotation`
+/// (radians). Keeps every original pose.
+Path densify(const Path& path, double max_translation, double max_rotation);
+
+}  // namespace cmg
