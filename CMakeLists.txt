@@ -29,8 +29,11 @@ add_subdirectory(models)
 add_subdirectory(planner)
 # sim/ (MuJoCo, FCL, HACD) and render/ (OSMesa) bring the heavy dependencies; the planner
 # library builds without them.
+option(CMG_BUILD_SIM "Build sim/ (MuJoCo replay, FCL cross-check)" ON)
+option(CMG_BUILD_RENDER "Build render/ (OSMesa rendering)" ON)
 foreach(dir sim render)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+  string(TOUPPER ${dir} DIR_UPPER)
+  if(CMG_BUILD_${DIR_UPPER} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()

@@ -18,6 +18,13 @@ int main(int argc, char** argv) {
     runners[app.get_subcommands({})[before]] = std::move(r);
   };
   add(&cmg::app::register_inspect);
+  add(&cmg::app::register_plan);
+#ifdef CMG_HAVE_SIM
+  add(&cmg::app::register_replay);
+#endif
+#ifdef CMG_HAVE_RENDER
+  add(&cmg::app::register_render);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

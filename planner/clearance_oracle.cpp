@@ -407,33 +407,38 @@ bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) 
   return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_), IndexPose(pose.inverse(), *moving_sdf_), t);
 }
 
-std::size_t ClearanceOracle::contacts(const Config& q, std::vector<Contact>& out) const {
+std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out,
+                                             double low, double high,
+                                             const Eigen::Matrix3d& frame) const {
   out.clear();
-  const Eigen::Isometry3d iso = config_to_isometry(q);
+  Eigen::Isometry3d iso = config_to_isometry(q);
+  iso.linear() = frame.transpose() * iso.linear();
+  iso.translation() = frame.transpose() * iso.translation();
+  const Eigen::Matrix3f frame_f = frame.cast<float>();
   const IndexPose index_pose(iso, *static_sdf_);
   const GridContext g(*static_sdf_, static_coarse_);
   const GridLookup& grid = g.lookup;
   const Eigen::Matrix3f rot = iso.rotation().cast<float>();
   const Eigen::Vector3f trans = iso.translation().cast<float>();
-  const float delta = static_cast<float>(config_.delta);
+  const float lo = static_cast<float>(low), hi = static_cast<float>(high);
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = moving_.points();
   for (const auto& cl : moving_.clusters()) {
     const Eigen::Vector3f u = index_pose(cl.center);
     const float center = g.value_index(u);
     const float reach = center - g.lower_bound(center, u, cl.radius);
-    if (center - reach >= delta || center + reach <= -delta) continue;  // no |d| < delta inside
+    if (center - reach >= hi || center + reach <= lo) continue;  // nothing in the band inside
     for (int p = cl.begin; p < cl.end; ++p) {
       const Eigen::Vector3f x = rot * points[p] + trans;
       Eigen::Vector3f g;
       const float d = grid.value_and_gradient(x, g);
-      if (!(std::abs(d) < delta)) continue;
+      if (!(d > lo && d < hi)) continue;
       Contact c;
       c.sample = p;
       c.distance = d;
-      c.point = x;
-      c.normal = g;
-      const Eigen::Vector3d n = g.cast<double>();
+      c.point = frame_f * x;
+      c.normal = frame_f * g;
+      const Eigen::Vector3d n = frame * g.cast<double>();
       const Eigen::Vector3d local = points[p].cast<double>();
       c.row.head<3>() = n;
       for (int a = 0; a < 3; ++a) c.row[3 + a] = n.dot(derivs[a] * local);

@@ -116,11 +116,22 @@ class ClearanceOracle {
 
   /// Appends the contacts of the moving samples (|d| < delta) at chart point q to `out`
   /// (cleared first; reserve it once to avoid allocation). Returns the number found.
-  std::size_t contacts(const Config& q, std::vector<Contact>& out) const;
+  /// `frame` re-expresses the world: q is a chart point in a frame rotated by `frame` relative to
+  /// the oracle's (pose in the oracle's frame = frame^T * T(q)); rows and normals are then in
+  /// that rotated frame and chart.
+  std::size_t contacts(const Config& q, std::vector<Contact>& out,
+                       const Eigen::Matrix3d& frame = Eigen::Matrix3d::Identity()) const {
+    return samples_in_band(q, out, -config_.delta, config_.delta, frame);
+  }
+  /// Like contacts(), for the samples with low < d < high (e.g. every penetrating sample).
+  std::size_t samples_in_band(const Config& q, std::vector<Contact>& out, double low, double high,
+                              const Eigen::Matrix3d& frame = Eigen::Matrix3d::Identity()) const;
 
   const OracleConfig& config() const { return config_; }
   const SdfGrid& static_sdf() const { return *static_sdf_; }
   const SampleHierarchy& moving_samples() const { return moving_; }
+  const SampleHierarchy& reverse_samples() const { return reverse_; }
+  const SdfGrid& moving_sdf() const { return *moving_sdf_; }  ///< only when has_reverse()
   bool has_reverse() const { return moving_sdf_ && !reverse_.points().empty() && config_.reverse; }
 
  private:

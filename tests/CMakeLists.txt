@@ -1,5 +1,12 @@
 include(GoogleTest)
 file(GLOB CMG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# Tests of optional libraries (test_sim_*.cpp, test_render*.cpp) build only with the library.
+if(NOT TARGET cmg_sim)
+  list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_sim_[^/]*$")
+endif()
+if(NOT TARGET cmg_render)
+  list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_render[^/]*$")
+endif()
 add_executable(cmg_tests ${CMG_TEST_SOURCES})
 target_link_libraries(cmg_tests PRIVATE cmg_planner GTest::gtest GTest::gtest_main)
 target_compile_definitions(cmg_tests PRIVATE

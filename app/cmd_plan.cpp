@@ -1,0 +1,254 @@
+// `cmg plan`: plan a disassembly path, post-process it, re-validate it densely, write the path
+// and its JSON report (also on failure or Ctrl-C).
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "app/options.h"
+#include "models/atomic_file.h"
+#include "models/error.h"
+#include "models/path.h"
+#include "planner/path_tools.h"
+#include "planner/planner_json.h"
+#include "planner/problem_setup.h"
+#include "planner/rrt_planner.h"
+
+namespace cmg::app {
+namespace {
+
+using nlohmann::json;
+
+std::atomic<bool> g_interrupt{false};
+extern "C" void on_sigint(int) { g_interrupt = true; }
+
+struct PlanOptions {
+  std::string problem_file;
+  std::string out_dir;
+  SetupOptions setup;
+  PlannerConfig planner;
+  bool no_tangent_cone = false;
+  int shortcut_attempts = 300;
+  double output_resolution = 0.01;
+  double validation_resolution = 0.001;
+  bool quiet = false;
+};
+
+json normalization_json(const Normalization& n) {
+  return {{"scale", n.scale},
+          {"center", {n.center.x(), n.center.y(), n.center.z()}},
+          {"moving_offset", {n.moving_offset.x(), n.moving_offset.y(), n.moving_offset.z()}}};
+}
+
+int run_plan(PlanOptions& o) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  PlannerConfig pc = o.planner;
+  pc.threads = o.setup.config.sdf.threads;
+  if (o.no_tangent_cone) pc.extend.tangent_cone = false;
+  validate(pc);
+  if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
+    throw InputError("--output-resolution and --validation-resolution must be positive");
+  const SetupConfig setup = resolve(o.setup);
+
+  Problem problem = load_problem(o.problem_file);
+  const double load_s = since(t0);
+  const std::string stem = problem.name.empty() ? "path" : problem.name;
+  const std::filesystem::path out_dir =
+      o.out_dir.empty() ? std::filesystem::path("out") / (stem + "-" + pc.planner + "-s" + std::to_string(pc.seed))
+                        : std::filesystem::path(o.out_dir);
+  const std::filesystem::path path_file = std::filesystem::absolute(out_dir / (stem + ".path"));
+  const std::filesystem::path report_file = sidecar_file(path_file);
+
+  const auto t_setup = clock::now();
+  PreparedProblem p = prepare_problem(std::move(problem), setup);
+  const double setup_s = since(t_setup);
+  const Normalization& norm = p.normalized.normalization;
+  const Config start = pose_to_config(p.normalized.start);
+  const Config goal = pose_to_config(p.normalized.goal);
+
+  json report;
+  report["format"] = "cmg-path-1";
+  report["planner"] = pc.planner;
+  report["seed"] = pc.seed;
+  report["problem_file"] = std::filesystem::absolute(o.problem_file).string();
+  report["problem"] = {{"name", p.problem.name},
+                       {"category", p.problem.category},
+                       {"units", p.problem.units},
+                       {"puzzle", p.problem.puzzle}};
+  report["setup"] = to_json(setup);
+  report["parameters"] = to_json(pc);
+  report["parameters"]["shortcut_attempts"] = o.shortcut_attempts;
+  report["parameters"]["output_resolution"] = o.output_resolution;
+  report["parameters"]["validation_resolution"] = o.validation_resolution;
+  report["normalization"] = normalization_json(norm);
+  report["start_clearance"] = p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
+  report["goal_clearance"] = p.oracle->combined_clearance(p.normalized.goal.isometry()) / norm.scale;
+  write_file_atomic(out_dir / "config.json",
+                    json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
+
+  std::signal(SIGINT, on_sigint);
+  std::signal(SIGTERM, on_sigint);
+  const bool tty = isatty(STDERR_FILENO);
+  auto progress = [&](const PlanProgress& pr) {
+    if (o.quiet) return;
+    static double last_line = -100;
+    if (!tty && pr.elapsed - last_line < 10) return;
+    last_line = pr.elapsed;
+    const PlanStats& s = *pr.stats;
+    std::fprintf(stderr,
+                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f%s",
+                 tty ? "\r" : "", pr.elapsed, static_cast<unsigned long long>(s.iterations),
+                 static_cast<unsigned long long>(s.nodes), s.boxes, s.refine_level,
+                 s.best_goal_distance, tty ? "   " : "\n");
+    std::fflush(stderr);
+  };
+  PlanResult result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress);
+  if (tty && !o.quiet) std::fprintf(stderr, "\n");
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  // Post-processing and the independent dense re-validation.
+  const auto t_post = clock::now();
+  StateValidity sv(*p.oracle);
+  bool solved = false;
+  json path_json = nullptr, reval_json = nullptr;
+  double max_penetration = 0;
+  if (result.status == PlanStatus::kExactSolution) {
+    std::vector<Config> path = result.path;
+    const std::size_t raw = path.size();
+    const int shortcuts = shortcut(path, sv, o.shortcut_attempts, pc.seed ^ 0xabcdefULL);
+    path = densify_chart(path, sv, o.output_resolution);
+    std::vector<Pose> normalized;
+    for (const auto& q : path) normalized.push_back(config_to_pose(q));
+    normalized.front() = p.normalized.start;
+    normalized.back() = p.normalized.goal;
+    const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
+    max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
+    reval_json = {{"valid", rv.valid},
+                  {"min_clearance", rv.min_clearance / norm.scale},
+                  {"min_clearance_normalized", rv.min_clearance},
+                  {"worst_pose", rv.worst_pose},
+                  {"checks", rv.checks},
+                  {"resolution_normalized", rv.resolution}};
+    Path out;
+    for (const auto& q : normalized) out.poses.push_back(norm.to_world(q));
+    double translation = 0;
+    for (std::size_t i = 1; i < out.poses.size(); ++i)
+      translation += (out.poses[i].position - out.poses[i - 1].position).norm();
+    path_json = {{"poses", out.poses.size()},
+                 {"raw_nodes", raw},
+                 {"shortcuts", shortcuts},
+                 {"length_chart_normalized", chart_length(path)},
+                 {"length_translation", translation}};
+    solved = rv.valid;
+    if (!rv.valid) {
+      result.message = "the path failed dense re-validation (min clearance " +
+                       std::to_string(rv.min_clearance) + " normalized)";
+    }
+    write_path(out, path_file);
+  }
+  const double post_s = since(t_post);
+
+  report["solved"] = solved;
+  report["status"] = to_string(result.status);
+  report["status_code"] = static_cast<int>(result.status);
+  report["message"] = result.message;
+  report["planning_time_s"] = result.stats.refine_seconds + result.stats.search_seconds;
+  report["path_file"] = result.status == PlanStatus::kExactSolution ? json(path_file.string()) : json(nullptr);
+  report["max_penetration"] = result.status == PlanStatus::kExactSolution ? json(max_penetration) : json(nullptr);
+  report["path"] = path_json;
+  report["revalidation"] = reval_json;
+  report["times"] = {{"load_s", load_s},
+                     {"setup_s", setup_s},
+                     {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
+                     {"refine_s", result.stats.refine_seconds},
+                     {"search_s", result.stats.search_seconds},
+                     {"postprocess_s", post_s},
+                     {"total_s", since(t0)}};
+  report["counts"] = to_json(result.stats);
+  write_file_atomic(report_file, report.dump(2) + "\n");
+
+  std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n",
+              pc.planner.c_str(), solved ? "SOLVED" : "not solved",
+              report["planning_time_s"].get<double>(),
+              static_cast<unsigned long long>(result.stats.iterations),
+              static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
+  std::printf("  %s\n", result.message.c_str());
+  if (!path_json.is_null())
+    std::printf("  path %s: %zu poses, max penetration %.3g (input units), re-validation %s\n",
+                path_file.string().c_str(), path_json["poses"].get<std::size_t>(), max_penetration,
+                solved ? "passed" : "FAILED");
+  std::printf("  report %s\n", report_file.string().c_str());
+  if (result.status == PlanStatus::kInvalidStart || result.status == PlanStatus::kInvalidGoal) {
+    std::cerr << "error: " << result.message << "\n";
+    return kInputError;
+  }
+  if (result.status == PlanStatus::kAbort) return kInterrupted;
+  return solved ? kOk : kFailed;
+}
+
+}  // namespace
+
+Runner register_plan(CLI::App& root) {
+  auto o = std::make_shared<PlanOptions>();
+  CLI::App* sub = root.add_subcommand("plan", "Plan a disassembly path (CMG-RRT or a baseline)");
+  sub->add_option("problem", o->problem_file, "instance.json or scene file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  auto& c = o->planner;
+  sub->add_option("--planner", c.planner, "cmg | trrrt | rrt")->capture_default_str();
+  sub->add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
+  sub->add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
+      ->capture_default_str();
+  sub->add_option("--seed", c.seed, "planner seed")->capture_default_str();
+  sub->add_option("--out", o->out_dir, "output folder (default out/<name>-<planner>-s<seed>)");
+  sub->add_flag("--quiet", o->quiet, "no progress line");
+  sub->add_option("--batch", c.batch, "extensions per parallel round (results depend on it, not on threads)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--eta", c.extend.eta, "step length (chart metric, normalized units/radians)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--max-steps", c.extend.max_steps, "steps per extension")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_flag("--no-tangent-cone", o->no_tangent_cone,
+                "project onto all contact constraints (TR-RRT) instead of the tangent cone")
+      ->group("Planner");
+  sub->add_option("--initial-refines", c.initial_refines, "Refine calls before the search (cmg)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--refine-factor", c.refine_factor,
+                  "refine when refine work * factor < expansion work (cmg)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--rotation-interval", c.rotation_interval,
+                  "extensions between random frame rotations (0 = off)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--workspace", c.workspace, "translation sampling half-width (normalized)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--shortcut-attempts", o->shortcut_attempts, "random shortcut attempts")
+      ->capture_default_str()
+      ->group("Output");
+  sub->add_option("--output-resolution", o->output_resolution,
+                  "max sample displacement between written poses (normalized)")
+      ->capture_default_str()
+      ->group("Output");
+  sub->add_option("--validation-resolution", o->validation_resolution,
+                  "max sample displacement between re-validation checks (normalized)")
+      ->capture_default_str()
+      ->group("Output");
+  add_setup_options(*sub, o->setup);
+  return [o]() { return run_plan(*o); };
+}
+
+}  // namespace cmg::app

@@ -1,0 +1,154 @@
+#include "planner/contact_extender.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cmg {
+
+void ExtendStats::add(const ExtendStats& o) {
+  extensions += o.extensions;
+  steps += o.steps;
+  contact_steps += o.contact_steps;
+  retractions += o.retractions;
+  retraction_failures += o.retraction_failures;
+  edge_failures += o.edge_failures;
+  edges.edges += o.edges.edges;
+  edges.checks += o.edges.checks;
+}
+
+namespace {
+
+// Greedy clustering of contact rows by direction, deepest contact first: a cheap, deterministic
+// stand-in for TR-RRT's K-means that also keeps the most penetrating constraint of each cluster.
+void cluster_rows(std::vector<Contact>& contacts, const ExtendConfig& c,
+                  std::vector<ConstraintRow>& clusters) {
+  clusters.clear();
+  std::sort(contacts.begin(), contacts.end(),
+            [](const Contact& a, const Contact& b) { return a.distance < b.distance; });
+  std::vector<ConstraintRow> unit;
+  for (const auto& contact : contacts) {
+    const double n = contact.row.norm();
+    if (n < 1e-9) continue;
+    const ConstraintRow r = contact.row / n;
+    bool merged = false;
+    for (const auto& u : unit)
+      if (u.dot(r) > c.cluster_cosine) {
+        merged = true;
+        break;
+      }
+    if (merged) continue;
+    unit.push_back(r);
+    clusters.push_back(contact.row);
+    if (static_cast<int>(clusters.size()) >= c.max_clusters) break;
+  }
+}
+
+// Projection of v onto the null space of the given rows (least squares).
+Config project_out(const Config& v, const std::vector<const ConstraintRow*>& rows) {
+  if (rows.empty()) return v;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> n(rows.size(), 6);
+  for (std::size_t i = 0; i < rows.size(); ++i) n.row(i) = rows[i]->transpose();
+  const Eigen::MatrixXd gram = n * n.transpose();
+  const Eigen::VectorXd lambda = gram.completeOrthogonalDecomposition().solve(n * v);
+  return v - n.transpose() * lambda;
+}
+
+}  // namespace
+
+Config ContactExtender::project(const Config& q, const Config& direction, ExtendWorkspace& ws) const {
+  validity_.contacts(q, ws.contacts);
+  if (ws.contacts.empty()) return direction;
+  cluster_rows(ws.contacts, config_, ws.clusters);
+  if (!config_.tangent_cone) {
+    std::vector<const ConstraintRow*> all;
+    for (const auto& r : ws.clusters) all.push_back(&r);
+    return project_out(direction, all);
+  }
+  // Tangent cone: add the most violated constraint (row . d < 0 pushes into the part) to the
+  // active set and project again, until no clustered constraint is violated.
+  std::vector<const ConstraintRow*> active;
+  Config d = direction;
+  for (std::size_t iter = 0; iter <= ws.clusters.size(); ++iter) {
+    const ConstraintRow* worst = nullptr;
+    double worst_value = -1e-12;
+    for (const auto& r : ws.clusters) {
+      if (std::find(active.begin(), active.end(), &r) != active.end()) continue;
+      const double v = r.dot(d) / r.norm();
+      if (v < worst_value) {
+        worst_value = v;
+        worst = &r;
+      }
+    }
+    if (!worst) break;
+    active.push_back(worst);
+    d = project_out(direction, active);
+  }
+  return d;
+}
+
+bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const {
+  const double delta = validity_.delta();
+  const double accept = -config_.node_margin * delta;
+  if (validity_.above(q, accept)) return true;
+  ++stats.retractions;
+  const StateValidity& sv = validity_;
+  for (int it = 0; it < config_.retract_iterations; ++it) {
+    // Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm, damped.
+    sv.oracle_samples_below(q, 0.0, ws.contacts);
+    if (ws.contacts.empty()) break;
+    Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+    Config jtr = Config::Zero();
+    const double target = 0.25 * delta;  // aim a little outside so the margin test passes
+    for (const auto& c : ws.contacts) {
+      jtj += c.row * c.row.transpose();
+      jtr += c.row * (target - c.distance);
+    }
+    const Config dq = jtj.ldlt().solve(jtr);
+    if (!dq.allFinite()) break;
+    q = canonical(q + dq);
+    if (sv.above(q, accept)) return true;
+  }
+  ++stats.retraction_failures;
+  return false;
+}
+
+void ContactExtender::extend(const Config& from, const Config& target, std::vector<Config>& chain,
+                             ExtendWorkspace& ws, ExtendStats& stats) const {
+  ++stats.extensions;
+  Config q = from;
+  const std::size_t first = chain.size();
+  for (int step = 0; step < config_.max_steps; ++step) {
+    Config dir = chart_difference(q, target);
+    const double dist = dir.norm();
+    if (dist < 1e-9) break;
+    dir /= dist;
+    const double len = std::min(config_.eta, dist);
+    Config next;
+    if (config_.contact_aware) {
+      Config d = project(q, dir, ws);
+      if (!ws.contacts.empty()) ++stats.contact_steps;
+      const double norm = d.norm();
+      if (norm < config_.min_progress) break;  // blocked by the contacts
+      next = canonical(q + len * d / norm);
+      if (!retract(next, ws, stats)) break;
+    } else {
+      next = canonical(q + len * dir);
+    }
+    ++stats.steps;
+    if (!validity_.edge_valid(q, next, &stats.edges)) {
+      ++stats.edge_failures;
+      break;
+    }
+    chain.push_back(next);
+    q = next;
+    const std::size_t n = chain.size() - first;
+    // No progress: the retraction undid the step.
+    if (n >= 3 && config_distance(chain.back(), chain[chain.size() - 3]) < 0.5 * config_.eta) break;
+    if (len >= dist) break;  // reached the target
+  }
+}
+
+}  // namespace cmg

@@ -1,0 +1,68 @@
+#pragma once
+// Extension of a tree node toward a sample. Straight steps in free space; in contact (TR-RRT's
+// idea) the step direction is projected onto the tangent cone of the clustered contact
+// constraints, and each step is retracted into the delta-free space by Gauss-Newton on the
+// penetrating samples. Every accepted step is a certified edge.
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "planner/state_validity.h"
+
+namespace cmg {
+
+struct ExtendConfig {
+  double eta = 0.01;          ///< step length in the chart metric (normalized units / radians)
+  int max_steps = 50;         ///< steps per extension
+  bool contact_aware = true;  ///< false: plain straight steps (rrt)
+  bool tangent_cone = true;   ///< constrain only contacts the step would push in (false: TR-RRT's
+                              ///< equality projection onto all contact clusters)
+  int max_clusters = 4;       ///< clusters of contact rows (greedy on direction)
+  double cluster_cosine = 0.9;  ///< rows within this cosine share a cluster
+  double node_margin = 0.5;   ///< accepted nodes satisfy F > -node_margin * delta
+  int retract_iterations = 6;
+  double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
+};
+
+struct ExtendStats {
+  std::uint64_t extensions = 0;
+  std::uint64_t steps = 0;
+  std::uint64_t contact_steps = 0;
+  std::uint64_t retractions = 0;
+  std::uint64_t retraction_failures = 0;
+  std::uint64_t edge_failures = 0;
+  EdgeCheckStats edges;
+  void add(const ExtendStats& o);
+};
+
+/// Per-thread scratch, reused across extensions (no allocation in steady state).
+struct ExtendWorkspace {
+  std::vector<Contact> contacts;
+  std::vector<ConstraintRow> clusters;
+};
+
+class ContactExtender {
+ public:
+  ContactExtender(const StateValidity& validity, const ExtendConfig& config)
+      : validity_(validity), config_(config) {}
+
+  /// Appends to `chain` the configurations reached from `from` toward `target` (each edge
+  /// certified valid; `from` itself is not appended).
+  void extend(const Config& from, const Config& target, std::vector<Config>& chain,
+              ExtendWorkspace& ws, ExtendStats& stats) const;
+
+  /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts at q; returns
+  /// the projected direction (not normalized; zero when blocked). Exposed for tests.
+  Config project(const Config& q, const Config& direction, ExtendWorkspace& ws) const;
+
+  /// Pulls q back into F > -node_margin * delta. Returns false when it cannot.
+  bool retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const;
+
+  const ExtendConfig& config() const { return config_; }
+
+ private:
+  const StateValidity& validity_;
+  ExtendConfig config_;
+};
+
+}  // namespace cmg

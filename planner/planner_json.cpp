@@ -1,0 +1,61 @@
+#include "planner/planner_json.h"
+
+namespace cmg {
+
+nlohmann::json to_json(const ExtendConfig& c) {
+  return {{"eta", c.eta},
+          {"max_steps", c.max_steps},
+          {"contact_aware", c.contact_aware},
+          {"tangent_cone", c.tangent_cone},
+          {"max_clusters", c.max_clusters},
+          {"cluster_cosine", c.cluster_cosine},
+          {"node_margin", c.node_margin},
+          {"retract_iterations", c.retract_iterations},
+          {"min_progress", c.min_progress}};
+}
+
+nlohmann::json to_json(const PlannerConfig& c) {
+  return {{"planner", c.planner},
+          {"time_limit", c.time_limit},
+          {"max_iterations", c.max_iterations},
+          {"seed", c.seed},
+          {"threads", c.threads},
+          {"batch", c.batch},
+          {"extend", to_json(c.extend)},
+          {"initial_refines", c.initial_refines},
+          {"refine_factor", c.refine_factor},
+          {"rotation_interval", c.rotation_interval},
+          {"workspace", c.workspace},
+          {"max_boxes", c.max_boxes}};
+}
+
+nlohmann::json to_json(const PlanStats& s) {
+  nlohmann::json levels = nlohmann::json::array();
+  for (const auto& l : s.levels)
+    levels.push_back({{"level", l.level},
+                      {"axis", l.axis},
+                      {"tested", l.tested},
+                      {"kept", l.kept},
+                      {"seconds", l.seconds},
+                      {"diagonal", l.diagonal}});
+  return {{"iterations", s.iterations},
+          {"nodes", s.nodes},
+          {"goal_attempts", s.goal_attempts},
+          {"rotations", s.rotations},
+          {"boxes", s.boxes},
+          {"refine_level", s.refine_level},
+          {"refine_seconds", s.refine_seconds},
+          {"search_seconds", s.search_seconds},
+          {"best_goal_distance", s.best_goal_distance},
+          {"extensions", s.extend.extensions},
+          {"steps", s.extend.steps},
+          {"contact_steps", s.extend.contact_steps},
+          {"retractions", s.extend.retractions},
+          {"retraction_failures", s.extend.retraction_failures},
+          {"edge_failures", s.extend.edge_failures},
+          {"edges_checked", s.extend.edges.edges},
+          {"edge_oracle_checks", s.extend.edges.checks},
+          {"levels", levels}};
+}
+
+}  // namespace cmg

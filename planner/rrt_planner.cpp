@@ -1,0 +1,223 @@
+#include "planner/rrt_planner.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "models/error.h"
+#include "planner/nearest_neighbor.h"
+
+namespace cmg {
+
+const char* to_string(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kUnknown: return "unknown";
+    case PlanStatus::kInvalidStart: return "invalid start";
+    case PlanStatus::kInvalidGoal: return "invalid goal";
+    case PlanStatus::kTimeout: return "timeout";
+    case PlanStatus::kApproximate: return "approximate solution";
+    case PlanStatus::kExactSolution: return "exact solution";
+    case PlanStatus::kCrash: return "crash";
+    case PlanStatus::kAbort: return "interrupted";
+  }
+  return "unknown";
+}
+
+void validate(const PlannerConfig& c) {
+  if (c.planner != "cmg" && c.planner != "trrrt" && c.planner != "rrt")
+    throw InputError("unknown planner \"" + c.planner + "\" (built-in: cmg, trrrt, rrt)");
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw InputError(std::string(name) + " must be a positive number, got " + std::to_string(v));
+  };
+  positive(c.time_limit, "--time-limit");
+  positive(c.extend.eta, "--eta");
+  positive(c.refine_factor, "--refine-factor");
+  positive(c.workspace, "--workspace");
+  if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
+  if (c.batch < 1 || c.batch > 4096) throw InputError("--batch must be in [1, 4096]");
+  if (c.threads < 0) throw InputError("--threads must be >= 0");
+  if (c.initial_refines < 0 || c.initial_refines > 60)
+    throw InputError("--initial-refines must be in [0, 60]");
+  if (!(c.extend.node_margin > 0 && c.extend.node_margin < 1))
+    throw InputError("node margin must be in (0, 1)");
+}
+
+namespace {
+
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const Config& goal_in,
+                    const PlannerConfig& config, const std::atomic<bool>* interrupt,
+                    const std::function<void(const PlanProgress&)>& progress) {
+  validate(config);
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
+  PlanResult result;
+  PlanStats& st = result.stats;
+
+  StateValidity sv(oracle);
+  const double delta = oracle.config().delta;
+  const double start_f = sv.clearance(start_in), goal_f = sv.clearance(goal_in);
+  if (!(start_f > -delta)) {
+    result.status = PlanStatus::kInvalidStart;
+    result.message = "start is in collision: penetration " + std::to_string(-start_f) +
+                     " (normalized) exceeds delta " + std::to_string(delta);
+    return result;
+  }
+  if (!(goal_f > -delta)) {
+    result.status = PlanStatus::kInvalidGoal;
+    result.message = "goal is in collision: penetration " + std::to_string(-goal_f) +
+                     " (normalized) exceeds delta " + std::to_string(delta);
+    return result;
+  }
+
+  const bool use_boxes = config.planner == "cmg";
+  ExtendConfig ec = config.extend;
+  if (config.planner == "rrt") ec.contact_aware = false;
+  const ContactExtender extender(sv, ec);
+  const int threads = config.threads > 0 ? config.threads : omp_get_max_threads();
+
+  ChartBounds bounds;
+  bounds.lo = Eigen::Vector3d::Constant(-config.workspace);
+  bounds.hi = Eigen::Vector3d::Constant(config.workspace);
+  SubdivisionSampler sampler(bounds);
+  std::uint64_t refine_work = 0, expand_work = 0;
+  auto box_clearance = [&oracle](const Config& q) {
+    return oracle.clearance(config_to_isometry(q));  // paper: F_{M2->M1} in the oracle frame
+  };
+  auto do_refine = [&] {
+    const auto r0 = clock::now();
+    if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads);
+    st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
+    refine_work += 2 * sampler.levels().back().tested;  // ~ one F evaluation per child
+  };
+  if (use_boxes)
+    for (int i = 0; i < config.initial_refines && !(interrupt && *interrupt); ++i) do_refine();
+
+  // The tree, in the current (rotated) frame.
+  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
+  Config start = start_in, goal = goal_in;
+  std::vector<Config> nodes{start};
+  std::vector<int> parent{-1};
+  NearestNeighbors nn;
+  nn.add(start);
+  st.best_goal_distance = config_distance(start, goal);
+
+  std::mt19937_64 rotation_rng(splitmix(config.seed ^ 0x5eed0f0e));
+  std::vector<ExtendWorkspace> workspaces(config.batch);
+  std::vector<std::vector<Config>> chains(config.batch);
+  std::vector<int> near_index(config.batch);
+  std::vector<ExtendStats> batch_stats(config.batch);
+  std::vector<char> reaches_goal(config.batch);
+  double last_progress = 0.0;
+  int solved_node = -1;
+  std::uint64_t next_rotation = config.rotation_interval > 0 ? config.rotation_interval : 0;
+
+  while (true) {
+    const double now = elapsed();
+    if (interrupt && *interrupt) {
+      result.status = PlanStatus::kAbort;
+      result.message = "interrupted";
+      break;
+    }
+    if (now >= config.time_limit ||
+        (config.max_iterations && st.iterations >= config.max_iterations)) {
+      result.status = PlanStatus::kTimeout;
+      result.message = now >= config.time_limit ? "time limit reached" : "iteration limit reached";
+      break;
+    }
+    if (use_boxes && static_cast<double>(refine_work) * config.refine_factor <
+                         static_cast<double>(expand_work))
+      do_refine();
+    if (next_rotation && config.planner != "rrt" && st.iterations >= next_rotation) {
+      // Re-express everything in a uniformly random frame; the SDF stays as built.
+      next_rotation += config.rotation_interval;
+      const Eigen::Matrix3d r = random_rotation(rotation_rng);
+      frame = r * frame;
+      sv.set_frame(frame);
+      for (auto& q : nodes) q = rotate_config(r, q);
+      start = rotate_config(r, start);
+      goal = rotate_config(r, goal);
+      nn.rebuild(nodes);
+      ++st.rotations;
+    }
+
+    // One round: samples and nearest nodes in order, extensions in parallel.
+    for (int b = 0; b < config.batch; ++b) {
+      std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
+      Config s = use_boxes ? rotate_config(frame, sampler.sample(rng)) : random_config(rng, bounds);
+      if (!use_boxes) s = rotate_config(frame, s);
+      near_index[b] = nn.nearest(s);
+      chains[b].clear();
+      batch_stats[b] = ExtendStats{};
+      chains[b].push_back(s);  // the sample travels in slot 0 and is removed below
+    }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int b = 0; b < config.batch; ++b) {
+      const Config target = chains[b][0];
+      chains[b].clear();
+      extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
+      reaches_goal[b] = 0;
+      if (!chains[b].empty())
+        reaches_goal[b] = sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges) ? 1 : 0;
+    }
+    for (int b = 0; b < config.batch; ++b) {
+      st.extend.add(batch_stats[b]);
+      expand_work += batch_stats[b].edges.checks + batch_stats[b].contact_steps +
+                     batch_stats[b].retractions * ec.retract_iterations;
+      if (!chains[b].empty()) ++st.goal_attempts;
+      int p = near_index[b];
+      for (const auto& q : chains[b]) {
+        nodes.push_back(q);
+        parent.push_back(p);
+        p = static_cast<int>(nodes.size()) - 1;
+        nn.add(q);
+        st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
+      }
+      ++st.iterations;
+      if (reaches_goal[b] && solved_node < 0) solved_node = p;
+    }
+    st.nodes = nodes.size();
+    st.boxes = sampler.size();
+    st.refine_level = sampler.level();
+    if (solved_node >= 0) {
+      result.status = PlanStatus::kExactSolution;
+      result.message = "goal reached";
+      break;
+    }
+    if (progress && now - last_progress >= 1.0) {
+      last_progress = now;
+      st.search_seconds = now - st.refine_seconds;
+      progress({now, &st});
+    }
+  }
+  st.nodes = nodes.size();
+  st.boxes = sampler.size();
+  st.refine_level = sampler.level();
+  st.levels = sampler.levels();
+  st.search_seconds = elapsed() - st.refine_seconds;
+
+  if (solved_node >= 0) {
+    std::vector<Config> reversed{goal};
+    for (int n = solved_node; n >= 0; n = parent[n]) reversed.push_back(nodes[n]);
+    const Eigen::Matrix3d back = frame.transpose();
+    for (auto it = reversed.rbegin(); it != reversed.rend(); ++it)
+      result.path.push_back(rotate_config(back, *it));
+    // Exact endpoints (the rotation round trip is only accurate to rounding).
+    result.path.front() = start_in;
+    result.path.back() = goal_in;
+  }
+  return result;
+}
+
+}  // namespace cmg

@@ -1,0 +1,82 @@
+#pragma once
+// CMG-RRT (paper Algorithm 1) and its baselines over one clearance oracle:
+//   cmg   - subdivision sampler + contact-aware extension + random rotations
+//   trrrt - uniform sampling + contact-aware extension + random rotations (TR-RRT)
+//   rrt   - uniform sampling + straight steps
+// Exploration runs in rounds of `batch` extensions computed in parallel against the frozen tree
+// and inserted in order, so results depend on the seed and batch size, not on the thread count.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "planner/contact_extender.h"
+#include "planner/subdivision_sampler.h"
+
+namespace cmg {
+
+/// Integer values match OMPL's PlannerStatus so benchmark logs can carry them as is.
+enum class PlanStatus : int {
+  kUnknown = 0,
+  kInvalidStart = 1,
+  kInvalidGoal = 2,
+  kTimeout = 4,
+  kApproximate = 5,
+  kExactSolution = 6,
+  kCrash = 7,
+  kAbort = 8,  ///< interrupted (Ctrl-C)
+};
+const char* to_string(PlanStatus s);
+
+struct PlannerConfig {
+  std::string planner = "cmg";          ///< cmg | trrrt | rrt
+  double time_limit = 600.0;            ///< seconds of search (refine included)
+  std::uint64_t max_iterations = 0;     ///< extensions; 0 = no limit
+  std::uint64_t seed = 1;
+  int threads = 0;                      ///< 0 = all cores
+  int batch = 8;                        ///< extensions per parallel round
+  ExtendConfig extend;
+  int initial_refines = 12;             ///< Refine calls before the search (cmg)
+  double refine_factor = 10.0;          ///< refine when refine work * factor < expansion work
+  int rotation_interval = 100;          ///< N_rot: extensions between random rotations; 0 = off
+  double workspace = 1.0;               ///< translation box half-width (normalized units)
+  std::size_t max_boxes = 20'000'000;   ///< stop refining beyond this many boxes
+};
+
+struct PlanStats {
+  std::uint64_t iterations = 0;
+  std::uint64_t nodes = 0;
+  std::uint64_t goal_attempts = 0;
+  std::uint64_t rotations = 0;
+  std::size_t boxes = 0;
+  int refine_level = 0;
+  double refine_seconds = 0.0;
+  double search_seconds = 0.0;
+  double best_goal_distance = 0.0;  ///< closest approach of the tree to the goal (d_C)
+  ExtendStats extend;
+  std::vector<SubdivisionLevelStats> levels;
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kUnknown;
+  std::string message;
+  std::vector<Config> path;  ///< start .. goal, oracle frame, normalized chart
+  PlanStats stats;
+};
+
+struct PlanProgress {
+  double elapsed = 0.0;
+  const PlanStats* stats = nullptr;
+};
+
+/// Plans from start to goal (normalized chart, oracle frame). `interrupt` (may be null) stops
+/// the search cleanly when set; `progress` (may be empty) is called about once a second.
+PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start, const Config& goal,
+                    const PlannerConfig& config, const std::atomic<bool>* interrupt = nullptr,
+                    const std::function<void(const PlanProgress&)>& progress = {});
+
+/// Throws InputError for an unknown planner name or impossible parameters.
+void validate(const PlannerConfig& config);
+
+}  // namespace cmg
