@@ -148,29 +148,34 @@ struct GridContext {
   }
 };
 
-// Values of up to 32 consecutive SoA points whose index-space images are all inside the grid
-// box (the caller checks via the cluster sphere). Written so the compiler vectorizes the
-// transform, index and interpolation steps; the 8 corner loads stay scalar (faster than gathers).
-__attribute__((target_clones("avx2", "default"))) void cluster_values_inside(
+// Values of one cluster's kClusterSize consecutive SoA points (outside the box: clamped value +
+// distance to the box, as GridLookup). Written so the compiler vectorizes the transform, clamp,
+// index and interpolation steps; the 8 corner loads stay scalar (faster than gathers here).
+__attribute__((target_clones("avx2", "default"))) void cluster_values_kernel(
     const float* __restrict xs, const float* __restrict ys, const float* __restrict zs,
     const IndexPose& pose, const GridContext& g, float* __restrict out) {
   constexpr int n = SampleHierarchy::kClusterSize;
-  float fu[n], fv[n], fw[n];
+  float fu[n], fv[n], fw[n], extra[n];
   int base[n];
   const float a00 = pose.a(0, 0), a01 = pose.a(0, 1), a02 = pose.a(0, 2), b0 = pose.b.x();
   const float a10 = pose.a(1, 0), a11 = pose.a(1, 1), a12 = pose.a(1, 2), b1 = pose.b.y();
   const float a20 = pose.a(2, 0), a21 = pose.a(2, 1), a22 = pose.a(2, 2), b2 = pose.b.z();
   const int lim_i = g.nx - 2, lim_j = g.ny - 2, lim_k = g.nz - 2;
+  const float mu = g.max_u, mv = g.max_v, mw = g.max_w, h = g.h;
   for (int p = 0; p < n; ++p) {
     const float u = a00 * xs[p] + a01 * ys[p] + a02 * zs[p] + b0;
     const float v = a10 * xs[p] + a11 * ys[p] + a12 * zs[p] + b1;
     const float w = a20 * xs[p] + a21 * ys[p] + a22 * zs[p] + b2;
-    const int i = std::min(static_cast<int>(u), lim_i);
-    const int j = std::min(static_cast<int>(v), lim_j);
-    const int k = std::min(static_cast<int>(w), lim_k);
-    fu[p] = u - static_cast<float>(i);
-    fv[p] = v - static_cast<float>(j);
-    fw[p] = w - static_cast<float>(k);
+    const float cu = std::min(std::max(u, 0.0f), mu);
+    const float cv = std::min(std::max(v, 0.0f), mv);
+    const float cw = std::min(std::max(w, 0.0f), mw);
+    extra[p] = h * std::sqrt((u - cu) * (u - cu) + (v - cv) * (v - cv) + (w - cw) * (w - cw));
+    const int i = std::min(static_cast<int>(cu), lim_i);
+    const int j = std::min(static_cast<int>(cv), lim_j);
+    const int k = std::min(static_cast<int>(cw), lim_k);
+    fu[p] = cu - static_cast<float>(i);
+    fv[p] = cv - static_cast<float>(j);
+    fw[p] = cw - static_cast<float>(k);
     base[p] = k * g.sz + j * g.sy + i;
   }
   const float* d = g.data;
@@ -193,22 +198,22 @@ __attribute__((target_clones("avx2", "default"))) void cluster_values_inside(
     const float c01 = c001[p] + fu[p] * (c101[p] - c001[p]);
     const float c11 = c011[p] + fu[p] * (c111[p] - c011[p]);
     const float c0 = c00 + fv[p] * (c10 - c00), c1 = c01 + fv[p] * (c11 - c01);
-    out[p] = c0 + fw[p] * (c1 - c0);
+    out[p] = c0 + fw[p] * (c1 - c0) + extra[p];
   }
 }
 
-// Values of one cluster's points into out[0 .. cluster size); fast path when inside the box.
+// Values of one cluster's points into out[0 .. cluster size). Non-finite poses go through the
+// scalar path (NaN in, NaN out) rather than into integer conversions.
 inline void cluster_values(const SampleHierarchy& s, const SampleHierarchy::Sphere& cl,
                            const Eigen::Vector3f& center_index, const IndexPose& pose,
                            const GridContext& g, float* out) {
   const int begin = cl.begin;
   oracle_counters().points += cl.end - cl.begin;
-  if (g.sphere_inside(center_index, cl.radius / g.h * 1.0001f + 1e-4f)) {
+  if (center_index.allFinite()) {
     // Padded SoA arrays make every cluster a full kClusterSize block.
-    cluster_values_inside(s.xs() + begin, s.ys() + begin, s.zs() + begin, pose, g, out);
+    cluster_values_kernel(s.xs() + begin, s.ys() + begin, s.zs() + begin, pose, g, out);
   } else {
-    const auto& pts = s.points();
-    for (int p = begin; p < cl.end; ++p) out[p - begin] = g.value_index(pose(pts[p]));
+    for (int p = begin; p < cl.end; ++p) out[p - begin] = std::numeric_limits<float>::quiet_NaN();
   }
 }
 
@@ -296,7 +301,108 @@ float minimum(const SampleHierarchy& s, const GridContext& g, const IndexPose& p
   return best;
 }
 
+// One side of a motion certificate: samples in the other part's grid.
+struct MotionSide {
+  const SampleHierarchy& samples;
+  const GridContext& grid;
+  bool reverse;  // samples are static (world); poses are inverted
+};
+
+struct PendingPoint {
+  int index;
+  float v0, v1;  // values at the current sub-interval ends
+  float rho;     // radius of its rotational travel
+};
+
+// Bisection over the samples that the Lipschitz bound could not settle.
+bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, double t0, double t1,
+                    const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
+                    double dtheta, float delta, double resolution, const SdfGrid& sdf) {
+  const float lipschitz = side.grid.lipschitz;
+  while (true) {
+    const double scale = t1 - t0;
+    std::vector<PendingPoint> open;
+    float rho_max = 0;
+    for (const auto& p : points) {
+      const float travel = static_cast<float>(scale * (dt + p.rho * dtheta));
+      if (std::min(p.v0, p.v1) - 0.5f * lipschitz * travel > -delta) continue;
+      open.push_back(p);
+      rho_max = std::max(rho_max, p.rho);
+    }
+    if (open.empty()) return true;
+    if (scale * (dt + rho_max * dtheta) < resolution) return false;
+    const double tm = 0.5 * (t0 + t1);
+    Eigen::Isometry3d mid = pose_at(tm);
+    if (side.reverse) mid = mid.inverse();
+    const IndexPose im(mid, sdf);
+    const auto& pts = side.samples.points();
+    std::vector<PendingPoint> right = open;
+    oracle_counters().points += open.size();
+    for (std::size_t i = 0; i < open.size(); ++i) {
+      const float vm = side.grid.value_index(im(pts[open[i].index]));
+      if (!(vm > -delta)) return false;
+      open[i].v1 = vm;
+      right[i].v0 = vm;
+    }
+    if (!certify_points(side, std::move(open), t0, tm, pose_at, dt, dtheta, delta, resolution, sdf))
+      return false;
+    points = std::move(right);
+    t0 = tm;
+  }
+}
+
+bool certify_side(const MotionSide& side, const SdfGrid& sdf,
+                  const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
+                  double dtheta, float delta, double resolution) {
+  const SampleHierarchy& s = side.samples;
+  const GridContext& g = side.grid;
+  ++oracle_counters().queries;
+  Eigen::Isometry3d a = pose_at(0.0), b = pose_at(1.0);
+  const Eigen::Vector3f origin_a = a.translation().cast<float>();  // moving origin, world
+  if (side.reverse) {
+    a = a.inverse();
+    b = b.inverse();
+  }
+  const IndexPose ia(a, sdf), ib(b, sdf);
+  const auto& pts = s.points();
+  std::vector<PendingPoint> pending;
+  const float fdt = static_cast<float>(dt), fdth = static_cast<float>(dtheta);
+  for (const auto& cl : s.clusters()) {
+    const Eigen::Vector3f ua = ia(cl.center), ub = ib(cl.center);
+    const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
+    const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
+    // Rotational travel radius: |p| for moving samples; |x - t| (+ dt along the way) for static.
+    const float rho = side.reverse ? (cl.center - origin_a).norm() + cl.radius + fdt
+                                   : cl.center.norm() + cl.radius;
+    if (std::min(lba, lbb) - 0.5f * g.lipschitz * (fdt + rho * fdth) > -delta) continue;
+    float values_a[SampleHierarchy::kClusterSize], values_b[SampleHierarchy::kClusterSize];
+    cluster_values(s, cl, ua, ia, g, values_a);
+    cluster_values(s, cl, ub, ib, g, values_b);
+    for (int p = cl.begin; p < cl.end; ++p) {
+      const float va = values_a[p - cl.begin], vb = values_b[p - cl.begin];
+      if (!(va > -delta) || !(vb > -delta)) return false;
+      const float rp = side.reverse ? (pts[p] - origin_a).norm() + fdt : pts[p].norm();
+      if (std::min(va, vb) - 0.5f * g.lipschitz * (fdt + rp * fdth) > -delta) continue;
+      pending.push_back({p, va, vb, rp});
+    }
+  }
+  return certify_points(side, std::move(pending), 0.0, 1.0, pose_at, dt, dtheta, delta,
+                        resolution, sdf);
+}
+
 }  // namespace
+
+bool ClearanceOracle::certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at,
+                                     double dt, double dtheta, double resolution) const {
+  const float delta = static_cast<float>(config_.delta);
+  const GridContext forward(*static_sdf_, static_coarse_);
+  if (!certify_side({moving_, forward, false}, *static_sdf_, pose_at, dt, dtheta, delta, resolution))
+    return false;
+  if (!has_reverse()) return true;
+  const GridContext backward(*moving_sdf_, moving_coarse_);
+  return certify_side({reverse_, backward, true}, *moving_sdf_, pose_at, dt, dtheta, delta,
+                      resolution);
+}
 
 CoarseGrid::CoarseGrid(const SdfGrid& fine) {
   const Eigen::Vector3i& n = fine.dims();

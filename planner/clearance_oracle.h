@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -126,6 +127,15 @@ class ClearanceOracle {
   /// Like contacts(), for the samples with low < d < high (e.g. every penetrating sample).
   std::size_t samples_in_band(const Config& q, std::vector<Contact>& out, double low, double high,
                               const Eigen::Matrix3d& frame = Eigen::Matrix3d::Identity()) const;
+
+  /// Certifies a motion: true iff every sample (both directions when enabled) stays above
+  /// -delta for every t in [0, 1] of pose_at(t), a motion along which any moving-frame point p
+  /// travels at most dt + |p| * dtheta (a chart segment: dt = |translation change|,
+  /// dtheta = sum of |angle changes|). Clusters and then single samples whose end values already
+  /// clear -delta by the Lipschitz bound over their own travel are settled at once; only the
+  /// rest are bisected, down to a travel of `resolution` (then the motion is rejected).
+  bool certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
+                      double dtheta, double resolution) const;
 
   const OracleConfig& config() const { return config_; }
   const SdfGrid& static_sdf() const { return *static_sdf_; }

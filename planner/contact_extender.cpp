@@ -17,6 +17,9 @@ void ExtendStats::add(const ExtendStats& o) {
   edge_failures += o.edge_failures;
   edges.edges += o.edges.edges;
   edges.checks += o.edges.checks;
+  oracle_queries += o.oracle_queries;
+  oracle_spheres += o.oracle_spheres;
+  oracle_points += o.oracle_points;
 }
 
 namespace {

@@ -32,6 +32,9 @@ struct ExtendStats {
   std::uint64_t retraction_failures = 0;
   std::uint64_t edge_failures = 0;
   EdgeCheckStats edges;
+  std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)
+  std::uint64_t oracle_spheres = 0;  ///< bounding-sphere tests inside those queries
+  std::uint64_t oracle_points = 0;   ///< sample evaluations inside those queries
   void add(const ExtendStats& o);
 };
 

@@ -55,6 +55,9 @@ nlohmann::json to_json(const PlanStats& s) {
           {"edge_failures", s.extend.edge_failures},
           {"edges_checked", s.extend.edges.edges},
           {"edge_oracle_checks", s.extend.edges.checks},
+          {"oracle_queries", s.extend.oracle_queries},
+          {"oracle_sphere_tests", s.extend.oracle_spheres},
+          {"oracle_points", s.extend.oracle_points},
           {"levels", levels}};
 }
 

@@ -166,10 +166,15 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     for (int b = 0; b < config.batch; ++b) {
       const Config target = chains[b][0];
       chains[b].clear();
+      const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;
       if (!chains[b].empty())
         reaches_goal[b] = sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges) ? 1 : 0;
+      const OracleCounters& after = oracle_counters();
+      batch_stats[b].oracle_queries = after.queries - before.queries;
+      batch_stats[b].oracle_spheres = after.sphere_tests - before.sphere_tests;
+      batch_stats[b].oracle_points = after.points - before.points;
     }
     for (int b = 0; b < config.batch; ++b) {
       st.extend.add(batch_stats[b]);

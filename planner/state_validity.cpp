@@ -1,6 +1,7 @@
 #include "planner/state_validity.h"
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 
 namespace cmg {
@@ -13,6 +14,7 @@ StateValidity::StateValidity(const ClearanceOracle& oracle) : oracle_(oracle) {
     for (const auto& p : oracle.reverse_samples().points())
       static_radius_ = std::max(static_radius_, static_cast<double>(p.norm()));
     lipschitz_ = std::max(lipschitz_, oracle.moving_sdf().lipschitz());
+    moving_eps_ = std::sqrt(3.0) * oracle.moving_sdf().spacing() + 1e-6;
   }
   lipschitz_ *= 1.0001;  // float evaluation slack
 }
@@ -37,41 +39,26 @@ double StateValidity::clearance(const Config& q) const {
 double StateValidity::displacement(const Config& a, const Config& b) const {
   double r = moving_radius_;
   if (static_radius_ > 0) {
-    // A static sample x seen from the moving frame moves by |dt| + |x - t| * (sum of angles).
-    r = std::max(r, static_radius_ + std::max(a.head<3>().norm(), b.head<3>().norm()));
+    // A static sample x seen from the moving frame, y = R^T (x - t), moves by at most
+    // |dt| + |x - t| * (sum of angles). Only samples with |x - t_a| <= r_m + eps_m + |dt| can
+    // reach the moving part (its grid reads >= |y| - r_m - eps_m), and along the segment those
+    // stay within r_m + eps_m + 2 |dt| of the moving origin: that radius bounds their motion.
+    const double dt = (b.head<3>() - a.head<3>()).norm();
+    r = std::max(r, std::min(moving_radius_ + moving_eps_ + 2.0 * dt,
+                             static_radius_ + std::max(a.head<3>().norm(), b.head<3>().norm())));
   }
   return displacement_bound(a, b, r);
 }
 
 bool StateValidity::edge_valid(const Config& a, const Config& b, EdgeCheckStats* stats) const {
   if (stats) ++stats->edges;
-  std::uint64_t checks = 0;
-  struct Segment {
-    Config a, b;
-  };
-  std::deque<Segment> queue{{a, b}};
-  bool ok = true;
-  while (!queue.empty() && ok) {
-    const Segment s = queue.front();
-    queue.pop_front();
-    const double disp = displacement(s.a, s.b);
-    const double threshold = -delta() + lipschitz_ * disp * 0.5;
-    checks += 2;
-    if (above(s.a, threshold) && above(s.b, threshold)) continue;
-    if (disp < resolution) {
-      ok = false;
-      break;
-    }
-    const Config mid = interpolate(s.a, s.b, 0.5);
-    ++checks;
-    if (!valid(mid)) {
-      ok = false;
-      break;
-    }
-    queue.push_back({s.a, mid});
-    queue.push_back({mid, s.b});
-  }
-  if (stats) stats->checks += checks;
+  const Config d = chart_difference(a, b);
+  const double dt = d.head<3>().norm();
+  const double dtheta = std::abs(d[3]) + std::abs(d[4]) + std::abs(d[5]);
+  auto pose_at = [&](double t) { return oracle_pose(interpolate(a, b, t)); };
+  const std::uint64_t before = oracle_counters().queries;
+  const bool ok = oracle_.certify_motion(pose_at, dt, dtheta, resolution);
+  if (stats) stats->checks += oracle_counters().queries - before;
   return ok;
 }
 

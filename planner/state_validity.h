@@ -57,6 +57,7 @@ class StateValidity {
   Eigen::Matrix3d frame_ = Eigen::Matrix3d::Identity();
   double moving_radius_ = 0.0;  ///< max |p| over the moving samples (moving frame)
   double static_radius_ = 0.0;  ///< max |x| over the static samples (0 when no reverse)
+  double moving_eps_ = 0.0;     ///< guaranteed |G - d| of the moving part's grid
   double lipschitz_ = 0.0;
 };
 
