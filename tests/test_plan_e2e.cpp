@@ -1,0 +1,102 @@
+// End-to-end: `cmg plan` on the built-in puzzles, the written path re-validated independently.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "models/path.h"
+#include "models/problem.h"
+#include "planner/path_tools.h"
+#include "planner/problem_setup.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+int run(const std::string& args) {
+  const int status = std::system((std::string(CMG_EXE) + " " + args + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string slurp(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+const std::string kSetup = " --sdf-resolution 128 --no-cache --quiet --time-limit 120";
+
+void expect_solves(const std::string& scene, std::uint64_t seed) {
+  const auto dir = test::scratch_dir("plan_" + scene + "_" + std::to_string(seed));
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/" + scene + ".json";
+  ASSERT_EQ(run("plan " + problem + " --seed " + std::to_string(seed) + " --out " + dir.string() + kSetup), 0);
+  const auto path_file = dir / (scene + ".path");
+  const auto report = nlohmann::json::parse(slurp(sidecar_file(path_file)));
+  EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_EQ(report["planner"], "cmg");
+  EXPECT_EQ(report["seed"].get<std::uint64_t>(), seed);
+  EXPECT_EQ(report["path_file"].get<std::string>(), path_file.string());
+  EXPECT_GT(report["planning_time_s"].get<double>(), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "config.json"));
+
+  // Independent check: reload the problem, read the written path back in input units, and
+  // re-validate it at a finer resolution than the planner used.
+  SetupConfig sc;
+  sc.sdf.resolution = 128;
+  PreparedProblem p = prepare_problem(load_problem(problem), sc);
+  const Path path = read_path(path_file);
+  ASSERT_GE(path.poses.size(), 2u);
+  const auto& norm = p.normalized.normalization;
+  std::vector<Pose> normalized;
+  for (const auto& pose : path.poses) normalized.push_back(norm.to_normalized(pose));
+  EXPECT_LT((normalized.front().position - p.normalized.start.position).norm(), 1e-9);
+  EXPECT_LT((normalized.back().position - p.normalized.goal.position).norm(), 1e-9);
+  const Revalidation rv = revalidate(normalized, *p.oracle, 0.0005);
+  EXPECT_TRUE(rv.valid) << "min clearance " << rv.min_clearance;
+  EXPECT_NEAR(report["max_penetration"].get<double>(),
+              std::max(0.0, -rv.min_clearance) / norm.scale, 2e-3 / norm.scale);
+}
+
+TEST(PlanE2E, PegInHoleSeveralSeeds) {
+  for (std::uint64_t seed : {1, 2, 3}) expect_solves("peg_in_hole", seed);
+}
+
+TEST(PlanE2E, RingOnRodSeveralSeeds) {
+  for (std::uint64_t seed : {1, 2, 3}) expect_solves("ring_on_rod", seed);
+}
+
+TEST(PlanE2E, SameSeedSamePathForAnyThreadCount) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto a = test::scratch_dir("plan_det_a"), b = test::scratch_dir("plan_det_b");
+  ASSERT_EQ(run("plan " + problem + " --seed 7 --threads 1 --out " + a.string() + kSetup), 0);
+  ASSERT_EQ(run("plan " + problem + " --seed 7 --threads 2 --out " + b.string() + kSetup), 0);
+  EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
+}
+
+TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
+  const auto dir = test::scratch_dir("plan_collision");
+  std::ofstream(dir / "scene.json") << R"({"name": "collide", "puzzle": {"type": "peg_in_hole"},
+      "moving": {"start": {"position": [0.3, 0, 0.5], "quaternion_wxyz": [1, 0, 0, 0]}}})";
+  const std::string cmd = std::string(CMG_EXE) + " plan " + (dir / "scene.json").string() +
+                          " --out " + (dir / "out").string() + kSetup + " 2>" +
+                          (dir / "err").string() + " >/dev/null";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string err = slurp(dir / "err");
+  EXPECT_NE(err.find("start is in collision: penetration"), std::string::npos) << err;
+  // The report is still written and says why.
+  const auto report = nlohmann::json::parse(slurp(dir / "out" / "collide.path.json"));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  EXPECT_EQ(report["status"], "invalid start");
+  EXPECT_TRUE(report["path_file"].is_null());
+}
+
+TEST(PlanE2E, BadParametersAreRejected) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
+  EXPECT_EQ(run("plan " + problem + " --planner nope"), 2);
+  EXPECT_EQ(run("plan " + problem + " --time-limit -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --eta 0"), 2);
+}
+
+}  // namespace
+}  // namespace cmg

@@ -1,0 +1,213 @@
+// Planner building blocks: metric, nearest neighbour, subdivision refine, contact-aware extension.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "models/surface_sampler.h"
+#include "planner/contact_extender.h"
+#include "planner/metric.h"
+#include "planner/nearest_neighbor.h"
+#include "planner/subdivision_sampler.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+Config random_chart(std::mt19937_64& rng) { return random_config(rng, ChartBounds{}); }
+
+TEST(Metric, PseudoMetricProperties) {
+  std::mt19937_64 rng(1);
+  for (int n = 0; n < 2000; ++n) {
+    const Config a = random_chart(rng), b = random_chart(rng), c = random_chart(rng);
+    EXPECT_DOUBLE_EQ(config_distance(a, a), 0.0);
+    EXPECT_NEAR(config_distance(a, b), config_distance(b, a), 1e-12);
+    EXPECT_LE(config_distance(a, c), config_distance(a, b) + config_distance(b, c) + 1e-12);
+    EXPECT_LE((interpolate(a, b, 1.0) - canonical(b)).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LE(config_distance(interpolate(a, b, 0.0), a), 1e-12);
+  }
+  // Wrap-around: roll -3.1 and 3.1 are 2pi - 6.2 apart, not 6.2.
+  Config a = Config::Zero(), b = Config::Zero();
+  a[3] = -3.1;
+  b[3] = 3.1;
+  EXPECT_NEAR(config_distance(a, b), 2 * M_PI - 6.2, 1e-12);
+  const Config mid = interpolate(a, b, 0.5);
+  EXPECT_NEAR(std::abs(mid[3]), M_PI, 1e-9);
+}
+
+TEST(Metric, DisplacementBoundHolds) {
+  std::mt19937_64 rng(2);
+  for (int n = 0; n < 500; ++n) {
+    const Config a = random_chart(rng);
+    Config b = a;
+    for (int i = 0; i < 6; ++i) b[i] += 0.2 * (uniform01(rng) - 0.5);
+    const Eigen::Vector3d p = Eigen::Vector3d::Random() * 0.5;
+    const double bound = displacement_bound(a, b, p.norm());
+    for (double t = 0; t <= 1.0; t += 0.1) {
+      const Eigen::Vector3d x = config_to_isometry(interpolate(a, b, t)) * p;
+      EXPECT_LE((x - config_to_isometry(a) * p).norm(), bound * t + 1e-9);
+    }
+  }
+}
+
+TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
+  std::mt19937_64 rng(3);
+  std::vector<Config> pts;
+  NearestNeighbors nn;
+  for (int i = 0; i < 3000; ++i) {
+    pts.push_back(random_chart(rng));
+    nn.add(pts.back());
+  }
+  auto brute = [&](const Config& q) {
+    int best = 0;
+    for (int i = 1; i < static_cast<int>(pts.size()); ++i)
+      if (config_distance(pts[i], q) < config_distance(pts[best], q)) best = i;
+    return best;
+  };
+  for (int n = 0; n < 300; ++n) {
+    const Config q = random_chart(rng);
+    EXPECT_NEAR(config_distance(pts[nn.nearest(q)], q), config_distance(pts[brute(q)], q), 1e-12);
+  }
+  const Eigen::Matrix3d r = random_rotation(rng);
+  for (auto& p : pts) p = rotate_config(r, p);
+  nn.rebuild(pts);
+  for (int n = 0; n < 300; ++n) {
+    const Config q = random_chart(rng);
+    EXPECT_NEAR(config_distance(pts[nn.nearest(q)], q), config_distance(pts[brute(q)], q), 1e-12);
+  }
+}
+
+TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
+  // Analytic clearance: a point robot's distance to the plane x = 0.3 (rotation-independent).
+  auto f = [](const Config& q) { return q[0] - 0.3; };
+  SubdivisionSampler s(ChartBounds{});
+  for (int level = 0; level < 14; ++level) s.refine(f, 2);
+  const double half = 0.5 * s.diagonal();
+  ASSERT_GT(s.size(), 0u);
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_LT(std::abs(f(s.center(i))), half);
+  // Every contact configuration (x = 0.3) lies in some kept box.
+  std::mt19937_64 rng(4);
+  for (int n = 0; n < 200; ++n) {
+    Config q = random_chart(rng);
+    q[0] = 0.3;
+    bool inside = false;
+    for (std::size_t i = 0; i < s.size() && !inside; ++i) {
+      const Config d = q - s.center(i);
+      bool in = true;
+      for (int a = 0; a < 6; ++a) in = in && std::abs(d[a]) <= 0.5 * s.side()[a] + 1e-6;
+      inside = in;
+    }
+    EXPECT_TRUE(inside) << q.transpose();
+  }
+  // Samples come from the kept boxes.
+  for (int n = 0; n < 1000; ++n) EXPECT_LT(std::abs(f(s.sample(rng))), 1.01 * s.diagonal());
+  // The result does not depend on the thread count.
+  SubdivisionSampler one(ChartBounds{});
+  for (int level = 0; level < 14; ++level) one.refine(f, 1);
+  ASSERT_EQ(one.size(), s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(one.center(i), s.center(i));
+}
+
+struct SlabFixture {
+  // A large static slab with its top face at z = 0; the moving part is a small box.
+  std::shared_ptr<const SdfGrid> grid;
+  std::unique_ptr<ClearanceOracle> oracle;
+  SlabFixture() {
+    SdfGridConfig c;
+    c.resolution = 96;
+    c.padding = 0.2;
+    grid = std::make_shared<const SdfGrid>(
+        SdfGrid::build(test::box_mesh({-0.8, -0.8, -0.4}, {0.8, 0.8, 0.0}), c));
+    const Mesh part = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
+    oracle = std::make_unique<ClearanceOracle>(grid, sample_surface(part, 2000, 5).points);
+  }
+};
+
+TEST(ContactExtender, SlidesAlongAPlaneWithoutPenetrating) {
+  const SlabFixture f;
+  const StateValidity sv(*f.oracle);
+  ExtendConfig ec;
+  ec.eta = 0.01;
+  ec.max_steps = 60;
+  const ContactExtender ext(sv, ec);
+  // Resting on the slab (bottom face at z = 0), aiming down-and-sideways into the slab.
+  Config from = Config::Zero();
+  from[2] = 0.05;
+  Config target = from;
+  target[0] = 0.4;
+  target[2] = -0.3;
+  std::vector<Config> chain;
+  ExtendWorkspace ws;
+  ExtendStats stats;
+  ext.extend(from, target, chain, ws, stats);
+  ASSERT_GT(chain.size(), 10u);
+  EXPECT_GT(stats.contact_steps, 5u);
+  // It slid sideways, stayed in contact and never penetrated beyond delta.
+  EXPECT_GT(chain.back()[0], 0.2);
+  for (const auto& q : chain) {
+    const double c = sv.clearance(q);
+    EXPECT_GT(c, -sv.delta()) << q.transpose();
+    EXPECT_LT(c, 0.02) << "lost contact at " << q.transpose();
+  }
+  // A plain straight extension stops at the plane instead.
+  ExtendConfig straight = ec;
+  straight.contact_aware = false;
+  std::vector<Config> chain2;
+  ContactExtender(sv, straight).extend(from, target, chain2, ws, stats);
+  EXPECT_LT(chain2.empty() ? 0.0 : chain2.back()[0], 0.05);
+}
+
+TEST(ContactExtender, SlidesAroundAnEdge) {
+  const SlabFixture f;
+  const StateValidity sv(*f.oracle);
+  ExtendConfig ec;
+  ec.eta = 0.01;
+  ec.max_steps = 200;
+  const ContactExtender ext(sv, ec);
+  // Along the top face toward and over the edge at x = 0.8, target below the slab's side.
+  Config from = Config::Zero();
+  from[0] = 0.6;
+  from[2] = 0.05;
+  Config target = from;
+  target[0] = 0.9;
+  target[2] = -0.3;
+  std::vector<Config> chain;
+  ExtendWorkspace ws;
+  ExtendStats stats;
+  ext.extend(from, target, chain, ws, stats);
+  ASSERT_FALSE(chain.empty());
+  for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -sv.delta());
+  EXPECT_GT(chain.back()[0], 0.84);   // went past the edge
+  EXPECT_LT(chain.back()[2], -0.05);  // and down the side
+}
+
+TEST(StateValidity, CertifiedEdgesNeverCrossTheSlab) {
+  const SlabFixture f;
+  const StateValidity sv(*f.oracle);
+  std::mt19937_64 rng(9);
+  int accepted = 0;
+  for (int n = 0; n < 300; ++n) {
+    Config a = Config::Zero(), b = Config::Zero();
+    a[0] = uniform01(rng) - 0.5;
+    b[0] = uniform01(rng) - 0.5;
+    a[2] = 0.06 + 0.1 * uniform01(rng);
+    b[2] = 0.06 + 0.1 * uniform01(rng);
+    for (int i = 3; i < 6; ++i) {
+      a[i] = uniform01(rng) - 0.5;
+      b[i] = uniform01(rng) - 0.5;
+    }
+    if (!sv.valid(a) || !sv.valid(b)) continue;
+    if (!sv.edge_valid(a, b)) continue;
+    ++accepted;
+    for (int s = 0; s <= 200; ++s)
+      EXPECT_GT(sv.clearance(interpolate(a, b, s / 200.0)), -sv.delta());
+  }
+  EXPECT_GT(accepted, 30);
+  // Through the slab: rejected.
+  Config a = Config::Zero(), b = Config::Zero();
+  a[2] = 0.2;
+  b[2] = -0.6;
+  EXPECT_FALSE(sv.edge_valid(a, b));
+}
+
+}  // namespace
+}  // namespace cmg
