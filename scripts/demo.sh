@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job: install dependencies, build, and run the built-in demo puzzle.
-# Today this loads the demo puzzle, builds its SDF grids and reports start/goal clearance;
-# planning, replay and rendering join the chain as they land.
+# The main job: install dependencies, build, and run the built-in demo puzzle:
+# inspect it, plan a path with CMG-RRT (re-validated densely), then replay and render it when
+# those commands are built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -11,4 +11,13 @@ OUT="${CMG_DEMO_OUT:-out/demo}"
 mkdir -p "$OUT"
 ./build/cmg inspect "$SCENE"
 ./build/cmg inspect "$SCENE" --json > "$OUT/inspect.json.tmp" && mv "$OUT/inspect.json.tmp" "$OUT/inspect.json"
-echo "demo: report written to $OUT/inspect.json"
+./build/cmg plan "$SCENE" --time-limit 300 --seed 1 --out "$OUT"
+NAME="$(basename "$SCENE" .json)"
+PATH_FILE="$OUT/$NAME.path"
+if ./build/cmg --help | grep -q "replay"; then
+  ./build/cmg replay "$PATH_FILE" --report "$OUT/replay.json"
+fi
+if ./build/cmg --help | grep -q "render"; then
+  ./build/cmg render "$PATH_FILE" --strip "$OUT/strip.png"
+fi
+echo "demo: outputs in $OUT"
