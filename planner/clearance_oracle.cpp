@@ -101,14 +101,8 @@ struct GridContext {
     const int j = std::min(static_cast<int>(cv), coarse.ny - 2);
     const int k = std::min(static_cast<int>(cw), coarse.nz - 2);
     const float fu = cu - i, fv = cv - j, fw = cw - k;
-    const int sy = coarse.nx, sz = coarse.nx * coarse.ny;
-    const float* p = coarse.data.data() + (k * sz + j * sy + i);
-    const float c00 = p[0] + fu * (p[1] - p[0]);
-    const float c10 = p[sy] + fu * (p[sy + 1] - p[sy]);
-    const float c01 = p[sz] + fu * (p[sz + 1] - p[sz]);
-    const float c11 = p[sz + sy] + fu * (p[sz + sy + 1] - p[sz + sy]);
-    const float c0 = c00 + fv * (c10 - c00), c1 = c01 + fv * (c11 - c01);
-    return c0 + fw * (c1 - c0);
+    const std::size_t sy = coarse.nx, sz = static_cast<std::size_t>(coarse.nx) * coarse.ny;
+    return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
   }
   // Best available bound for a large sphere: coarse first, the fine grid when that is undecided.
   float large_sphere_bound(const Eigen::Vector3f& u, float r, float decide_above) const {
@@ -128,12 +122,7 @@ struct GridContext {
     const int k = std::min(static_cast<int>(c.z()), nz - 2);
     const float fu = c.x() - i, fv = c.y() - j, fw = c.z() - k;
     const float* p = data + (static_cast<std::size_t>(k) * sz + static_cast<std::size_t>(j) * sy + i);
-    const float c00 = p[0] + fu * (p[1] - p[0]);
-    const float c10 = p[sy] + fu * (p[sy + 1] - p[sy]);
-    const float c01 = p[sz] + fu * (p[sz + 1] - p[sz]);
-    const float c11 = p[sz + sy] + fu * (p[sz + sy + 1] - p[sz + sy]);
-    const float c0 = c00 + fv * (c10 - c00), c1 = c01 + fv * (c11 - c01);
-    return c0 + fw * (c1 - c0) + extra;
+    return trilinear_cell(p, sy, sz, fu, fv, fw) + extra;
   }
   bool sphere_inside(const Eigen::Vector3f& u, float radius_index) const {
     return u.x() - radius_index >= 0.0f && u.y() - radius_index >= 0.0f &&

@@ -9,6 +9,18 @@
 
 namespace cmg {
 
+/// Trilinear blend of the cell whose lowest corner is c (row stride sy, slice stride sz).
+inline float trilinear_cell(const float* c, std::size_t sy, std::size_t sz, float fu, float fv,
+                            float fw) {
+  const float c00 = c[0] + fu * (c[1] - c[0]);
+  const float c10 = c[sy] + fu * (c[sy + 1] - c[sy]);
+  const float c01 = c[sz] + fu * (c[sz + 1] - c[sz]);
+  const float c11 = c[sz + sy] + fu * (c[sz + sy + 1] - c[sz + sy]);
+  const float c0 = c00 + fv * (c10 - c00);
+  const float c1 = c01 + fv * (c11 - c01);
+  return c0 + fw * (c1 - c0);
+}
+
 class GridLookup {
  public:
   explicit GridLookup(const SdfGrid& grid)
@@ -43,14 +55,7 @@ class GridLookup {
     const int j = std::min(static_cast<int>(v), ny_ - 2);
     const int k = std::min(static_cast<int>(w), nz_ - 2);
     const float fu = u - i, fv = v - j, fw = w - k;
-    const float* c = data_ + (k * sz_ + j * sy_ + i);
-    const float c00 = c[0] + fu * (c[1] - c[0]);
-    const float c10 = c[sy_] + fu * (c[sy_ + 1] - c[sy_]);
-    const float c01 = c[sz_] + fu * (c[sz_ + 1] - c[sz_]);
-    const float c11 = c[sz_ + sy_] + fu * (c[sz_ + sy_ + 1] - c[sz_ + sy_]);
-    const float c0 = c00 + fv * (c10 - c00);
-    const float c1 = c01 + fv * (c11 - c01);
-    return c0 + fw * (c1 - c0) + extra;
+    return trilinear_cell(data_ + (k * sz_ + j * sy_ + i), sy_, sz_, fu, fv, fw) + extra;
   }
 
   /// Value and the analytic gradient of the trilinear interpolant (outside: of the extension).
