@@ -85,7 +85,7 @@ TEST(Cli, BadInputsExitWithCodeTwoAndAClearMessage) {
 }
 
 TEST(Cli, StartInCollisionIsReported) {
-  const auto dir = test::scratch_dir("cli_collision");
+  const auto dir = test::scratch_dir("cli_collision_case");
   write_obj(test::box_mesh({-1, -1, -1}, {1, 1, 1}), dir / "0.obj");
   write_obj(test::box_mesh({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}), dir / "1.obj");
   std::ofstream(dir / "inst.json") << R"({"static": {"mesh": "0.obj"}, "moving": {"mesh": "1.obj",
