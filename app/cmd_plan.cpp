@@ -236,6 +236,13 @@ Runner register_plan(CLI::App& root) {
   sub->add_option("--workspace", c.workspace, "translation sampling half-width (normalized)")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--goal-bias", c.goal_bias, "probability that a sample is the goal")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--uniform-fraction", c.uniform_fraction,
+                  "cmg: probability of a uniform sample instead of a box sample")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--shortcut-attempts", o->shortcut_attempts, "random shortcut attempts")
       ->capture_default_str()
       ->group("Output");

@@ -26,6 +26,8 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"refine_factor", c.refine_factor},
           {"rotation_interval", c.rotation_interval},
           {"workspace", c.workspace},
+          {"goal_bias", c.goal_bias},
+          {"uniform_fraction", c.uniform_fraction},
           {"max_boxes", c.max_boxes}};
 }
 

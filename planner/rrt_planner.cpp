@@ -35,6 +35,8 @@ void validate(const PlannerConfig& c) {
   positive(c.extend.eta, "--eta");
   positive(c.refine_factor, "--refine-factor");
   positive(c.workspace, "--workspace");
+  if (!(c.goal_bias >= 0 && c.uniform_fraction >= 0 && c.goal_bias + c.uniform_fraction <= 1))
+    throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
   if (c.batch < 1 || c.batch > 4096) throw InputError("--batch must be in [1, 4096]");
   if (c.threads < 0) throw InputError("--threads must be >= 0");
@@ -155,8 +157,13 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     // One round: samples and nearest nodes in order, extensions in parallel.
     for (int b = 0; b < config.batch; ++b) {
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
-      Config s = use_boxes ? rotate_config(frame, sampler.sample(rng)) : random_config(rng, bounds);
-      if (!use_boxes) s = rotate_config(frame, s);
+      Config s;
+      const double u = uniform01(rng);
+      if (u < config.goal_bias) s = goal;
+      else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
+        s = rotate_config(frame, sampler.sample(rng));
+      else
+        s = rotate_config(frame, random_config(rng, bounds));
       near_index[b] = nn.nearest(s);
       chains[b].clear();
       batch_stats[b] = ExtendStats{};

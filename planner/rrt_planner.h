@@ -41,6 +41,8 @@ struct PlannerConfig {
   double refine_factor = 10.0;          ///< refine when refine work * factor < expansion work
   int rotation_interval = 100;          ///< N_rot: extensions between random rotations; 0 = off
   double workspace = 1.0;               ///< translation box half-width (normalized units)
+  double goal_bias = 0.0;               ///< probability that a sample is the goal itself
+  double uniform_fraction = 0.0;        ///< cmg: probability of a uniform instead of a box sample
   std::size_t max_boxes = 20'000'000;   ///< stop refining beyond this many boxes
 };
 
