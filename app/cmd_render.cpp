@@ -1,0 +1,181 @@
+// `cmg render`: pictures of a path file's motion: a frame strip PNG, a numbered PNG sequence
+// and/or an MP4 (ffmpeg). The problem and the oracle settings come from the path's sidecar.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "app/options.h"
+#include "models/error.h"
+#include "models/path.h"
+#include "models/problem.h"
+#include "render/render.h"
+
+namespace cmg::app {
+namespace {
+
+struct RenderOptions {
+  std::string path_file;
+  std::string problem_file;
+  std::string strip;
+  std::string size = "640x480";
+  std::string framing = "path";
+  std::string static_colour = "#8ca1bf";
+  std::string moving_colour = "#f2801f";
+  double static_alpha = 1.0;
+  bool no_shadows = false;
+  bool no_labels = false;
+  SequenceConfig sequence;
+  std::string sequence_dir, video;
+  RenderConfig config;
+  SetupOptions setup;
+  CLI::App* app = nullptr;
+};
+
+// Settings the path was planned with, unless given on the command line.
+void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, SetupOptions& o) {
+  if (!sidecar.contains("setup") || !sidecar["setup"].is_object()) return;
+  const auto& s = sidecar["setup"];
+  auto take = [&](const char* option, const nlohmann::json& value, auto& field) {
+    if (app.count(option) == 0 && !value.is_null())
+      field = value.get<std::decay_t<decltype(field)>>();
+  };
+  const nlohmann::json none;
+  try {
+    const auto& sdf = s.value("sdf", nlohmann::json::object());
+    const auto& oracle = s.value("oracle", nlohmann::json::object());
+    take("--sdf-resolution", sdf.value("resolution", none), o.config.sdf.resolution);
+    take("--sdf-padding", sdf.value("padding", none), o.config.sdf.padding);
+    take("--sdf-band", sdf.value("band_voxels", none), o.config.sdf.band_voxels);
+    take("--delta", oracle.value("delta", none), o.config.oracle.delta);
+    take("--reverse", oracle.value("reverse", none), o.config.oracle.reverse);
+    take("--samples", s.value("samples", none), o.config.samples);
+    take("--sample-seed", s.value("sample_seed", none), o.config.sample_seed);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError("path sidecar: bad 'setup': " + std::string(e.what()));
+  }
+}
+
+std::filesystem::path problem_of(const RenderOptions& o, const nlohmann::json& sidecar) {
+  if (!o.problem_file.empty()) return o.problem_file;
+  const auto sc = sidecar_file(o.path_file);
+  if (!sidecar.contains("problem_file") || !sidecar["problem_file"].is_string())
+    throw InputError("path sidecar " + sc.string() +
+                     " has no string 'problem_file' (or pass --problem)");
+  std::filesystem::path f = sidecar["problem_file"].get<std::string>();
+  if (f.is_relative()) f = sc.parent_path() / f;
+  return f;
+}
+
+int run_render(RenderOptions& o) {
+  if (o.strip.empty() && o.sequence_dir.empty() && o.video.empty())
+    throw InputError("render: nothing to write; give --strip FILE, --sequence DIR or --video FILE");
+  RenderConfig& c = o.config;
+  const auto size = parse_size(o.size);
+  c.width = size[0];
+  c.height = size[1];
+  if (o.framing == "path")
+    c.framing = Framing::path;
+  else if (o.framing == "assembly")
+    c.framing = Framing::assembly;
+  else
+    throw InputError("render: --framing must be 'path' or 'assembly', got '" + o.framing + "'");
+  const auto sc = parse_colour(o.static_colour), mc = parse_colour(o.moving_colour);
+  c.static_rgba = {sc[0], sc[1], sc[2], static_cast<float>(o.static_alpha)};
+  c.moving_rgba = {mc[0], mc[1], mc[2], 1.0f};
+  c.shadows = !o.no_shadows;
+  c.labels = !o.no_labels;
+  validate(c);
+
+  const Path path = read_path(o.path_file);
+  nlohmann::json sidecar = nlohmann::json::object();
+  if (o.problem_file.empty() || std::filesystem::exists(sidecar_file(o.path_file)))
+    sidecar = read_sidecar(o.path_file);
+  apply_sidecar_setup(sidecar, *o.app, o.setup);
+  const SetupConfig setup = resolve(o.setup);
+  PreparedProblem p = prepare_problem(load_problem(problem_of(o, sidecar)), setup);
+
+  int code = kOk;
+  if (!o.strip.empty()) {
+    const StripResult r = render_strip(p, path, c, o.strip);
+    std::printf("strip     %s: %zu panels, %dx%d, %.2f s\n", o.strip.c_str(), r.panels.size(),
+                r.image.width, r.image.height, r.seconds);
+    for (const auto& panel : r.panels) {
+      std::string label = panel.label;
+      for (char& ch : label)
+        if (ch == '\n') ch = ' ';
+      std::printf("  panel   %s\n", label.c_str());
+    }
+  }
+  if (!o.sequence_dir.empty() || !o.video.empty()) {
+    o.sequence.dir = o.sequence_dir;
+    o.sequence.video = o.video;
+    const SequenceResult r = render_sequence(p, path, c, o.sequence);
+    if (r.frames)
+      std::printf(
+          "sequence  %zu frames%s%s, render %.1f ms/frame, encode %.1f ms/frame on %d "
+          "threads, %.1f frames/s\n",
+          r.frames, o.sequence_dir.empty() ? "" : " in ", o.sequence_dir.c_str(),
+          1e3 * r.render_seconds / r.frames, 1e3 * r.encode_seconds / r.frames, r.encode_threads,
+          r.frames / r.wall_seconds);
+    if (r.video_written) std::printf("video     %s\n", o.video.c_str());
+    if (!o.video.empty() && !r.video_written) {
+      std::cerr << "error: " << r.video_message << "\n";
+      code = kFailed;
+    }
+  }
+  return code;
+}
+
+}  // namespace
+
+Runner register_render(CLI::App& root) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* sub = root.add_subcommand(
+      "render", "Render a path file's motion off-screen: frame strip, PNG sequence, MP4 video");
+  o->app = sub;
+  sub->footer(
+      "SDF and oracle settings default to the sidecar's 'setup' (how the path was planned); "
+      "options given here override them. Lengths are in normalized units (docs/render.md).");
+  sub->add_option("path", o->path_file, "path file (its sidecar <path>.json names the problem)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--problem", o->problem_file,
+                  "problem file (default: the sidecar's problem_file)");
+  // Options that show their default in --help.
+  auto opt = [sub](const char* name, auto& value, const char* help, const char* group) {
+    sub->add_option(name, value, help)->capture_default_str()->group(group);
+  };
+  sub->add_option("--strip", o->strip, "write a frame strip PNG")->group("Strip");
+  opt("--panels", o->config.panels, "strip panels (start, tight passages, spread, goal)", "Strip");
+  opt("--columns", o->config.columns, "strip panels a row (0 = one row)", "Strip");
+  opt("--tight-gap", o->config.tight_gap,
+      "clearance below which a pose counts as tight (normalized; 0 = 3 delta)", "Strip");
+  sub->add_option("--sequence", o->sequence_dir, "write numbered PNGs into this folder")
+      ->group("Sequence");
+  opt("--every", o->sequence.every, "every k-th pose of the densified path", "Sequence");
+  opt("--step", o->sequence.step, "densify step (normalized units; 0 = file poses)", "Sequence");
+  sub->add_option("--video", o->video, "write an MP4 (needs ffmpeg)")->group("Sequence");
+  opt("--fps", o->sequence.fps, "video frame rate", "Sequence");
+  opt("--encode-threads", o->config.encode_threads, "PNG encoder threads (0 = all cores)",
+      "Sequence");
+  opt("--png-level", o->config.png_level, "PNG zlib level 0-9", "View");
+  opt("--size", o->size, "frame (panel) size WxH", "View");
+  opt("--azimuth", o->config.azimuth, "camera azimuth, degrees", "View");
+  opt("--elevation", o->config.elevation, "camera elevation, degrees (< 0 looks down)", "View");
+  opt("--distance", o->config.distance, "camera distance (normalized; 0 = fit)", "View");
+  opt("--fovy", o->config.fovy, "vertical field of view, degrees", "View");
+  opt("--framing", o->framing, "fit the camera to the whole 'path' or the 'assembly'", "View");
+  opt("--static-color", o->static_colour, "static part colour (#rrggbb or r,g,b)", "View");
+  opt("--moving-color", o->moving_colour, "moving part colour", "View");
+  opt("--static-alpha", o->static_alpha, "static part opacity (see inside with < 1)", "View");
+  opt("--msaa", o->config.msaa, "anti-aliasing samples (0 = off)", "View");
+  sub->add_flag("--no-shadows", o->no_shadows, "no shadows (faster)")->group("View");
+  sub->add_flag("--contacts", o->config.show_contacts, "mark contact samples in red")
+      ->group("View");
+  sub->add_flag("--no-labels", o->no_labels, "no panel labels or frame captions")->group("View");
+  add_setup_options(*sub, o->setup);
+  return [o]() { return run_render(*o); };
+}
+
+}  // namespace cmg::app

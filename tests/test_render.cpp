@@ -1,0 +1,262 @@
+// Frame strips and sequences: size and panel count, no blank panel, the moving part drawn where
+// its pose projects through the camera, determinism, sequence files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "models/error.h"
+#include "render/render.h"
+#include "render/scene_renderer.h"
+#include "tests/test_helpers.h"
+#include "tests/test_render_fixture.h"
+
+namespace cmg {
+namespace {
+
+// Hue (degrees), saturation and value of a pixel.
+std::array<double, 3> hsv(const std::uint8_t* p) {
+  const double r = p[0] / 255.0, g = p[1] / 255.0, b = p[2] / 255.0;
+  const double mx = std::max({r, g, b}), mn = std::min({r, g, b}), d = mx - mn;
+  double h = 0;
+  if (d > 0) {
+    if (mx == r)
+      h = 60 * std::fmod((g - b) / d + 6, 6);
+    else if (mx == g)
+      h = 60 * ((b - r) / d + 2);
+    else
+      h = 60 * ((r - g) / d + 4);
+  }
+  return {h, mx > 0 ? d / mx : 0, mx};
+}
+
+// Pixels whose hue is near `rgba`'s and that are clearly saturated.
+bool has_colour(const std::uint8_t* p, const std::array<float, 4>& rgba) {
+  const std::uint8_t ref[3] = {static_cast<std::uint8_t>(rgba[0] * 255),
+                               static_cast<std::uint8_t>(rgba[1] * 255),
+                               static_cast<std::uint8_t>(rgba[2] * 255)};
+  const auto a = hsv(p), b = hsv(ref);
+  const double dh = std::min(std::abs(a[0] - b[0]), 360 - std::abs(a[0] - b[0]));
+  return dh < 15 && a[1] > 0.5 * b[1] && a[2] > 0.15;
+}
+
+struct Blob {
+  std::size_t count = 0;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+};
+
+// Pixels of `rgba` inside the panel at (x0, y0), below the label box.
+Blob find_colour(const RgbImage& img, int x0, int y0, int w, int h,
+                 const std::array<float, 4>& rgba, int skip_top) {
+  Blob b;
+  for (int y = y0 + skip_top; y < y0 + h; ++y)
+    for (int x = x0; x < x0 + w; ++x)
+      if (has_colour(img.at(x, y), rgba)) {
+        ++b.count;
+        b.centroid += Eigen::Vector2d(x - x0 + 0.5, y - y0 + 0.5);
+      }
+  if (b.count) b.centroid /= static_cast<double>(b.count);
+  return b;
+}
+
+RenderConfig small_config() {
+  RenderConfig c;
+  c.width = 400;  // 2:1, so a wrong horizontal field of view shows
+  c.height = 200;
+  c.panels = 5;
+  return c;
+}
+
+TEST(RenderStrip, HasTheRequestedSizeAndPanelsAndNoBlankPanel) {
+  const auto dir = test::scratch_dir("render_strip_size");
+  const RenderConfig c = small_config();
+  const StripResult r =
+      render_strip(test::render_problem(), test::render_path(), c, dir / "strip.png");
+  const RgbImage png = read_png(dir / "strip.png");
+  EXPECT_EQ(png.width, 5 * 400);
+  EXPECT_EQ(png.height, 200);
+  ASSERT_EQ(r.panels.size(), 5u);
+  EXPECT_EQ(png.pixels, r.image.pixels);  // the file holds what was rendered
+
+  EXPECT_EQ(r.panels.front().kind, PanelKind::start);
+  EXPECT_DOUBLE_EQ(r.panels.front().sample.fraction, 0.0);
+  EXPECT_EQ(r.panels.back().kind, PanelKind::goal);
+  EXPECT_DOUBLE_EQ(r.panels.back().sample.fraction, 1.0);
+  int tight = 0;
+  for (std::size_t k = 0; k < r.panels.size(); ++k) {
+    if (k) {
+      EXPECT_GT(r.panels[k].sample.fraction, r.panels[k - 1].sample.fraction);
+    }
+    if (r.panels[k].kind == PanelKind::tight) {
+      ++tight;
+      EXPECT_LT(r.panels[k].sample.clearance, 0.015);  // 3 delta
+      EXPECT_NE(r.panels[k].label.find("TIGHT"), std::string::npos);
+    }
+  }
+  EXPECT_GE(tight, 1);  // the peg is in the hole for the first ~30% of the path
+
+  for (int k = 0; k < 5; ++k) {
+    const Blob moving = find_colour(png, k * 400, 0, 400, 200, c.moving_rgba, 0);
+    const Blob fixed = find_colour(png, k * 400, 0, 400, 200, c.static_rgba, 0);
+    EXPECT_GT(moving.count, 100u) << "panel " << k;
+    EXPECT_GT(fixed.count, 300u) << "panel " << k;
+    int label = 0;  // white text on the dark box in the top-left corner
+    for (int y = 0; y < 20; ++y)
+      for (int x = k * 400; x < k * 400 + 120; ++x)
+        label += png.at(x, y)[0] == 255 && png.at(x, y)[2] == 255;
+    EXPECT_GT(label, 30) << "panel " << k;
+  }
+
+  RenderConfig grid = c;
+  grid.panels = 4;
+  grid.columns = 2;
+  const StripResult g = render_strip(test::render_problem(), test::render_path(), grid, "");
+  EXPECT_EQ(g.image.width, 800);
+  EXPECT_EQ(g.image.height, 400);
+  EXPECT_EQ(g.panels.size(), 4u);
+}
+
+TEST(RenderStrip, MovingPartAppearsWherePoseProjects) {
+  const RenderConfig c = small_config();
+  const auto& p = test::render_problem();
+  const StripResult r = render_strip(p, test::render_path(), c, "");
+  double r_moving = 0;
+  for (const auto& v : p.normalized.moving_part.vertices) r_moving = std::max(r_moving, v.norm());
+  const double block_top = p.normalized.static_part.bounds().max().z();
+  // Plausible camera mistakes: each must move some panel's projection out of tolerance.
+  std::vector<RenderCamera> wrong(4, r.camera);
+  wrong[0].azimuth += 30;
+  wrong[1].elevation = -wrong[1].elevation;
+  wrong[2].fovy = 45;  // MuJoCo's default instead of the configured one
+  wrong[3].distance *= 1.15;
+  std::vector<double> worst_wrong(wrong.size(), 0.0);
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Vector3d centre = r.panels[k].sample.pose.position;
+    const Eigen::Vector2d expected = r.camera.project(centre);
+    const double projected_radius =
+        (r.camera.project(centre + r_moving * r.camera.up()) - expected).norm();
+    const Blob blob = find_colour(r.image, k * 400, 0, 400, 200, c.moving_rgba, 0);
+    ASSERT_GT(blob.count, 50u) << "panel " << k;
+    const double error = (blob.centroid - expected).norm();
+    // Out of the hole the part is whole in view: only perspective moves the centroid. In the
+    // hole the block hides its lower part, but what shows is still within its outline.
+    const bool free = centre.z() - r_moving > block_top;
+    const double tolerance = free ? 0.12 * projected_radius + 1.5 : projected_radius;
+    EXPECT_LT(error, tolerance) << "panel " << k << " centroid " << blob.centroid.transpose()
+                                << " expected " << expected.transpose();
+    // A wrong pose (the next panel's) or a wrong camera would not pass.
+    if (free) {
+      for (std::size_t i = 0; i < wrong.size(); ++i)
+        worst_wrong[i] =
+            std::max(worst_wrong[i], (blob.centroid - wrong[i].project(centre)).norm() / tolerance);
+      const Eigen::Vector3d other = r.panels[(k + 1) % 5].sample.pose.position;
+      EXPECT_GT((blob.centroid - r.camera.project(other)).norm(), tolerance) << "panel " << k;
+    }
+  }
+  for (std::size_t i = 0; i < wrong.size(); ++i) EXPECT_GT(worst_wrong[i], 1.0) << "camera " << i;
+}
+
+TEST(RenderStrip, SameInputRendersTheSameImage) {
+  RenderConfig c = small_config();
+  c.panels = 3;
+  const StripResult a = render_strip(test::render_problem(), test::render_path(), c, "");
+  const StripResult b = render_strip(test::render_problem(), test::render_path(), c, "");
+  ASSERT_EQ(a.image.pixels.size(), b.image.pixels.size());
+  EXPECT_TRUE(a.image.pixels == b.image.pixels);
+  EXPECT_EQ(encode_png(a.image), encode_png(b.image));
+  c.azimuth += 1;  // and a different camera does change it
+  const StripResult d = render_strip(test::render_problem(), test::render_path(), c, "");
+  EXPECT_FALSE(a.image.pixels == d.image.pixels);
+}
+
+TEST(RenderFrame, LargerThanMujocoDefaultOffscreenSize) {
+  RenderConfig c;
+  c.width = 1600;
+  c.height = 900;
+  c.msaa = 0;
+  const auto& p = test::render_problem();
+  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part,
+                         frame_camera({0, 0, 0}, 1.0, c), c);
+  RgbImage img;
+  renderer.render(p.normalized.start, img);
+  ASSERT_EQ(img.width, 1600);
+  ASSERT_EQ(img.height, 900);
+  EXPECT_GT(find_colour(img, 0, 0, 1600, 900, c.moving_rgba, 0).count, 1000u);
+  // Bottom-right quarter has the block (frames are not cut at 640x480).
+  EXPECT_GT(find_colour(img, 800, 450, 800, 450, c.static_rgba, 0).count, 1000u);
+}
+
+TEST(RenderSequence, WritesEveryKthPoseAsNumberedPngs) {
+  const auto dir = test::scratch_dir("render_sequence");
+  RenderConfig c;
+  c.width = 160;
+  c.height = 120;
+  c.encode_threads = 2;
+  SequenceConfig s;
+  s.dir = dir / "frames";
+  s.every = 7;
+  s.step = 0.05;
+  std::filesystem::create_directories(s.dir);
+  write_png(RgbImage(4, 4), s.dir / "frame_99999.png");  // stale, from a longer run
+  const auto& p = test::render_problem();
+  const auto samples = sample_path(p, test::render_path(), s.step, s.max_rotation, false);
+  const SequenceResult r = render_sequence(p, test::render_path(), c, s);
+  const std::size_t expected = (samples.size() - 1) / 7 + 1 + ((samples.size() - 1) % 7 != 0);
+  EXPECT_EQ(r.frames, expected);
+  ASSERT_EQ(r.files.size(), r.frames);
+  EXPECT_FALSE(std::filesystem::exists(s.dir / "frame_99999.png"));
+  std::size_t count = 0;
+  for (const auto& e : std::filesystem::directory_iterator(s.dir))
+    count += e.path().extension() == ".png";
+  EXPECT_EQ(count, r.frames);
+  EXPECT_EQ(r.files.front().filename(), "frame_00000.png");
+  const RgbImage first = read_png(r.files.front()), last = read_png(r.files.back());
+  EXPECT_EQ(first.width, 160);
+  EXPECT_EQ(first.height, 120);
+  EXPECT_NE(first.pixels, last.pixels);
+  EXPECT_GT(r.render_seconds, 0);
+  EXPECT_GT(r.encode_seconds, 0);
+}
+
+TEST(RenderSequence, VideoThroughFfmpegWhenInstalled) {
+  if (!find_ffmpeg()) GTEST_SKIP() << "ffmpeg not installed";
+  const auto dir = test::scratch_dir("render_video");
+  RenderConfig c;
+  c.width = 161;  // odd sizes are padded for yuv420p
+  c.height = 121;
+  SequenceConfig s;
+  s.video = dir / "out" / "motion.mp4";
+  s.step = 0.05;
+  const SequenceResult r = render_sequence(test::render_problem(), test::render_path(), c, s);
+  EXPECT_TRUE(r.video_written) << r.video_message;
+  ASSERT_TRUE(std::filesystem::exists(s.video));
+  EXPECT_GT(std::filesystem::file_size(s.video), 1000u);
+  for (const auto& e : std::filesystem::directory_iterator(dir / "out"))
+    EXPECT_EQ(e.path().filename(), "motion.mp4");  // no temporary left behind
+}
+
+TEST(RenderText, GlyphsAndSizes) {
+  RgbImage img(20, 10, {0, 0, 0});
+  draw_text(img, 1, 1, "8", {255, 255, 255});
+  int lit = 0;
+  for (std::size_t i = 0; i < img.pixels.size(); i += 3) lit += img.pixels[i] == 255;
+  EXPECT_EQ(lit, 17);               // 3+2+2+3+2+2+3 cells
+  EXPECT_EQ(img.at(2, 1)[0], 255);  // top bar starts one cell in
+  EXPECT_EQ(img.at(1, 1)[0], 0);
+  EXPECT_EQ(text_size("ab", 2)[0], 22);
+  EXPECT_EQ(text_size("a\nb", 1)[1], 16);
+}
+
+TEST(RenderConfigParse, SizesAndColours) {
+  EXPECT_EQ(parse_size("1280x720"), (std::array<int, 2>{1280, 720}));
+  EXPECT_THROW(parse_size("1280*720"), InputError);
+  EXPECT_NEAR(parse_colour("#ff8000")[1], 128 / 255.0, 1e-6);
+  EXPECT_NEAR(parse_colour("0.2,0.4,1")[2], 1.0, 1e-6);
+  EXPECT_THROW(parse_colour("red"), InputError);
+  EXPECT_THROW(parse_colour("2,0,0"), InputError);
+  RenderConfig c;
+  c.width = 10;
+  EXPECT_THROW(validate(c), InputError);
+}
+
+}  // namespace
+}  // namespace cmg

@@ -1,0 +1,97 @@
+// End-to-end: `cmg render` on a path file with its sidecar, and its error exits.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "models/atomic_file.h"
+#include "render/image.h"
+#include "tests/test_helpers.h"
+#include "tests/test_render_fixture.h"
+
+namespace cmg {
+namespace {
+
+// Runs `env CMG_EXE args` through the shell; returns the exit code and stdout+stderr.
+std::pair<int, std::string> cmg_render(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " " + CMG_EXE + " render " + args + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string output;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) output.append(buf, n);
+  const int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+const std::string kSmall = " --sdf-resolution 64 --samples 2000 --no-cache";
+
+TEST(RenderCli, StripAndSequenceFromAPathFile) {
+  const auto dir = test::scratch_dir("render_cli");
+  const auto path = test::write_render_path(dir).string();
+  const auto [code, out] = cmg_render(path + " --strip " + (dir / "strip.png").string() +
+                                      " --panels 3 --size 240x160 --azimuth 100" + kSmall);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("3 panels"), std::string::npos) << out;
+  const RgbImage strip = read_png(dir / "strip.png");
+  EXPECT_EQ(strip.width, 720);
+  EXPECT_EQ(strip.height, 160);
+
+  const auto [scode, sout] =
+      cmg_render(path + " --sequence " + (dir / "frames").string() +
+                 " --every 10 --step 0.05 --size 120x90 --no-shadows" + " --msaa 0" + kSmall);
+  ASSERT_EQ(scode, 0) << sout;
+  int frames = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "frames")) {
+    ++frames;
+    EXPECT_EQ(read_png(e.path()).width, 120);
+  }
+  EXPECT_GT(frames, 3);
+  EXPECT_NE(sout.find(std::to_string(frames) + " frames"), std::string::npos) << sout;
+
+  // Without ffmpeg the frames are still written and the message says what is missing.
+  const auto [vcode, vout] =
+      cmg_render(path + " --sequence " + (dir / "frames2").string() + " --video " +
+                     (dir / "m.mp4").string() + " --every 20 --size 64x48" + kSmall,
+                 "PATH=/nonexistent");
+  EXPECT_EQ(vcode, 1) << vout;
+  EXPECT_NE(vout.find("ffmpeg is not installed"), std::string::npos) << vout;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.mp4"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames2" / "frame_00000.png"));
+}
+
+TEST(RenderCli, HelpShowsDefaults) {
+  const auto [code, out] = cmg_render("--help");
+  EXPECT_EQ(code, 0);
+  for (const char* s :
+       {"--strip", "--panels", "--size", "640x480", "--every", "--video", "--azimuth"})
+    EXPECT_NE(out.find(s), std::string::npos) << s;
+}
+
+TEST(RenderCli, BadInputsExitWithCodeTwo) {
+  const auto dir = test::scratch_dir("render_cli_bad");
+  const auto path = test::write_render_path(dir).string();
+  const std::string strip = " --strip " + (dir / "s.png").string();
+  auto expect_error = [&](const std::string& args, const std::string& message) {
+    const auto [code, out] = cmg_render(args);
+    EXPECT_EQ(code, 2) << args << "\n" << out;
+    EXPECT_NE(out.find(message), std::string::npos) << args << "\n" << out;
+  };
+  expect_error(path + kSmall, "nothing to write");
+  expect_error(path + strip + " --size 640by480" + kSmall, "WIDTHxHEIGHT");
+  expect_error(path + strip + " --panels 0" + kSmall, "panels");
+  expect_error(path + strip + " --elevation 95" + kSmall, "elevation");
+  expect_error((dir / "missing.path").string() + strip, "missing.path");
+
+  write_file_atomic(dir / "bad.path", "0 0 0.81 0 0 0\n");
+  expect_error((dir / "bad.path").string() + strip + kSmall, "bad.path");
+  write_file_atomic(dir / "lonely.path", "0 0 0.81 0 0 0 1\n");
+  expect_error((dir / "lonely.path").string() + strip + kSmall, "sidecar");
+  write_file_atomic(dir / "lonely.path.json", R"({"problem_file": "nowhere.json"})");
+  expect_error((dir / "lonely.path").string() + strip + kSmall, "nowhere.json");
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.png"));
+}
+
+}  // namespace
+}  // namespace cmg
