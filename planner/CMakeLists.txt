@@ -1,4 +1,17 @@
 # planner: SDF grid, clearance oracle, configuration chart, (later) samplers and planners.
 file(GLOB CMG_PLANNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The OMPL baselines are the separate library cmg_ompl below: cmg_planner builds without OMPL.
+list(REMOVE_ITEM CMG_PLANNER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ompl_baselines.cpp)
 add_library(cmg_planner STATIC ${CMG_PLANNER_SOURCES})
 target_link_libraries(cmg_planner PUBLIC cmg_models OpenMP::OpenMP_CXX)
+
+option(CMG_BUILD_OMPL "Build the OMPL baseline planners (cmg_ompl)" ON)
+if(CMG_BUILD_OMPL)
+  # Not pkg-config: ompl.pc injects -std=c++14. No imported target: include dirs + libraries.
+  find_package(ompl 1.5 REQUIRED)
+  add_library(cmg_ompl STATIC ${CMAKE_CURRENT_SOURCE_DIR}/ompl_baselines.cpp)
+  # SYSTEM keeps OMPL's and Boost's header warnings out of -Wall -Wextra; ompl_baselines.h
+  # itself includes no OMPL header.
+  target_include_directories(cmg_ompl SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(cmg_ompl PUBLIC cmg_planner PRIVATE ${OMPL_LIBRARIES})
+endif()

@@ -494,6 +494,11 @@ double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const 
   return has_reverse() ? std::min(forward, reverse_clearance(pose)) : forward;
 }
 
+bool ClearanceOracle::is_above_forward(const Eigen::Isometry3d& pose, double threshold) const {
+  return all_above(moving_, GridContext(*static_sdf_, static_coarse_), IndexPose(pose, *static_sdf_),
+                   static_cast<float>(threshold));
+}
+
 bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) const {
   const float t = static_cast<float>(threshold);
   if (!all_above(moving_, GridContext(*static_sdf_, static_coarse_), IndexPose(pose, *static_sdf_), t))

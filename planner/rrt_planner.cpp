@@ -93,15 +93,23 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   bounds.lo = Eigen::Vector3d::Constant(-config.workspace);
   bounds.hi = Eigen::Vector3d::Constant(config.workspace);
   SubdivisionSampler sampler(bounds);
+  // Work is counted in sample evaluations (deterministic, and proportional to time), so the
+  // refine schedule T_refine * factor < T_expand does not depend on the machine or threads.
+  std::atomic<std::uint64_t> refine_points{0};
   std::uint64_t refine_work = 0, expand_work = 0;
-  auto box_clearance = [&oracle](const Config& q) {
-    return oracle.clearance(config_to_isometry(q));  // paper: F_{M2->M1} in the oracle frame
+  auto box_clearance = [&oracle, &refine_points](const Config& q, double r) {
+    // |F_{M2->M1}(q)| < r (paper: forward direction, oracle frame).
+    const std::uint64_t before = oracle_counters().points;
+    const Eigen::Isometry3d pose = config_to_isometry(q);
+    const bool keep = !oracle.is_above_forward(pose, r) && oracle.is_above_forward(pose, -r);
+    refine_points.fetch_add(oracle_counters().points - before, std::memory_order_relaxed);
+    return keep;
   };
   auto do_refine = [&] {
     const auto r0 = clock::now();
     if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
-    refine_work += 2 * sampler.levels().back().tested;  // ~ one F evaluation per child
+    refine_work = refine_points.load();
   };
   if (use_boxes)
     for (int i = 0; i < config.initial_refines && !(interrupt && *interrupt); ++i) do_refine();
@@ -185,8 +193,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     }
     for (int b = 0; b < config.batch; ++b) {
       st.extend.add(batch_stats[b]);
-      expand_work += batch_stats[b].edges.checks + batch_stats[b].contact_steps +
-                     batch_stats[b].retractions * ec.retract_iterations;
+      expand_work += batch_stats[b].oracle_points;
       if (!chains[b].empty()) ++st.goal_attempts;
       int p = near_index[b];
       for (const auto& q : chains[b]) {

@@ -20,7 +20,7 @@ Config SubdivisionSampler::center(std::size_t i) const {
   return q;
 }
 
-bool SubdivisionSampler::refine(const std::function<double(const Config&)>& clearance, int threads) {
+bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>& near, int threads) {
   const auto t0 = std::chrono::steady_clock::now();
   int axis = 0;
   for (int a = 1; a < 6; ++a)
@@ -44,7 +44,7 @@ bool SubdivisionSampler::refine(const std::function<double(const Config&)>& clea
         Config q = center(i);
         q[axis] += sign * 0.25 * side_[axis];
         // Centres with pitch beyond +-pi/2 never arise (the root pitch range is exactly pi).
-        if (std::abs(clearance(q)) < half_diagonal)
+        if (near(q, half_diagonal))
           for (int a = 0; a < 6; ++a) out.push_back(static_cast<float>(q[a]));
       }
     }

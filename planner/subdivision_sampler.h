@@ -25,10 +25,11 @@ class SubdivisionSampler {
   explicit SubdivisionSampler(const ChartBounds& bounds);
 
   /// Bisects every box along the (common) longest axis and keeps the children whose centre
-  /// satisfies |F(centre)| < D/2 (D = child diagonal). `clearance` must be thread-safe; the work
+  /// satisfies |F(centre)| < D/2 (D = child diagonal). `near(q, r)` must answer |F(q)| < r and be
+  /// thread-safe (two early-exit threshold queries are much cheaper than the exact F). The work
   /// runs in parallel and the result (order included) does not depend on the thread count.
   /// An empty result keeps the previous boxes (and returns false): sampling never runs dry.
-  bool refine(const std::function<double(const Config&)>& clearance, int threads = 0);
+  bool refine(const std::function<bool(const Config&, double)>& near, int threads = 0);
 
   /// A box uniformly at random, then a point uniformly in it.
   Config sample(std::mt19937_64& rng) const;

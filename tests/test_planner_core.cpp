@@ -79,8 +79,9 @@ TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
 TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
   // Analytic clearance: a point robot's distance to the plane x = 0.3 (rotation-independent).
   auto f = [](const Config& q) { return q[0] - 0.3; };
+  auto near = [&f](const Config& q, double r) { return std::abs(f(q)) < r; };
   SubdivisionSampler s(ChartBounds{});
-  for (int level = 0; level < 14; ++level) s.refine(f, 2);
+  for (int level = 0; level < 14; ++level) s.refine(near, 2);
   const double half = 0.5 * s.diagonal();
   ASSERT_GT(s.size(), 0u);
   for (std::size_t i = 0; i < s.size(); ++i) EXPECT_LT(std::abs(f(s.center(i))), half);
@@ -102,7 +103,7 @@ TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
   for (int n = 0; n < 1000; ++n) EXPECT_LT(std::abs(f(s.sample(rng))), 1.01 * s.diagonal());
   // The result does not depend on the thread count.
   SubdivisionSampler one(ChartBounds{});
-  for (int level = 0; level < 14; ++level) one.refine(f, 1);
+  for (int level = 0; level < 14; ++level) one.refine(near, 1);
   ASSERT_EQ(one.size(), s.size());
   for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(one.center(i), s.center(i));
 }
