@@ -143,7 +143,7 @@ int run_plan(PlanOptions& o) {
     for (std::size_t i = 1; i < out.poses.size(); ++i)
       translation += (out.poses[i].position - out.poses[i - 1].position).norm();
     path_json = {{"poses", out.poses.size()},
-                 {"raw_nodes", raw},
+                 {"planner_configurations", raw},
                  {"shortcuts", shortcuts},
                  {"length_chart_normalized", chart_length(path)},
                  {"length_translation", translation}};

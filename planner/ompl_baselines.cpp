@@ -162,7 +162,7 @@ ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationP
   if (name == "PRMstar") return std::make_shared<og::PRMstar>(si);
   auto bit = std::make_shared<og::BITstar>(si);
   bit->setUseKNearest(false);     // r-disc; the k-nearest variant renames itself kBITstar
-  bit->setSamplesPerBatch(1000);  // denser batches find narrow passages sooner than 100
+  //bit->setSamplesPerBatch(1000);  // denser batches find narrow passages sooner than 100
   bit->setStopOnSolnImprovement(true);
   return bit;
 }
@@ -228,7 +228,7 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
     return result;
   }
 
-  LogLevelScope quiet(ompl::msg::LOG_WARN);
+  LogLevelScope quiet(ompl::msg::LOG_INFO);
   {
     // Global: RNGs created from here on draw their seeds from it. Re-seeding in one process
     // works but makes OMPL log an error, which is muted.

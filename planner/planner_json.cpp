@@ -28,7 +28,8 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"workspace", c.workspace},
           {"goal_bias", c.goal_bias},
           {"uniform_fraction", c.uniform_fraction},
-          {"max_boxes", c.max_boxes}};
+          {"max_boxes", c.max_boxes},
+          {"path_resolution", c.path_resolution}};
 }
 
 nlohmann::json to_json(const PlanStats& s) {

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -35,6 +36,7 @@ void validate(const PlannerConfig& c) {
   positive(c.extend.eta, "--eta");
   positive(c.refine_factor, "--refine-factor");
   positive(c.workspace, "--workspace");
+  positive(c.path_resolution, "path resolution");
   if (!(c.goal_bias >= 0 && c.uniform_fraction >= 0 && c.goal_bias + c.uniform_fraction <= 1))
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
@@ -119,6 +121,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   Config start = start_in, goal = goal_in;
   std::vector<Config> nodes{start};
   std::vector<int> parent{-1};
+  // A chart line is a different motion in each frame: remember the frame in which each node's
+  // incoming edge was certified, so the path reproduces exactly the certified motions.
+  std::vector<Eigen::Matrix3d> frames{frame};
+  std::vector<int> edge_frame{0};
   NearestNeighbors nn;
   nn.add(start);
   st.best_goal_distance = config_distance(start, goal);
@@ -155,6 +161,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       const Eigen::Matrix3d r = random_rotation(rotation_rng);
       frame = r * frame;
       sv.set_frame(frame);
+      frames.push_back(frame);
       for (auto& q : nodes) q = rotate_config(r, q);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
@@ -199,6 +206,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       for (const auto& q : chains[b]) {
         nodes.push_back(q);
         parent.push_back(p);
+        edge_frame.push_back(static_cast<int>(frames.size()) - 1);
         p = static_cast<int>(nodes.size()) - 1;
         nn.add(q);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
@@ -227,13 +235,25 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   st.search_seconds = elapsed() - st.refine_seconds;
 
   if (solved_node >= 0) {
-    std::vector<Config> reversed{goal};
-    for (int n = solved_node; n >= 0; n = parent[n]) reversed.push_back(nodes[n]);
-    const Eigen::Matrix3d back = frame.transpose();
-    for (auto it = reversed.rbegin(); it != reversed.rend(); ++it)
-      result.path.push_back(rotate_config(back, *it));
+    std::vector<int> chain;
+    for (int n = solved_node; n >= 0; n = parent[n]) chain.push_back(n);
+    std::reverse(chain.begin(), chain.end());
+    // Each edge is densified in the chart of the frame it was certified in, then expressed in
+    // the oracle frame. Node i (current frame) in frame e's chart: rotate by F_e F_cur^T.
+    const Eigen::Matrix3d current_t = frame.transpose();
+    auto emit_edge = [&](const Config& a_cur, const Config& b_cur, const Eigen::Matrix3d& fe) {
+      const Eigen::Matrix3d to_e = fe * current_t, to_oracle = fe.transpose();
+      const Config a = rotate_config(to_e, a_cur), b = rotate_config(to_e, b_cur);
+      const int steps = std::max(
+          1, static_cast<int>(std::ceil(sv.displacement(a, b) / config.path_resolution)));
+      for (int k = 1; k <= steps; ++k)
+        result.path.push_back(rotate_config(to_oracle, interpolate(a, b, double(k) / steps)));
+    };
+    result.path.push_back(start_in);
+    for (std::size_t i = 1; i < chain.size(); ++i)
+      emit_edge(nodes[chain[i - 1]], nodes[chain[i]], frames[edge_frame[chain[i]]]);
+    emit_edge(nodes[chain.back()], goal, frame);  // the goal edge was certified in this frame
     // Exact endpoints (the rotation round trip is only accurate to rounding).
-    result.path.front() = start_in;
     result.path.back() = goal_in;
   }
   return result;

@@ -44,6 +44,7 @@ struct PlannerConfig {
   double goal_bias = 0.0;               ///< probability that a sample is the goal itself
   double uniform_fraction = 0.0;        ///< cmg: probability of a uniform instead of a box sample
   std::size_t max_boxes = 20'000'000;   ///< stop refining beyond this many boxes
+  double path_resolution = 0.01;        ///< max sample travel between returned configurations
 };
 
 struct PlanStats {
@@ -63,7 +64,8 @@ struct PlanStats {
 struct PlanResult {
   PlanStatus status = PlanStatus::kUnknown;
   std::string message;
-  std::vector<Config> path;  ///< start .. goal, oracle frame, normalized chart
+  std::vector<Config> path;  ///< start .. goal, oracle frame, normalized chart, dense: the
+                             ///< certified motions sampled every path_resolution of travel
   PlanStats stats;
 };
 
