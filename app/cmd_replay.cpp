@@ -1,0 +1,175 @@
+// `cmg replay`: prove a path. Reads the path and its JSON sidecar (problem file, set-up), checks
+// every pose with the SDF oracle, MuJoCo (convex pieces) and FCL (original meshes), optionally
+// drags the part along it in a dynamic MuJoCo run, and reports. Exit 0 pass, 1 fail, 2 bad input.
+#include <cmath>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "app/options.h"
+#include "models/atomic_file.h"
+#include "models/error.h"
+#include "models/path.h"
+#include "models/problem.h"
+#include "sim/replay.h"
+
+namespace cmg::app {
+namespace {
+
+using nlohmann::json;
+
+struct ReplayOptions {
+  std::string path_file;
+  std::string report_file;
+  std::string mjcf_file;
+  std::string cache_dir;
+  bool no_cache = false;
+  bool json_output = false;
+  int sdf_resolution = 0;
+  std::string narrowphase = "epa";
+  sim::ReplayConfig config;
+};
+
+void check(bool ok, const std::string& what) {
+  if (!ok) throw InputError(what);
+}
+
+void validate(const sim::ReplayConfig& c) {
+  check(c.max_step >= 0 && c.max_rotation >= 0, "--max-step and --max-rotation must be >= 0");
+  check(c.tolerance > 0 && c.near > 0, "--tolerance and --near must be > 0");
+  check(c.decomposition.max_bulge > 0 && c.decomposition.max_bulge < 0.1,
+        "--bulge must be in (0, 0.1) normalized units");
+  check(c.decomposition.max_thickness > c.decomposition.min_thickness,
+        "--shell-thickness must exceed the minimum shell thickness " +
+            std::to_string(c.decomposition.min_thickness));
+  check(c.mjcf.margin > 0, "--margin must be > 0");
+  check(c.mjcf.timestep > 0 && c.mjcf.timestep <= 0.01, "--timestep must be in (0, 0.01]");
+  check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0,
+        "--speed and --angular-speed must be > 0");
+  check(c.threads >= 0, "--threads must be >= 0");
+}
+
+int run_replay(ReplayOptions o) {
+  auto& c = o.config;
+  validate(c);
+  const Path path = read_path(o.path_file);
+  const json sidecar = read_sidecar(o.path_file);
+  if (!sidecar.is_object() || !sidecar.contains("problem_file") ||
+      !sidecar["problem_file"].is_string())
+    throw InputError(sidecar_file(o.path_file).string() +
+                     ": needs a string 'problem_file' (docs/formats.md)");
+  std::filesystem::path problem_file = sidecar["problem_file"].get<std::string>();
+  if (problem_file.is_relative())
+    problem_file = sidecar_file(o.path_file).parent_path() / problem_file;
+  Problem problem = load_problem(problem_file);
+
+  SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));
+  if (o.sdf_resolution > 0) setup.sdf.resolution = o.sdf_resolution;
+  setup.sdf.threads = c.threads;
+  setup.cache_dir = o.no_cache            ? std::filesystem::path()
+                    : o.cache_dir.empty() ? default_cache_dir()
+                                          : std::filesystem::path(o.cache_dir);
+  c.cache_dir = setup.cache_dir;
+  c.mjcf_file = o.mjcf_file;
+  c.narrowphase = o.narrowphase == "mpr" ? sim::Narrowphase::kMpr : sim::Narrowphase::kEpa;
+  const PreparedProblem prepared = prepare_problem(std::move(problem), setup);
+
+  sim::ReplayReport report = sim::replay_path(prepared, path, c);
+  if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {
+    const double planned = sidecar["normalization"].value("scale", 0.0);
+    if (std::abs(planned - report.scale) > 1e-9 * report.scale)
+      report.warnings.push_back("the problem's normalization changed since planning (scale " +
+                                std::to_string(planned) + " -> " + std::to_string(report.scale) +
+                                ")");
+  }
+  json j = sim::to_json(report);
+  j["path_file"] = std::filesystem::absolute(o.path_file).string();
+  j["setup"] = to_json(setup);
+  j["replay_config"] = {{"max_step", c.max_step},
+                        {"max_rotation", c.max_rotation},
+                        {"tolerance", c.tolerance},
+                        {"near", c.near},
+                        {"dynamic", c.dynamic},
+                        {"margin", c.mjcf.margin},
+                        {"decomposition", json(c.decomposition)}};
+  for (const char* key : {"planner", "seed", "solved"})
+    if (sidecar.contains(key)) j["sidecar"][key] = sidecar[key];
+  if (!o.report_file.empty()) write_file_atomic(o.report_file, j.dump(2) + "\n");
+  if (o.json_output)
+    std::cout << j.dump(2) << "\n";
+  else
+    std::cout << sim::summary(report);
+  return report.verdict == "pass" ? kOk : kFailed;
+}
+
+}  // namespace
+
+Runner register_replay(CLI::App& root) {
+  auto o = std::make_shared<ReplayOptions>();
+  auto& c = o->config;
+  CLI::App* sub = root.add_subcommand(
+      "replay",
+      "Prove a path: check every pose with the SDF oracle, MuJoCo and FCL (and optionally a "
+      "dynamic MuJoCo run); exit 0 when it passes, 1 when it fails, 2 for bad input");
+  sub->add_option("path", o->path_file, "path file (its sidecar <path>.json names the problem)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_flag("--dynamic", c.dynamic,
+                "also drag the part along the path through a weld in a dynamic MuJoCo run");
+  sub->add_option("--report", o->report_file, "write the JSON report to this file");
+  sub->add_flag("--json", o->json_output, "print the JSON report instead of the summary");
+  sub->add_option("--mjcf", o->mjcf_file, "write the MuJoCo model (MJCF) to this file");
+  sub->add_option("--max-step", c.max_step,
+                  "densify: translation between checked poses, normalized units (0: as given)")
+      ->capture_default_str();
+  sub->add_option("--max-rotation", c.max_rotation, "densify: rotation between checked poses (rad)")
+      ->capture_default_str();
+  sub->add_option("--tolerance", c.tolerance,
+                  "two checkers disagree when they differ by more than this (normalized)")
+      ->capture_default_str();
+  sub->add_option("--near", c.near, "values above this are 'clear' and compare equal")
+      ->capture_default_str();
+  sub->add_option("--bulge", c.decomposition.max_bulge,
+                  "convex pieces may stick out this far beyond the surface (normalized)")
+      ->capture_default_str()
+      ->group("Decomposition");
+  sub->add_option("--shell-thickness", c.decomposition.max_thickness,
+                  "inward thickness of the convex pieces (normalized)")
+      ->capture_default_str()
+      ->group("Decomposition");
+  sub->add_option("--margin", c.mjcf.margin, "MuJoCo reports contacts closer than this")
+      ->capture_default_str()
+      ->group("MuJoCo");
+  sub->add_option("--mujoco-narrowphase", o->narrowphase,
+                  "MuJoCo mesh-mesh collision: epa (GJK+EPA) or mpr (MuJoCo's own, inexact depth)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"epa", "mpr"}))
+      ->group("MuJoCo");
+  sub->add_option("--timestep", c.mjcf.timestep, "dynamic replay time step (s)")
+      ->capture_default_str()
+      ->group("MuJoCo");
+  sub->add_option("--speed", c.dynamic_config.speed, "dynamic: target speed (normalized units/s)")
+      ->capture_default_str()
+      ->group("MuJoCo");
+  sub->add_option("--angular-speed", c.dynamic_config.angular_speed,
+                  "dynamic: target rotation speed (rad/s)")
+      ->capture_default_str()
+      ->group("MuJoCo");
+  sub->add_option("--gravity", c.mjcf.gravity, "dynamic: gravity along -z (normalized units/s^2)")
+      ->capture_default_str()
+      ->group("MuJoCo");
+  sub->add_option("--goal-tolerance", c.dynamic_config.goal_tolerance,
+                  "the path and the dynamic run must end this close to the goal (normalized)")
+      ->capture_default_str();
+  sub->add_option("--sdf-resolution", o->sdf_resolution,
+                  "SDF grid resolution (0: the sidecar's set-up)")
+      ->capture_default_str();
+  sub->add_option("--threads", c.threads, "worker threads (0 = all cores)")->capture_default_str();
+  sub->add_option("--cache-dir", o->cache_dir,
+                  "SDF and convex-piece cache (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or "
+                  "~/.cache/cmg)");
+  sub->add_flag("--no-cache", o->no_cache, "always rebuild SDF grids and convex pieces");
+  return [o]() { return run_replay(*o); };
+}
+
+}  // namespace cmg::app

@@ -1,0 +1,240 @@
+#include "sim/replay.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <exception>
+
+#include "models/atomic_file.h"
+#include "models/error.h"
+#include "sim/fcl_check.h"
+#include "sim/mujoco_scene.h"
+
+namespace cmg::sim {
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+double seconds_since(clock::time_point t0) {
+  return std::chrono::duration<double>(clock::now() - t0).count();
+}
+
+// Per-component timings are CPU time of the calling thread: wall time means little on a shared
+// machine with several threads.
+double thread_cpu() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+bool same_pose(const Pose& a, const Pose& b) {
+  return a.position == b.position && a.orientation.coeffs() == b.orientation.coeffs();
+}
+
+std::string where(const PoseCheck& p) {
+  char b[64];
+  if (p.source_index >= 0)
+    std::snprintf(b, sizeof b, "pose %d (path pose %d)", p.index, p.source_index);
+  else
+    std::snprintf(b, sizeof b, "pose %d (interpolated)", p.index);
+  return b;
+}
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.5g", v);
+  return b;
+}
+
+// Agreement of two per-pose values, compared only where one of them is near contact.
+Agreement compare(const std::vector<PoseCheck>& poses, const char* a, const char* b,
+                  double PoseCheck::*va, double PoseCheck::*vb, double near, double tol,
+                  std::vector<char>& flagged) {
+  Agreement g{a, b};
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const double x = std::min(poses[i].*va, near), y = std::min(poses[i].*vb, near);
+    if (x >= near && y >= near) continue;
+    ++g.compared;
+    const double d = x - y;
+    g.mean_abs += std::abs(d);
+    g.bias += d;
+    g.max_abs = std::max(g.max_abs, std::abs(d));
+    if (std::abs(d) > tol) {
+      ++g.disagreements;
+      flagged[i] = 1;
+    }
+  }
+  if (g.compared) g.mean_abs /= g.compared, g.bias /= g.compared;
+  return g;
+}
+
+void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
+  const double tiny = 1e-12;
+  auto worst = [&](double PoseCheck::*v) {
+    return std::min_element(r.poses.begin(), r.poses.end(),
+                            [&](const PoseCheck& a, const PoseCheck& b) { return a.*v < b.*v; });
+  };
+  const auto ws = worst(&PoseCheck::sdf), wf = worst(&PoseCheck::fcl),
+             wm = worst(&PoseCheck::mujoco);
+  r.max_penetration_sdf = std::max(0.0, -ws->sdf);
+  r.max_penetration_fcl = std::max(0.0, -wf->fcl);
+  r.max_penetration_mujoco = std::max(0.0, -wm->mujoco);
+  if (ws->sdf < -r.delta - tiny)
+    r.failures.push_back("SDF: F(q) = " + num(ws->sdf) + " at " + where(*ws) +
+                         " is below -delta = " + num(-r.delta));
+  // FCL's depth comes from the convex pieces, so the pieces' bulge is allowed on top of delta.
+  if (wf->fcl < -r.allowance_pieces - tiny)
+    r.failures.push_back("FCL: penetration " + num(-wf->fcl) + " at " + where(*wf) +
+                         " exceeds delta + piece bulge = " + num(r.allowance_pieces));
+  if (wm->mujoco < -r.allowance_pieces - tiny)
+    r.failures.push_back("MuJoCo: penetration " + num(-wm->mujoco) + " at " + where(*wm) +
+                         " exceeds delta + piece bulge = " + num(r.allowance_pieces));
+  const Pose& goal = p.normalized.goal;
+  const Pose& last = r.poses.back().pose;
+  const double end_error = (last.position - goal.position).norm();
+  const double end_rotation = last.orientation.angularDistance(goal.orientation);
+  if (end_error > c.dynamic_config.goal_tolerance ||
+      end_rotation > c.dynamic_config.goal_rotation_tolerance)
+    r.failures.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
+                         " rad) from the problem's goal");
+  const Pose& start = p.normalized.start;
+  if ((r.poses.front().pose.position - start.position).norm() > c.dynamic_config.goal_tolerance)
+    r.warnings.push_back("the path does not begin at the problem's start");
+  if (r.dynamic.ran) {
+    if (!r.dynamic.reached_goal)
+      r.failures.push_back(r.dynamic.stuck
+                               ? "dynamic: the part got stuck at pose " +
+                                     std::to_string(r.dynamic.stuck_pose)
+                               : "dynamic: the part ended " +
+                                     num(r.dynamic.final_translation_error) + " from the goal");
+    if (r.dynamic.max_penetration > r.allowance_pieces + tiny)
+      r.failures.push_back("dynamic: penetration " + num(r.dynamic.max_penetration) +
+                           " exceeds delta + piece bulge = " + num(r.allowance_pieces));
+    if (r.dynamic.contact_overflows)
+      r.warnings.push_back("dynamic: MuJoCo's contact buffer overflowed in " +
+                           std::to_string(r.dynamic.contact_overflows) + " steps");
+  }
+  r.verdict = r.failures.empty() ? "pass" : "fail";
+}
+
+}  // namespace
+
+std::vector<PoseCheck> poses_to_check(const PreparedProblem& p, const Path& path,
+                                      const ReplayConfig& c) {
+  if (path.poses.empty()) throw InputError("replay: the path has no poses");
+  const auto& norm = p.normalized.normalization;
+  const Path dense = c.max_step > 0 ? densify(path, norm.to_input_length(c.max_step),
+                                              c.max_rotation > 0 ? c.max_rotation : 1e9)
+                                    : path;
+  std::vector<PoseCheck> out(dense.poses.size());
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < dense.poses.size(); ++i) {
+    out[i].index = static_cast<int>(i);
+    if (j < path.poses.size() && same_pose(dense.poses[i], path.poses[j]))
+      out[i].source_index = static_cast<int>(j++);
+    out[i].pose = norm.to_normalized(dense.poses[i]);
+  }
+  return out;
+}
+
+ReplayReport replay_path(const PreparedProblem& p, const Path& path, const ReplayConfig& c) {
+  ReplayReport r;
+  r.poses = poses_to_check(p, path, c);
+  r.path_poses = static_cast<int>(path.poses.size());
+  r.delta = p.oracle->config().delta;
+  r.scale = p.normalized.normalization.scale;
+  r.problem = {{"name", p.problem.name}, {"file", p.problem.source_file.string()}};
+
+  auto t0 = clock::now();
+  const Decomposition ds = decompose_cached(p.normalized.static_part, c.decomposition, c.cache_dir);
+  const Decomposition dm = decompose_cached(p.normalized.moving_part, c.decomposition, c.cache_dir);
+  r.decomposition_seconds = seconds_since(t0);
+  r.static_fidelity = ds.fidelity;
+  r.moving_fidelity = dm.fidelity;
+  r.allowance_pieces = r.delta + ds.fidelity.max_bulge + dm.fidelity.max_bulge;
+
+  t0 = clock::now();
+  double radius = 0.0;
+  for (const auto& v : p.normalized.moving_part.vertices) radius = std::max(radius, v.norm());
+  char comment[512];
+  std::snprintf(comment, sizeof comment,
+                "cmg replay model of '%s' (%s), in normalized units: 1 unit = %.9g input units.\n"
+                "Static part: %zu convex pieces (fixed). Moving part: %zu pieces on the free body "
+                "'moving', drawn by the mocap body 'target' through the weld 'drag'.",
+                p.problem.name.c_str(), p.problem.source_file.string().c_str(), 1.0 / r.scale,
+                ds.pieces.size(), dm.pieces.size());
+  r.scene = make_mjcf(ds.pieces, dm.pieces, r.poses.front().pose, radius, c.mjcf, comment);
+  if (!c.mjcf_file.empty()) write_file_atomic(c.mjcf_file, r.scene.xml);
+  set_mesh_narrowphase(c.narrowphase);
+  r.narrowphase = narrowphase_name(c.narrowphase);
+  const MujocoModel model(r.scene.xml);
+  const FclChecker fcl(p.normalized.static_part, p.normalized.moving_part, ds.pieces, dm.pieces);
+  r.model_seconds = seconds_since(t0);
+
+  t0 = clock::now();
+  const int n = static_cast<int>(r.poses.size());
+  const int threads = c.threads > 0 ? c.threads : omp_get_max_threads();
+  std::exception_ptr error;
+  double t_sdf = 0, t_mj = 0, t_fcl = 0;
+  int overflows = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : t_sdf, t_mj, t_fcl, overflows)
+  {
+    try {
+      MujocoKinematic kin(model);
+#pragma omp for schedule(dynamic, 4)
+      for (int i = 0; i < n; ++i) {
+        PoseCheck& pc = r.poses[i];
+        const Eigen::Isometry3d iso = pc.pose.isometry();
+        double t = thread_cpu();
+        pc.sdf = p.oracle->combined_clearance(iso);
+        t_sdf += thread_cpu() - t;
+        t = thread_cpu();
+        const ContactSummary cs = kin.check(pc.pose);
+        t_mj += thread_cpu() - t;
+        pc.contacts = cs.contacts;
+        pc.mujoco = cs.contacts ? cs.min_dist : c.mjcf.margin;
+        overflows += cs.overflow;
+        t = thread_cpu();
+        const FclResult fr = fcl.check(iso);
+        t_fcl += thread_cpu() - t;
+        pc.fcl = fr.value;
+        pc.fcl_overlap = fr.overlapping;
+      }
+    } catch (...) {
+#pragma omp critical
+      error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  r.kinematic_seconds = seconds_since(t0);
+  r.sdf_seconds = t_sdf;
+  r.mujoco_seconds = t_mj;
+  r.fcl_seconds = t_fcl;
+  if (overflows)
+    r.failures.push_back("MuJoCo's contact buffer overflowed at " + std::to_string(overflows) +
+                         " poses: contact counts and depths there are incomplete");
+
+  std::vector<char> flagged(r.poses.size(), 0);
+  const double near = c.near, tol = c.tolerance;
+  r.agreement.push_back(
+      compare(r.poses, "sdf", "fcl", &PoseCheck::sdf, &PoseCheck::fcl, near, tol, flagged));
+  r.agreement.push_back(
+      compare(r.poses, "mujoco", "fcl", &PoseCheck::mujoco, &PoseCheck::fcl, near, tol, flagged));
+  r.agreement.push_back(
+      compare(r.poses, "sdf", "mujoco", &PoseCheck::sdf, &PoseCheck::mujoco, near, tol, flagged));
+  for (std::size_t i = 0; i < r.poses.size(); ++i) {
+    r.poses[i].disagree = flagged[i];
+    r.disagreements += flagged[i];
+  }
+
+  if (c.dynamic) r.dynamic = run_dynamic(r.scene.xml, r.poses, p.normalized.goal, c.dynamic_config);
+  r.scene.xml.clear();
+  judge(r, p, c);
+  return r;
+}
+
+}  // namespace cmg::sim

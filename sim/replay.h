@@ -1,0 +1,122 @@
+#pragma once
+// Proving a path: every pose is checked by three independent means (the planner's SDF oracle,
+// MuJoCo on convex pieces, FCL on the original meshes), optionally followed by a dynamic replay
+// in which a mocap target drags the part along the path through a weld. All lengths are in
+// normalized units (the planner's, where delta lives) unless a name says otherwise.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "models/path.h"
+#include "planner/problem_setup.h"
+#include "sim/convex_decomposition.h"
+#include "sim/mjcf.h"
+#include "sim/mujoco_scene.h"
+
+namespace cmg::sim {
+
+struct DynamicConfig {
+  double speed = 0.2;                     ///< target translation speed (normalized units / s)
+  double angular_speed = 0.5;             ///< target rotation speed (rad / s)
+  double settle_time = 0.2;               ///< target held at the goal before judging (s)
+  double goal_tolerance = 0.01;           ///< final translation error allowed
+  double goal_rotation_tolerance = 0.02;  ///< final rotation error allowed (rad)
+  double stuck_translation = 0.05;        ///< tracking error beyond which the part is stuck
+  double stuck_rotation = 0.2;            ///< rad
+};
+
+struct ReplayConfig {
+  DecompositionConfig decomposition;
+  MjcfConfig mjcf;
+  DynamicConfig dynamic_config;
+  bool dynamic = false;
+  Narrowphase narrowphase = Narrowphase::kEpa;  ///< MuJoCo's mesh-mesh collision
+  std::filesystem::path cache_dir;              ///< decomposition cache; empty: none
+  std::filesystem::path mjcf_file;              ///< also write the model here when non-empty
+  double max_step = 0.005;      ///< densify: translation between checked poses (0: as given)
+  double max_rotation = 0.005;  ///< densify: rotation between checked poses (rad)
+  double tolerance = 0.005;     ///< two checkers disagree when they differ by more than this
+  double near = 0.02;           ///< values above are "clear" and compare equal (<= margin)
+  int threads = 0;              ///< 0: all cores
+};
+
+/// One checked pose. sdf/fcl/mujoco are signed clearances (negative: penetration depth).
+struct PoseCheck {
+  int index = 0;
+  int source_index = -1;  ///< line of the path file, -1 for poses added by densification
+  Pose pose;              ///< normalized
+  double sdf = 0.0;
+  double fcl = 0.0;
+  bool fcl_overlap = false;
+  double mujoco = 0.0;  ///< deepest contact, or +margin when none within the margin
+  int contacts = 0;
+  bool disagree = false;
+  double dynamic_tracking = -1.0;   ///< dynamic: target-to-part translation error here
+  double dynamic_min_dist = 1e300;  ///< dynamic: deepest contact since the previous pose
+};
+
+/// Agreement of two checkers over the poses where either is below `near`.
+struct Agreement {
+  std::string a, b;
+  int compared = 0;
+  int disagreements = 0;
+  double mean_abs = 0.0, max_abs = 0.0, bias = 0.0;  ///< of a - b (clamped at near)
+};
+
+struct DynamicResult {
+  bool ran = false;
+  bool reached_goal = false;
+  bool stuck = false;
+  int stuck_pose = -1;  ///< index into poses where the part fell behind
+  Pose final_pose;      ///< normalized
+  double final_translation_error = 0.0, final_rotation_error = 0.0;
+  double max_tracking_translation = 0.0, max_tracking_rotation = 0.0;
+  double max_penetration = 0.0;    ///< deepest contact during the run (positive depth)
+  double max_contact_force = 0.0;  ///< largest normal force of one contact (N, mass 1)
+  long steps = 0;
+  double sim_time = 0.0, seconds = 0.0;
+  int contact_overflows = 0;
+};
+
+struct ReplayReport {
+  std::string verdict;                ///< "pass" or "fail"
+  std::vector<std::string> failures;  ///< why it failed, one line each
+  std::vector<std::string> warnings;
+  std::vector<PoseCheck> poses;
+  int path_poses = 0;  ///< poses in the path file
+  double delta = 0.0, scale = 1.0;
+  double allowance_pieces = 0.0;  ///< delta + both parts' bulge: limit for piece-based depths
+  double max_penetration_sdf = 0.0, max_penetration_fcl = 0.0, max_penetration_mujoco = 0.0;
+  std::vector<Agreement> agreement;
+  int disagreements = 0;  ///< poses where some pair of checkers disagrees
+  PartFidelity static_fidelity, moving_fidelity;
+  MjcfScene scene;          ///< xml cleared after use; counts kept
+  std::string narrowphase;  ///< MuJoCo mesh-mesh collision used ("epa" or "mpr")
+  DynamicResult dynamic;
+  double kinematic_seconds = 0.0, decomposition_seconds = 0.0, model_seconds = 0.0;
+  double sdf_seconds = 0.0, mujoco_seconds = 0.0, fcl_seconds = 0.0;  ///< CPU, all threads
+  nlohmann::json problem;                                             ///< name, file
+};
+
+/// Replays `path` (poses of the moving mesh frame in input units, as in a .path file).
+/// Throws InputError for an empty path, SimError when MuJoCo fails.
+ReplayReport replay_path(const PreparedProblem& problem, const Path& path,
+                         const ReplayConfig& config);
+
+/// The normalized poses that get checked (densified per config) and each one's source line.
+std::vector<PoseCheck> poses_to_check(const PreparedProblem& problem, const Path& path,
+                                      const ReplayConfig& config);
+
+/// Runs the dynamic replay over `poses` (normalized), filling their dynamic fields.
+DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses, const Pose& goal,
+                          const DynamicConfig& config);
+
+nlohmann::json to_json(const ReplayReport& report);
+/// A few lines for a terminal.
+std::string summary(const ReplayReport& report);
+
+/// SetupConfig from a sidecar's "setup" object (docs/formats.md); missing keys keep defaults.
+/// Throws InputError naming the key for a wrong type.
+SetupConfig setup_from_json(const nlohmann::json& setup);
+
+}  // namespace cmg::sim
