@@ -34,6 +34,7 @@ namespace og = ompl::geometric;
 constexpr double kPieceRotation = 0.02;     ///< rad: output pieces and lastValid pieces
 constexpr double kPieceTranslation = 0.01;  ///< lastValid pieces (normalized units)
 constexpr int kMaxPieces = 1024;
+constexpr int kProbeStates = 31;  ///< plain validity checks before certifying a motion
 
 Eigen::Isometry3d state_to_isometry(const ob::State* state) {
   const auto* s = state->as<ob::SE3StateSpace::StateType>();
@@ -73,8 +74,8 @@ MotionSize motion_size(const ob::State* a, const ob::State* b) {
   const double na = std::sqrt(ra.x * ra.x + ra.y * ra.y + ra.z * ra.z + ra.w * ra.w);
   const double nb = std::sqrt(rb.x * rb.x + rb.y * rb.y + rb.z * rb.z + rb.w * rb.w);
   MotionSize m;
-  m.translation = std::hypot(sb->getX() - sa->getX(), sb->getY() - sa->getY(),
-                             sb->getZ() - sa->getZ());
+  m.translation =
+      std::hypot(sb->getX() - sa->getX(), sb->getY() - sa->getY(), sb->getZ() - sa->getZ());
   m.rotation = 2.0 * std::acos(std::min(1.0, dot / (na * nb)));
   return m;
 }
@@ -102,7 +103,8 @@ class CertifiedMotionValidator final : public ob::MotionValidator {
       : ob::MotionValidator(si), oracle_(oracle), resolution_(resolution) {}
 
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
-    const bool ok = certify(s1, s2, motion_size(s1, s2), 0.0, 1.0);
+    const MotionSize m = motion_size(s1, s2);
+    const bool ok = probe_invalid(s1, s2, m) < 0 && certify(s1, s2, m, 0.0, 1.0);
     ++(ok ? valid_ : invalid_);
     return ok;
   }
@@ -112,20 +114,23 @@ class CertifiedMotionValidator final : public ob::MotionValidator {
   bool checkMotion(const ob::State* s1, const ob::State* s2,
                    std::pair<ob::State*, double>& lastValid) const override {
     const MotionSize m = motion_size(s1, s2);
-    if (certify(s1, s2, m, 0.0, 1.0)) {
+    const double bad = probe_invalid(s1, s2, m);
+    if (bad < 0 && certify(s1, s2, m, 0.0, 1.0)) {
       ++valid_;
       return true;
     }
-    const double want = std::max(m.rotation / kPieceRotation, m.translation / kPieceTranslation);
+    const double end = bad < 0 ? 1.0 : bad;  // the prefix ends before a known invalid state
+    const double want =
+        end * std::max(m.rotation / kPieceRotation, m.translation / kPieceTranslation);
     const int n = std::clamp(static_cast<int>(std::ceil(want)), 1, kMaxPieces);
     double t = 0.0;
     int k = 1;
     for (; k <= n; ++k) {
-      const double next = static_cast<double>(k) / n;
+      const double next = end * k / n;
       if (!certify(s1, s2, m, t, next)) break;
       t = next;
     }
-    if (k > n) {  // every piece certified: the whole motion is valid after all
+    if (k > n) {  // every piece certified (then bad < 0): the whole motion is valid after all
       ++valid_;
       return true;
     }
@@ -136,6 +141,28 @@ class CertifiedMotionValidator final : public ob::MotionValidator {
   }
 
  private:
+  /// Cheap early rejection: plain validity of up to kProbeStates interior states in van der
+  /// Corput order (1/2, 1/4, 3/4, 1/8, ...), about one per 2.5 pieces. Returns the t
+  /// of an invalid one, or -1. Never rejects a motion certify() would accept.
+  double probe_invalid(const ob::State* s1, const ob::State* s2, const MotionSize& m) const {
+    const double want =
+        std::max(m.rotation / kPieceRotation, m.translation / kPieceTranslation) / 2.5;
+    const int count = std::min(kProbeStates, static_cast<int>(std::ceil(want)) - 1);
+    if (count <= 0) return -1.0;
+    const ob::StateSpace& space = *si_->getStateSpace();
+    ob::State* probe = space.allocState();
+    double bad = -1.0;
+    for (unsigned i = 1; i <= static_cast<unsigned>(count) && bad < 0; ++i) {
+      double t = 0.0, f = 0.5;  // radical inverse of i in base 2
+      for (unsigned j = i; j; j >>= 1, f *= 0.5)
+        if (j & 1u) t += f;
+      space.interpolate(s1, s2, t, probe);
+      if (!si_->isValid(probe)) bad = t;
+    }
+    space.freeState(probe);
+    return bad;
+  }
+
   bool certify(const ob::State* s1, const ob::State* s2, const MotionSize& m, double t0,
                double t1) const {
     const ob::StateSpace& space = *si_->getStateSpace();
@@ -146,8 +173,8 @@ class CertifiedMotionValidator final : public ob::MotionValidator {
     };
     const double slack = 1.0 + 1e-9;  // rounding of the interpolation
     const double span = (t1 - t0) * slack;
-    const bool ok = oracle_.certify_motion(pose_at, span * m.translation, span * m.rotation,
-                                           resolution_);
+    const bool ok =
+        oracle_.certify_motion(pose_at, span * m.translation, span * m.rotation, resolution_);
     space.freeState(scratch);
     return ok;
   }
@@ -161,8 +188,12 @@ ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationP
   if (name == "BKPIECE1") return std::make_shared<og::BKPIECE1>(si);
   if (name == "PRMstar") return std::make_shared<og::PRMstar>(si);
   auto bit = std::make_shared<og::BITstar>(si);
-  bit->setUseKNearest(false);     // r-disc; the k-nearest variant renames itself kBITstar
-  //bit->setSamplesPerBatch(1000);  // denser batches find narrow passages sooner than 100
+  bit->setUseKNearest(false);  // r-disc; the k-nearest variant renames itself kBITstar
+  // The r-disc radius assumes Euclidean balls; balls of OMPL's SE(3) metric (translation +
+  // half rotation angle) hold ~6x less volume, and with the default factor 1.1 the goal often
+  // stayed unconnected on an easy problem. 2.0 makes up for that with a margin.
+  bit->setRewireFactor(2.0);
+  bit->setSamplesPerBatch(500);  // default 100; denser batches for narrow passages
   bit->setStopOnSolnImprovement(true);
   return bit;
 }
@@ -187,6 +218,32 @@ std::uint_fast32_t ompl_seed(std::uint64_t seed) {
   return s == 0 ? 0x9e3779b9u : s;
 }
 
+/// Appends the motion a -> b (without a) sampled at t = k / n, n the smallest power-of-two
+/// multiple of the first estimate for which consecutive chart configurations are at most 0.02 rad
+/// and `resolution` of sample travel apart (chart angles are not linear along a slerp).
+void append_motion(const ob::StateSpace& space, const StateValidity& validity, const ob::State* a,
+                   const ob::State* b, double resolution, std::vector<Config>& out) {
+  const Config qa = state_to_config(a);
+  const double want = std::max(motion_size(a, b).rotation / kPieceRotation,
+                               validity.displacement(qa, state_to_config(b)) / resolution);
+  int n = std::max(1, static_cast<int>(std::ceil(want)));
+  ob::State* piece = space.allocState();
+  std::vector<Config> pieces;
+  for (bool dense = false; !dense; n *= 2) {
+    pieces.clear();
+    dense = true;
+    Config prev = qa;
+    for (int k = 1; k <= n; ++k) {
+      space.interpolate(a, b, static_cast<double>(k) / n, piece);
+      pieces.push_back(state_to_config(piece));
+      dense = dense && (validity.displacement(prev, pieces.back()) <= resolution || n >= 1 << 16);
+      prev = pieces.back();
+    }
+  }
+  space.freeState(piece);
+  out.insert(out.end(), pieces.begin(), pieces.end());
+}
+
 std::string collision_message(const char* what, double clearance, double delta) {
   return std::string(what) + " is in collision: penetration " + std::to_string(-clearance) +
          " (normalized) exceeds delta " + std::to_string(delta);
@@ -208,8 +265,8 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
   if (!is_ompl_planner(config.planner))
     throw InputError("unknown OMPL planner \"" + config.planner +
                      "\" (RRTConnect, BKPIECE1, PRMstar, BITstar)");
-  if (!(config.time_limit > 0) || !(config.workspace > 0))
-    throw InputError("time limit and workspace must be positive");
+  if (!(config.time_limit > 0) || !(config.workspace > 0) || !(config.path_resolution > 0))
+    throw InputError("time limit, workspace and path resolution must be positive");
   using clock = std::chrono::steady_clock;
   PlanResult result;
   PlanStats& st = result.stats;
@@ -228,7 +285,7 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
     return result;
   }
 
-  LogLevelScope quiet(ompl::msg::LOG_INFO);
+  LogLevelScope quiet(ompl::msg::LOG_WARN);
   {
     // Global: RNGs created from here on draw their seeds from it. Re-seeding in one process
     // works but makes OMPL log an error, which is muted.
@@ -282,18 +339,10 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
 
     if (status == ob::PlannerStatus::EXACT_SOLUTION && pdef->hasExactSolution()) {
       const auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
-      ob::State* piece = space->allocState();
       result.path.push_back(start);
-      for (std::size_t i = 1; i < path->getStateCount(); ++i) {
-        const ob::State *a = path->getState(i - 1), *b = path->getState(i);
-        const double want = motion_size(a, b).rotation / kPieceRotation;
-        const int n = std::max(1, static_cast<int>(std::ceil(want)));
-        for (int k = 1; k <= n; ++k) {
-          space->interpolate(a, b, static_cast<double>(k) / n, piece);
-          result.path.push_back(state_to_config(piece));
-        }
-      }
-      space->freeState(piece);
+      for (std::size_t i = 1; i < path->getStateCount(); ++i)
+        append_motion(*space, validity, path->getState(i - 1), path->getState(i),
+                      config.path_resolution, result.path);
       result.path.back() = goal;  // the goal state up to the conversions' rounding
       result.status = PlanStatus::kExactSolution;
       result.message = config.planner + ": exact solution with " +
@@ -307,8 +356,8 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
       result.message = config.planner + ": " + status.asString();
     } else {
       result.status = PlanStatus::kTimeout;
-      result.message = config.planner + ": no exact solution within " +
-                       std::to_string(config.time_limit) + " s";
+      result.message =
+          config.planner + ": no exact solution within " + std::to_string(config.time_limit) + " s";
       if (pdef->hasApproximateSolution()) {
         st.best_goal_distance = pdef->getSolutionDifference();
         result.message +=

@@ -19,12 +19,14 @@ std::vector<std::string> ompl_planner_names();
 bool is_ompl_planner(const std::string& name);
 
 /// Plans with the OMPL planner config.planner from start to goal (normalized chart, oracle
-/// frame). Uses time_limit, seed (ompl::RNG::setSeed, global) and workspace (translation bounds
-/// [-w, w]^3, widened to contain start and goal); ignores threads, batch, max_iterations and the
-/// CMG-specific parameters. Optimizing planners (PRMstar, BITstar) stop at their first solution.
-/// `interrupt` (may be null) stops the search (status kAbort). The path is interpolated so no
-/// piece rotates by more than 0.02 rad, which keeps straight chart edges close to OMPL's slerp.
-/// Throws InputError for an unknown planner name or a non-positive time limit or workspace.
+/// frame). Uses time_limit, seed (ompl::RNG::setSeed, global), workspace (translation bounds
+/// [-w, w]^3, widened to contain start and goal) and path_resolution; ignores threads, batch,
+/// max_iterations and the CMG-specific parameters. Optimizing planners (PRMstar, BITstar) stop at
+/// their first solution. `interrupt` (may be null) stops the search (status kAbort). The path
+/// samples the certified slerp motions every path_resolution of travel and at most 0.02 rad apart:
+/// the straight chart edges between its configurations stay close to those motions but are not
+/// certified themselves (`cmg plan` re-validates the final path densely). Throws InputError for an
+/// unknown planner name or a non-positive time limit or workspace.
 PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const Config& goal,
                      const PlannerConfig& config, const std::atomic<bool>* interrupt = nullptr);
 

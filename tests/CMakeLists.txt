@@ -1,11 +1,14 @@
 include(GoogleTest)
 file(GLOB CMG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# Tests of optional libraries (test_sim_*.cpp, test_render*.cpp) build only with the library.
+# Tests of optional libraries (test_sim_*, test_render*, test_ompl*) build only with the library.
 if(NOT TARGET cmg_sim)
   list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_sim_[^/]*$")
 endif()
 if(NOT TARGET cmg_render)
   list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_render[^/]*$")
+endif()
+if(NOT TARGET cmg_ompl)
+  list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_ompl[^/]*$")
 endif()
 add_executable(cmg_tests ${CMG_TEST_SOURCES})
 target_link_libraries(cmg_tests PRIVATE cmg_planner GTest::gtest GTest::gtest_main)
@@ -13,7 +16,7 @@ target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
   CMG_EXE="$<TARGET_FILE:cmg>")
 add_dependencies(cmg_tests cmg)
-foreach(lib cmg_sim cmg_render)
+foreach(lib cmg_sim cmg_render cmg_ompl)
   if(TARGET ${lib})
     target_link_libraries(cmg_tests PRIVATE ${lib})
   endif()
