@@ -164,6 +164,8 @@ Runner register_render(CLI::App& root) {
   opt("--azimuth", o->config.azimuth, "camera azimuth, degrees", "View");
   opt("--elevation", o->config.elevation, "camera elevation, degrees (< 0 looks down)", "View");
   opt("--distance", o->config.distance, "camera distance (normalized; 0 = fit)", "View");
+  opt("--margin", o->config.margin, "fitted distance factor (< 1 zooms in, crops the sphere)",
+      "View");
   opt("--fovy", o->config.fovy, "vertical field of view, degrees", "View");
   opt("--framing", o->framing, "fit the camera to the whole 'path' or the 'assembly'", "View");
   opt("--static-color", o->static_colour, "static part colour (#rrggbb or r,g,b)", "View");

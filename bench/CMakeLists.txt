@@ -1,2 +1,7 @@
 add_executable(bench_oracle bench_oracle.cpp)
 target_link_libraries(bench_oracle PRIVATE cmg_planner fcl ccd)
+if(TARGET cmg_render)
+  add_executable(bench_render bench_render.cpp)
+  target_link_libraries(bench_render PRIVATE cmg_render)
+  target_compile_definitions(bench_render PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

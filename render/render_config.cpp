@@ -31,7 +31,7 @@ void validate(const RenderConfig& c) {
         "elevation must be in (-90, 90) degrees, got " + std::to_string(c.elevation));
   check(std::isfinite(c.distance) && c.distance >= 0.0, "distance must be >= 0 (0 = fit)");
   check(c.fovy > 1.0 && c.fovy < 150.0, "fovy must be in (1, 150) degrees");
-  check(c.margin >= 1.0 && c.margin < 10.0, "margin must be in [1, 10)");
+  check(c.margin >= 0.2 && c.margin <= 10.0, "margin must be in [0.2, 10]");
   check(c.msaa >= 0 && c.msaa <= 16, "msaa must be 0..16, got " + std::to_string(c.msaa));
   check(c.shadow_size >= 64 && c.shadow_size <= 8192, "shadow size must be 64..8192");
   check(c.panels >= 1 && c.panels <= 64, "panels must be 1..64, got " + std::to_string(c.panels));

@@ -1,8 +1,13 @@
 #include "render/scene_renderer.h"
 
+#define GL_GLEXT_PROTOTYPES
+#include <GL/gl.h>
+#include <GL/glext.h>
 #include <GL/osmesa.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -72,9 +77,9 @@ std::string colour(const A& a, int n) {
   return s;
 }
 
-// <mesh> with per-corner normals: a corner averages the area-weighted normals of the triangles
-// around its vertex that are within the crease angle of its own triangle; corners with the same
-// vertex and normal share one output vertex.
+// <mesh> split along creases: a triangle corner gets its own vertex unless the triangles around
+// that vertex within the crease angle of this one give the same normal as a corner already
+// emitted. MuJoCo then computes smooth vertex normals, which are flat across sharp edges.
 void append_mesh(std::string& xml, const char* name, const Mesh& mesh, double crease_degrees) {
   const std::size_t nt = mesh.triangles.size(), nv = mesh.vertices.size();
   std::vector<Eigen::Vector3d> area_normal(nt), unit(nt);
@@ -171,9 +176,48 @@ struct SceneRenderer::Impl {
   mjvOption option;
   mjrContext context;
   bool scene_made = false, context_made = false;
-  std::vector<unsigned char> rgb;
+  std::vector<unsigned char> rgba;
   double marker_radius = 0.01;
   int max_markers = 2000;
+
+  bool backdrop = true;  // background composited here (skybox only for transparent parts)
+  std::array<float, 3> top{}, bottom{};
+
+  // Resolves the multisampled buffer and reads RGBA (rows bottom-up). The clear leaves alpha 0,
+  // so alpha is each pixel's coverage by geometry.
+  void read_rgba(int w, int h) {
+    if (context.offSamples > 0) {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, context.offFBO);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, context.offFBO_r);
+      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, context.offFBO_r);
+    } else {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, context.offFBO);
+    }
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    mjr_restoreBuffer(&context);
+  }
+
+  // Top-down copy; with the backdrop, colour = rgb + (1 - alpha) * gradient (rgb is
+  // premultiplied: geometry was drawn over transparent black).
+  void composite(RgbImage& out) const {
+    const int w = out.width, h = out.height;
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* src = &rgba[static_cast<std::size_t>(h - 1 - y) * w * 4];
+      std::uint8_t* dst = out.at(0, y);
+      const float t = h > 1 ? static_cast<float>(y) / (h - 1) : 0.0f;
+      int bg[3];
+      for (int c = 0; c < 3; ++c)
+        bg[c] = static_cast<int>(255.0f * ((1 - t) * top[c] + t * bottom[c]) + 0.5f);
+      for (int x = 0; x < w; ++x, src += 4, dst += 3) {
+        const int keep = backdrop ? 255 - src[3] : 0;
+        for (int c = 0; c < 3; ++c)
+          dst[c] = static_cast<std::uint8_t>(std::min(255, src[c] + (keep * bg[c] + 127) / 255));
+      }
+    }
+  }
 
   ~Impl() {
     std::lock_guard<std::mutex> lock(gl_mutex());
@@ -229,7 +273,11 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
   // Markers about 3 pixels across at the look-at distance.
   s.marker_radius =
       1.5 * 2.0 * std::tan(camera.fovy * M_PI / 360.0) * camera.distance / camera.height;
-  s.rgb.resize(static_cast<std::size_t>(camera.width) * camera.height * 3);
+  s.rgba.resize(static_cast<std::size_t>(camera.width) * camera.height * 4);
+  s.backdrop = config.static_rgba[3] >= 1.0f && config.moving_rgba[3] >= 1.0f;
+  s.top = config.background_top;
+  s.bottom = config.background_bottom;
+  s.scene.flags[mjRND_SKYBOX] = s.backdrop ? 0 : 1;
 }
 
 SceneRenderer::~SceneRenderer() = default;
@@ -256,13 +304,10 @@ void SceneRenderer::render(const Pose& pose, RgbImage& out,
   mjr_setBuffer(mjFB_OFFSCREEN, &s.context);
   const mjrRect viewport = {0, 0, camera_.width, camera_.height};
   mjr_render(viewport, &s.scene, &s.context);
-  mjr_readPixels(s.rgb.data(), nullptr, viewport, &s.context);
-  // GL rows are bottom-up.
+  s.read_rgba(camera_.width, camera_.height);
   if (out.width != camera_.width || out.height != camera_.height)
     out = RgbImage(camera_.width, camera_.height);
-  const std::size_t row = static_cast<std::size_t>(camera_.width) * 3;
-  for (int y = 0; y < camera_.height; ++y)
-    std::memcpy(out.at(0, y), &s.rgb[(camera_.height - 1 - y) * row], row);
+  s.composite(out);
 }
 
 }  // namespace cmg
