@@ -73,8 +73,7 @@ FclResult FclChecker::check(const Eigen::Isometry3d& pose) const {
   fcl::CollisionResultd cres;
   fcl::collide(m.static_mesh.get(), identity, m.moving_mesh.get(), tf, creq, cres);
   if (!cres.isCollision()) {
-    // 1% relative error is far below any tolerance of the report and prunes most BV pairs.
-    fcl::DistanceRequestd dreq(false, false, 0.01, 1e-6);
+    fcl::DistanceRequestd dreq;  // exact (a 1% relative tolerance was not faster)
     fcl::DistanceResultd dres;
     fcl::distance(m.static_mesh.get(), identity, m.moving_mesh.get(), tf, dreq, dres);
     r.value = dres.min_distance;

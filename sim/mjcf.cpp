@@ -102,7 +102,7 @@ MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
   x += "<mujoco model=\"cmg_replay\">\n";
   x += "  <compiler inertiafromgeom=\"false\"/>\n";
   x += "  <option timestep=\"" + fmt("%.9g", c.timestep) + "\" gravity=\"0 0 " +
-       fmt("%.9g", -c.gravity) + "\"/>\n";
+       fmt("%.9g", c.gravity == 0 ? 0.0 : -c.gravity) + "\"/>\n";
   x += "  <size nconmax=\"" + std::to_string(s.nconmax) + "\" njmax=\"" + std::to_string(s.njmax) +
        "\"/>\n";
   // margin = gap: contacts within the margin are reported but exert force only when dist < 0.

@@ -17,7 +17,7 @@ struct MjcfConfig {
   double timestep = 0.0005;  ///< dynamic replay step (s)
   double friction = 0.1;     ///< sliding friction; low so grazing contacts do not jam
   double contact_timeconst = 0.002;  ///< contact solref time constant (>= 2 timesteps)
-  double weld_timeconst = 0.002;     ///< stiffness of the drag weld
+  double weld_timeconst = 0.01;      ///< drag weld, 5x softer than contacts: it cannot push through
   double gravity = 0.0;              ///< along -z, normalized units / s^2 (0: none)
   double mass = 1.0;                 ///< moving part mass; inertia of a solid sphere of its radius
   int pieces_per_body = 16;          ///< pieces grouped into bodies so broadphase prunes far groups

@@ -1,0 +1,139 @@
+// End-to-end: `cmg replay` on a path file + sidecar written the way docs/formats.md says, its
+// report file, exit codes (0 pass, 1 fail, 2 bad input) and the MJCF it writes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "models/atomic_file.h"
+#include "models/path.h"
+#include "models/problem.h"
+#include "sim/mujoco_scene.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+struct CliResult {
+  int code;
+  std::string out, err;
+};
+
+CliResult replay(const std::string& args, const std::filesystem::path& dir) {
+  const std::string cmd = std::string(CMG_EXE) + " replay " + args + " >" + (dir / "out").string() +
+                          " 2>" + (dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(dir / "out"),
+          read_file(dir / "err")};
+}
+
+// A peg_in_hole path and its sidecar (problem_file + a small SDF set-up).
+std::filesystem::path write_peg_path(const std::filesystem::path& dir, const std::string& name,
+                                     double sideways) {
+  const Problem problem = load_problem(std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json");
+  Pose mid = problem.start;
+  mid.position += Eigen::Vector3d(sideways, 0, 0.3);
+  const auto file = dir / (name + ".path");
+  write_path(Path{{problem.start, mid, problem.goal}}, file);
+  const nlohmann::json sidecar = {
+      {"format", "cmg-path-1"},
+      {"problem_file", problem.source_file.string()},
+      {"path_file", file.string()},
+      {"planner", "hand-written"},
+      {"seed", 0},
+      {"solved", true},
+      {"setup",
+       {{"sdf", {{"resolution", 64}}}, {"oracle", {{"delta", 0.005}}}, {"samples", 4000}}}};
+  write_file_atomic(sidecar_file(file), sidecar.dump(2));
+  return file;
+}
+
+const std::string kOpts = " --no-cache --threads 2";
+
+TEST(SimCli, CleanPathPassesAndWritesTheReport) {
+  const auto dir = test::scratch_dir("sim_cli_clean");
+  const auto path = write_peg_path(dir, "clean", 0.0);
+  const CliResult r = replay(path.string() + " --report " + (dir / "report.json").string() +
+                                 " --mjcf " + (dir / "model.xml").string() + kOpts,
+                             dir);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("PASS"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(read_file(dir / "report.json"));
+  EXPECT_EQ(j["verdict"], "pass");
+  EXPECT_GT(j["poses"].size(), 100u);
+  EXPECT_EQ(j["max_penetration_fcl"], 0.0);
+  EXPECT_EQ(j["max_penetration_mujoco"], 0.0);
+  EXPECT_EQ(j["disagreements"], 0);
+  EXPECT_EQ(j["setup"]["sdf"]["resolution"], 64);
+  EXPECT_EQ(j["sidecar"]["planner"], "hand-written");
+  // The model file opens in MuJoCo on its own: moving part free, no gravity.
+  const std::string xml = read_file(dir / "model.xml");
+  EXPECT_NE(xml.find("<freejoint"), std::string::npos);
+  EXPECT_NE(xml.find("gravity=\"0 0 0\""), std::string::npos);
+  EXPECT_NO_THROW(sim::MujocoModel{xml});
+}
+
+// Replays a peg path with --json and checks the exit code; returns the printed report.
+nlohmann::json replay_json(const std::string& name, double sideways, const std::string& args,
+                           int expected_code) {
+  const auto dir = test::scratch_dir("sim_cli_" + name);
+  const auto path = write_peg_path(dir, name, sideways);
+  const CliResult r = replay(path.string() + " --json " + args + kOpts, dir);
+  EXPECT_EQ(r.code, expected_code) << r.err;
+  return nlohmann::json::parse(r.out);
+}
+
+TEST(SimCli, PenetratingPathFailsWithExitOne) {
+  const auto j = replay_json("pushed", 0.03, "", 1);
+  EXPECT_EQ(j["verdict"], "fail");
+  EXPECT_GT(j["max_penetration_fcl"].get<double>(), 0.015);
+  EXPECT_GT(j["max_penetration_mujoco"].get<double>(), 0.015);
+  EXPECT_FALSE(j["failures"].empty());
+}
+
+TEST(SimCli, DynamicReplayReportsReachedGoal) {
+  const auto j = replay_json("dynamic", 0.0, "--dynamic --max-step 0.01", 0);
+  EXPECT_TRUE(j["reached_goal"].get<bool>());
+  EXPECT_GT(j["dynamic"]["steps"].get<long>(), 1000);
+}
+
+TEST(SimCli, BadInputExitsWithTwo) {
+  const auto dir = test::scratch_dir("sim_cli_bad");
+  EXPECT_EQ(replay((dir / "none.path").string(), dir).code, 2);
+  // A path without a sidecar.
+  write_path(Path{{Pose{}}}, dir / "lonely.path");
+  CliResult r = replay((dir / "lonely.path").string() + kOpts, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("lonely.path.json"), std::string::npos) << r.err;
+  // A sidecar without problem_file, one with a mistyped set-up, a garbage path.
+  const auto good = write_peg_path(dir, "good", 0.0);
+  write_file_atomic(sidecar_file(dir / "lonely.path"), R"({"format": "cmg-path-1"})");
+  r = replay((dir / "lonely.path").string() + kOpts, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("problem_file"), std::string::npos) << r.err;
+  auto sidecar = nlohmann::json::parse(read_file(sidecar_file(good)));
+  sidecar["setup"]["samples"] = "many";
+  write_file_atomic(sidecar_file(good), sidecar.dump());
+  r = replay(good.string() + kOpts, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("samples"), std::string::npos) << r.err;
+  const auto bad = write_peg_path(dir, "garbage", 0.0);
+  std::ofstream(bad) << "0 0 0 1 2\n";
+  EXPECT_EQ(replay(bad.string() + kOpts, dir).code, 2);
+  EXPECT_EQ(replay(write_peg_path(dir, "opt", 0.0).string() + " --max-step -1", dir).code, 2);
+  EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
+            2);
+}
+
+TEST(SimCli, HelpListsOptionsWithDefaults) {
+  const auto dir = test::scratch_dir("sim_cli_help");
+  const CliResult r = replay("--help", dir);
+  EXPECT_EQ(r.code, 0);
+  for (const char* s : {"--dynamic", "--report", "--mjcf", "--max-step", "--bulge", "--margin",
+                        "0.005", "--mujoco-narrowphase"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+}
+
+}  // namespace
+}  // namespace cmg

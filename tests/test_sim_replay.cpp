@@ -1,0 +1,206 @@
+// replay_path on built-in puzzles: clean paths pass (kinematic and dynamic), a path pushed into
+// the wall fails with every checker naming it, a path into the floor gets stuck; report keys.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "models/error.h"
+#include "models/problem.h"
+#include "sim/replay.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+using Eigen::Vector3d;
+
+const PreparedProblem& prepared(const std::string& type, int resolution) {
+  static std::map<std::string, std::unique_ptr<PreparedProblem>> cache;
+  auto& p = cache[type];
+  if (!p) {
+    SetupConfig s;
+    s.sdf.resolution = resolution;
+    s.samples = 6000;
+    p = std::make_unique<PreparedProblem>(prepare_problem(
+        load_problem(std::string(CMG_SOURCE_DIR) + "/scenes/" + type + ".json"), s));
+  }
+  return *p;
+}
+
+sim::ReplayConfig config() {
+  static const auto dir = test::scratch_dir("sim_replay_cache");
+  sim::ReplayConfig c;
+  c.cache_dir = dir;
+  return c;
+}
+
+Pose moved(const Pose& p, const Vector3d& d) {
+  Pose q = p;
+  q.position += d;
+  return q;
+}
+
+TEST(SimReplay, CleanPegPathPasses) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const Path path{{p.problem.start, p.problem.goal}};
+  const sim::ReplayReport r = sim::replay_path(p, path, config());
+  EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
+  EXPECT_TRUE(r.failures.empty());
+  EXPECT_EQ(r.path_poses, 2);
+  EXPECT_GT(r.poses.size(), 400u);  // densified to 0.005
+  EXPECT_EQ(r.poses.front().source_index, 0);
+  EXPECT_EQ(r.poses.back().source_index, 1);
+  EXPECT_EQ(r.max_penetration_fcl, 0.0);
+  EXPECT_EQ(r.max_penetration_mujoco, 0.0);
+  EXPECT_EQ(r.max_penetration_sdf, 0.0);
+  EXPECT_EQ(r.disagreements, 0);
+  // While the peg is in the hole all three see the 0.01 side clearance.
+  const double c = 0.01 * r.scale;
+  int in_hole = 0;
+  for (const auto& pc : r.poses) {
+    EXPECT_GT(pc.fcl, c - 1e-9);
+    if (pc.fcl < c + 1e-6) {
+      ++in_hole;
+      EXPECT_NEAR(pc.mujoco, c, 1e-4);
+      EXPECT_NEAR(pc.sdf, c, 0.005);
+    }
+  }
+  EXPECT_GT(in_hole, 100);
+  // mujoco-fcl; the largest differences are at the margin, where MuJoCo stops reporting.
+  EXPECT_GT(r.agreement[1].compared, 100);
+  EXPECT_LT(r.agreement[1].max_abs, 5e-4);
+}
+
+TEST(SimReplay, PegPushedIntoTheWallFailsEveryChecker) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const Pose up = moved(p.problem.start, {0, 0, 0.3});
+  const Path path{{p.problem.start, up, moved(up, {0.03, 0, 0}), up, p.problem.goal}};
+  const sim::ReplayReport r = sim::replay_path(p, path, config());
+  EXPECT_EQ(r.verdict, "fail");
+  const double depth = 0.02 * r.scale;  // 0.03 sideways against a 0.01 gap
+  EXPECT_NEAR(r.max_penetration_fcl, depth, 1e-5);
+  EXPECT_NEAR(r.max_penetration_mujoco, depth, 1e-4);
+  EXPECT_GT(r.max_penetration_sdf, r.delta);
+  std::string all;
+  for (const auto& f : r.failures) all += f + "\n";
+  EXPECT_NE(all.find("FCL"), std::string::npos) << all;
+  EXPECT_NE(all.find("MuJoCo"), std::string::npos) << all;
+  EXPECT_NE(all.find("SDF"), std::string::npos) << all;
+  // The deepest pose is the pushed path pose itself.
+  const auto deepest = std::min_element(
+      r.poses.begin(), r.poses.end(),
+      [](const sim::PoseCheck& a, const sim::PoseCheck& b) { return a.fcl < b.fcl; });
+  EXPECT_EQ(deepest->source_index, 2);
+  const auto j = sim::to_json(r);
+  EXPECT_EQ(j["verdict"], "fail");
+  EXPECT_EQ(j["poses"][deepest->index]["fcl_method"], "pieces_epa");
+}
+
+TEST(SimReplay, DynamicCleanPathReachesTheGoal) {
+  const auto& p = prepared("peg_in_hole", 64);
+  sim::ReplayConfig c = config();
+  c.dynamic = true;
+  const sim::ReplayReport r = sim::replay_path(p, Path{{p.problem.start, p.problem.goal}}, c);
+  EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
+  ASSERT_TRUE(r.dynamic.ran);
+  EXPECT_TRUE(r.dynamic.reached_goal);
+  EXPECT_FALSE(r.dynamic.stuck);
+  EXPECT_LT(r.dynamic.final_translation_error, 1e-3);
+  EXPECT_LT(r.dynamic.max_tracking_translation, 0.005);  // lag of the weld drive
+  EXPECT_EQ(r.dynamic.max_penetration, 0.0);
+  EXPECT_GT(r.dynamic.steps, 1000);
+  const auto j = sim::to_json(r);
+  EXPECT_TRUE(j["reached_goal"].get<bool>());
+  EXPECT_TRUE(j["poses"][10]["dynamic_tracking"].is_number());
+}
+
+TEST(SimReplay, DynamicPathIntoTheFloorGetsStuck) {
+  const auto& p = prepared("peg_in_hole", 64);
+  sim::ReplayConfig c = config();
+  c.dynamic = true;
+  const Path path{{p.problem.start, moved(p.problem.start, {0, 0, -0.2})}};
+  const sim::ReplayReport r = sim::replay_path(p, path, c);
+  EXPECT_EQ(r.verdict, "fail");
+  EXPECT_FALSE(r.dynamic.reached_goal);
+  EXPECT_TRUE(r.dynamic.stuck);
+  // It stopped at the floor: about 0.01 below the start, far above the commanded 0.2.
+  EXPECT_GT(r.dynamic.final_pose.position.z(), p.normalized.start.position.z() - 0.05);
+  EXPECT_GT(r.dynamic.max_contact_force, 0.0);
+  EXPECT_GT(r.max_penetration_fcl, 0.15);
+}
+
+// A curved passage through many pieces: the ring threaded along the rod, turned with the bend
+// (docs/puzzles.md: the perpendicular ring keeps clearance c all the way), then off the end.
+TEST(SimReplay, RingAlongTheBentRodPasses) {
+  const auto& p = prepared("ring_on_rod", 96);
+  auto pose = [](double x, double y, double angle) {
+    Pose q;
+    q.position = {x, y, 0};
+    q.orientation = Eigen::AngleAxisd(angle, Vector3d::UnitZ());
+    return q;
+  };
+  Path path;
+  path.poses.push_back(p.problem.start);
+  const double R = 0.5, A = 100 * M_PI / 180;
+  for (int i = 0; i <= 50; ++i) {
+    const double t = A * i / 50;
+    path.poses.push_back(pose(0.8 + R * std::sin(t), R - R * std::cos(t), t));
+  }
+  const Vector3d end = path.poses.back().position, tangent(std::cos(A), std::sin(A), 0);
+  path.poses.push_back(pose(end.x() + 0.6 * tangent.x(), end.y() + 0.6 * tangent.y(), A));
+  path.poses.push_back(pose(end.x() + 1.1 * tangent.x(), end.y() + 1.1 * tangent.y(), A));
+  path.poses.push_back(p.problem.goal);
+  const sim::ReplayReport r = sim::replay_path(p, path, config());
+  EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
+  EXPECT_EQ(r.max_penetration_fcl, 0.0);
+  EXPECT_EQ(r.max_penetration_mujoco, 0.0);
+  // Along the rod the clearance is c; MuJoCo (pieces) and FCL (meshes) agree within the bulge.
+  const auto& mf = r.agreement[1];
+  EXPECT_GT(mf.compared, 300);
+  EXPECT_LT(mf.max_abs, r.static_fidelity.max_bulge + r.moving_fidelity.max_bulge + 2e-4);
+  EXPECT_EQ(r.disagreements, 0);
+}
+
+TEST(SimReplay, ReportKeysAndSummary) {
+  const auto& p = prepared("peg_in_hole", 64);
+  sim::ReplayConfig c = config();
+  c.max_step = 0;  // exactly the given poses
+  const sim::ReplayReport r = sim::replay_path(p, Path{{p.problem.start, p.problem.goal}}, c);
+  EXPECT_EQ(r.poses.size(), 2u);
+  const auto j = sim::to_json(r);
+  for (const char* key :
+       {"verdict", "poses", "max_penetration_sdf", "max_penetration_fcl", "max_penetration_mujoco",
+        "disagreements", "agreement", "decomposition", "delta", "input_units", "failures"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_FALSE(j.contains("reached_goal"));  // only for a dynamic replay
+  EXPECT_EQ(j["poses"].size(), 2u);
+  EXPECT_EQ(j["mujoco"]["narrowphase"], "epa");
+  EXPECT_NE(sim::summary(r).find("PASS"), std::string::npos);
+  EXPECT_THROW(sim::replay_path(p, Path{}, c), InputError);
+}
+
+TEST(SimReplay, PathThatStopsShortOfTheGoalFails) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const Path path{{p.problem.start, moved(p.problem.start, {0, 0, 0.5})}};
+  const sim::ReplayReport r = sim::replay_path(p, path, config());
+  EXPECT_EQ(r.verdict, "fail");
+  EXPECT_EQ(r.max_penetration_fcl, 0.0);
+  ASSERT_EQ(r.failures.size(), 1u);
+  EXPECT_NE(r.failures[0].find("goal"), std::string::npos);
+}
+
+TEST(SimReplay, SetupFromSidecarJson) {
+  const auto s = sim::setup_from_json({{"sdf", {{"resolution", 80}}},
+                                       {"oracle", {{"delta", 0.004}, {"reverse", false}}},
+                                       {"samples", 1234}});
+  EXPECT_EQ(s.sdf.resolution, 80);
+  EXPECT_EQ(s.oracle.delta, 0.004);
+  EXPECT_FALSE(s.oracle.reverse);
+  EXPECT_EQ(s.samples, 1234);
+  EXPECT_EQ(s.sample_seed, SetupConfig{}.sample_seed);  // missing keys keep defaults
+  EXPECT_THROW(sim::setup_from_json({{"samples", "many"}}), InputError);
+  EXPECT_THROW(sim::setup_from_json(nlohmann::json::array()), InputError);
+}
+
+}  // namespace
+}  // namespace cmg
