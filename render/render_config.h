@@ -20,7 +20,7 @@ struct RenderConfig {
   double elevation = -25.0;  ///< degrees; negative looks down
   double distance = 0.0;     ///< camera distance from the sphere centre; 0 = fit the sphere
   double fovy = 35.0;        ///< vertical field of view, degrees
-  double margin = 1.08;      ///< fitted distance leaves this much room around the sphere
+  double margin = 1.08;      ///< fitted distance times this: > 1 leaves room, < 1 zooms in
   Framing framing = Framing::path;
   std::array<float, 4> static_rgba{0.55f, 0.63f, 0.75f, 1.0f};
   std::array<float, 4> moving_rgba{0.95f, 0.50f, 0.12f, 1.0f};
@@ -31,7 +31,7 @@ struct RenderConfig {
   int shadow_size = 2048;      ///< shadow map texture size
   bool show_contacts = false;  ///< mark the oracle's contact samples with small red dots
   double crease_degrees = 35;  ///< sharper edges are shaded flat, smoother ones smooth
-  bool labels = true;          ///< draw panel labels on strips and frame numbers on sequences
+  bool labels = true;          ///< panel labels on strips, an s= caption on sequence frames
   // Strip layout
   int panels = 6;
   int columns = 0;           ///< 0 = all panels in one row

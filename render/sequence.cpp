@@ -92,7 +92,10 @@ class VideoPipe {
         " -pix_fmt yuv420p -movflags +faststart -f mp4 " + shell_quote(temp_.string());
     old_sigpipe_ = std::signal(SIGPIPE, SIG_IGN);
     pipe_ = ::popen(cmd.c_str(), "w");
-    if (!pipe_) throw std::runtime_error("cannot start ffmpeg");
+    if (!pipe_) {
+      std::signal(SIGPIPE, old_sigpipe_);
+      throw std::runtime_error("cannot start ffmpeg");
+    }
   }
   ~VideoPipe() {
     if (pipe_) ::pclose(pipe_);
