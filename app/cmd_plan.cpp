@@ -18,6 +18,15 @@
 #include "planner/planner_json.h"
 #include "planner/problem_setup.h"
 #include "planner/rrt_planner.h"
+#ifdef CMG_HAVE_OMPL
+#include "planner/ompl_baselines.h"
+#endif
+#ifdef CMG_HAVE_SIM
+#include "sim/replay.h"
+#endif
+#ifdef CMG_HAVE_RENDER
+#include "render/render.h"
+#endif
 
 namespace cmg::app {
 namespace {
@@ -37,6 +46,8 @@ struct PlanOptions {
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
   bool quiet = false;
+  bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
+  bool render = false;  ///< write a frame strip after planning
 };
 
 json normalization_json(const Normalization& n) {
@@ -52,7 +63,12 @@ int run_plan(PlanOptions& o) {
   PlannerConfig pc = o.planner;
   pc.threads = o.setup.config.sdf.threads;
   if (o.no_tangent_cone) pc.extend.tangent_cone = false;
-  validate(pc);
+#ifdef CMG_HAVE_OMPL
+  const bool use_ompl = is_ompl_planner(pc.planner);
+#else
+  const bool use_ompl = false;
+#endif
+  if (!use_ompl) validate(pc);
   if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
     throw InputError("--output-resolution and --validation-resolution must be positive");
   const SetupConfig setup = resolve(o.setup);
@@ -109,7 +125,12 @@ int run_plan(PlanOptions& o) {
                  s.best_goal_distance, tty ? "   " : "\n");
     std::fflush(stderr);
   };
-  PlanResult result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress);
+  PlanResult result;
+#ifdef CMG_HAVE_OMPL
+  if (use_ompl) result = plan_ompl(*p.oracle, start, goal, pc, &g_interrupt);
+  else
+#endif
+    result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
@@ -173,6 +194,33 @@ int run_plan(PlanOptions& o) {
                      {"postprocess_s", post_s},
                      {"total_s", since(t0)}};
   report["counts"] = to_json(result.stats);
+  // Proof and pictures of a solved path (when those libraries are built).
+  int verify_code = kOk;
+  if (solved && o.verify) {
+#ifdef CMG_HAVE_SIM
+    sim::ReplayConfig rc;
+    rc.cache_dir = setup.cache_dir;
+    rc.threads = setup.sdf.threads;
+    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file), rc);
+    const auto replay_file = out_dir / (stem + ".replay.json");
+    write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
+    report["verification"] = {{"verdict", rr.verdict}, {"report_file", replay_file.string()}};
+    std::printf("%s", sim::summary(rr).c_str());
+    if (rr.verdict != "pass") verify_code = kFailed;
+#else
+    throw InputError("--verify needs the sim library (configure with -DCMG_BUILD_SIM=ON)");
+#endif
+  }
+  if (solved && o.render) {
+#ifdef CMG_HAVE_RENDER
+    const auto strip_file = out_dir / (stem + ".strip.png");
+    render_strip(p, read_path(path_file), RenderConfig{}, strip_file);
+    report["strip_file"] = strip_file.string();
+    std::printf("  strip %s\n", strip_file.string().c_str());
+#else
+    throw InputError("--render needs the render library (configure with -DCMG_BUILD_RENDER=ON)");
+#endif
+  }
   write_file_atomic(report_file, report.dump(2) + "\n");
 
   std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n",
@@ -191,7 +239,7 @@ int run_plan(PlanOptions& o) {
     return kInputError;
   }
   if (result.status == PlanStatus::kAbort) return kInterrupted;
-  return solved ? kOk : kFailed;
+  return solved ? verify_code : kFailed;
 }
 
 }  // namespace
@@ -203,13 +251,18 @@ Runner register_plan(CLI::App& root) {
       ->required()
       ->check(CLI::ExistingFile);
   auto& c = o->planner;
-  sub->add_option("--planner", c.planner, "cmg | trrrt | rrt")->capture_default_str();
+  sub->add_option("--planner", c.planner,
+                  "cmg | trrrt | rrt | RRTConnect | BKPIECE1 | PRMstar | BITstar (OMPL)")
+      ->capture_default_str();
   sub->add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
   sub->add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
       ->capture_default_str();
   sub->add_option("--seed", c.seed, "planner seed")->capture_default_str();
   sub->add_option("--out", o->out_dir, "output folder (default out/<name>-<planner>-s<seed>)");
   sub->add_flag("--quiet", o->quiet, "no progress line");
+  sub->add_flag("--verify", o->verify,
+                "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
+  sub->add_flag("--render", o->render, "render a frame strip of the path (<name>.strip.png)");
   sub->add_option("--batch", c.batch, "extensions per parallel round (results depend on it, not on threads)")
       ->capture_default_str()
       ->group("Planner");

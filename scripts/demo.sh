@@ -11,13 +11,6 @@ OUT="${CMG_DEMO_OUT:-out/demo}"
 mkdir -p "$OUT"
 ./build/cmg inspect "$SCENE"
 ./build/cmg inspect "$SCENE" --json > "$OUT/inspect.json.tmp" && mv "$OUT/inspect.json.tmp" "$OUT/inspect.json"
-./build/cmg plan "$SCENE" --time-limit 300 --seed 1 --out "$OUT"
-NAME="$(basename "$SCENE" .json)"
-PATH_FILE="$OUT/$NAME.path"
-if ./build/cmg --help | grep -q "replay"; then
-  ./build/cmg replay "$PATH_FILE" --report "$OUT/replay.json"
-fi
-if ./build/cmg --help | grep -q "render"; then
-  ./build/cmg render "$PATH_FILE" --strip "$OUT/strip.png"
-fi
-echo "demo: outputs in $OUT"
+# Plan with CMG-RRT, prove the path (MuJoCo replay + FCL cross-check), render a frame strip.
+./build/cmg plan "$SCENE" --time-limit 300 --seed 1 --out "$OUT" --verify --render
+echo "demo: outputs in $OUT (path, report, replay report, strip PNG)"
