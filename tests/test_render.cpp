@@ -42,17 +42,20 @@ bool has_colour(const std::uint8_t* p, const std::array<float, 4>& rgba) {
 struct Blob {
   std::size_t count = 0;
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  Eigen::AlignedBox2d box;  ///< pixel edges of the pixels found
 };
 
-// Pixels of `rgba` inside the panel at (x0, y0), below the label box.
+// Pixels of `rgba` inside the panel whose top-left corner is (x0, 0), in panel coordinates.
 Blob find_colour(const RgbImage& img, int x0, int y0, int w, int h,
-                 const std::array<float, 4>& rgba, int skip_top) {
+                 const std::array<float, 4>& rgba) {
   Blob b;
-  for (int y = y0 + skip_top; y < y0 + h; ++y)
+  for (int y = y0; y < y0 + h; ++y)
     for (int x = x0; x < x0 + w; ++x)
       if (has_colour(img.at(x, y), rgba)) {
         ++b.count;
         b.centroid += Eigen::Vector2d(x - x0 + 0.5, y - y0 + 0.5);
+        b.box.extend(Eigen::Vector2d(x - x0, y - y0));
+        b.box.extend(Eigen::Vector2d(x - x0 + 1, y - y0 + 1));
       }
   if (b.count) b.centroid /= static_cast<double>(b.count);
   return b;
@@ -95,8 +98,8 @@ TEST(RenderStrip, HasTheRequestedSizeAndPanelsAndNoBlankPanel) {
   EXPECT_GE(tight, 1);  // the peg is in the hole for the first ~30% of the path
 
   for (int k = 0; k < 5; ++k) {
-    const Blob moving = find_colour(png, k * 400, 0, 400, 200, c.moving_rgba, 0);
-    const Blob fixed = find_colour(png, k * 400, 0, 400, 200, c.static_rgba, 0);
+    const Blob moving = find_colour(png, k * 400, 0, 400, 200, c.moving_rgba);
+    const Blob fixed = find_colour(png, k * 400, 0, 400, 200, c.static_rgba);
     EXPECT_GT(moving.count, 100u) << "panel " << k;
     EXPECT_GT(fixed.count, 300u) << "panel " << k;
     int label = 0;  // white text on the dark box in the top-left corner
@@ -116,7 +119,9 @@ TEST(RenderStrip, HasTheRequestedSizeAndPanelsAndNoBlankPanel) {
 }
 
 TEST(RenderStrip, MovingPartAppearsWherePoseProjects) {
-  const RenderConfig c = small_config();
+  RenderConfig c = small_config();
+  c.width = 560;  // more pixels a unit: a tighter test
+  c.height = 280;
   const auto& p = test::render_problem();
   const StripResult r = render_strip(p, test::render_path(), c, "");
   double r_moving = 0;
@@ -134,17 +139,24 @@ TEST(RenderStrip, MovingPartAppearsWherePoseProjects) {
     const Eigen::Vector2d expected = r.camera.project(centre);
     const double projected_radius =
         (r.camera.project(centre + r_moving * r.camera.up()) - expected).norm();
-    const Blob blob = find_colour(r.image, k * 400, 0, 400, 200, c.moving_rgba, 0);
+    const Blob blob = find_colour(r.image, k * c.width, 0, c.width, c.height, c.moving_rgba);
     ASSERT_GT(blob.count, 50u) << "panel " << k;
     const double error = (blob.centroid - expected).norm();
     // Out of the hole the part is whole in view: only perspective moves the centroid. In the
     // hole the block hides its lower part, but what shows is still within its outline.
     const bool free = centre.z() - r_moving > block_top;
-    const double tolerance = free ? 0.12 * projected_radius + 1.5 : projected_radius;
+    const double tolerance = free ? 0.06 * projected_radius + 1.0 : projected_radius;
     EXPECT_LT(error, tolerance) << "panel " << k << " centroid " << blob.centroid.transpose()
                                 << " expected " << expected.transpose();
     // A wrong pose (the next panel's) or a wrong camera would not pass.
     if (free) {
+      // The whole outline: the projected vertices' box within about a pixel of the pixels'.
+      Eigen::AlignedBox2d outline;
+      const Eigen::Isometry3d pose = r.panels[k].sample.pose.isometry();
+      for (const auto& v : p.normalized.moving_part.vertices)
+        outline.extend(r.camera.project(pose * v));
+      EXPECT_LT((outline.min() - blob.box.min()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
+      EXPECT_LT((outline.max() - blob.box.max()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
       for (std::size_t i = 0; i < wrong.size(); ++i)
         worst_wrong[i] =
             std::max(worst_wrong[i], (blob.centroid - wrong[i].project(centre)).norm() / tolerance);
@@ -180,9 +192,9 @@ TEST(RenderFrame, LargerThanMujocoDefaultOffscreenSize) {
   renderer.render(p.normalized.start, img);
   ASSERT_EQ(img.width, 1600);
   ASSERT_EQ(img.height, 900);
-  EXPECT_GT(find_colour(img, 0, 0, 1600, 900, c.moving_rgba, 0).count, 1000u);
+  EXPECT_GT(find_colour(img, 0, 0, 1600, 900, c.moving_rgba).count, 1000u);
   // Bottom-right quarter has the block (frames are not cut at 640x480).
-  EXPECT_GT(find_colour(img, 800, 450, 800, 450, c.static_rgba, 0).count, 1000u);
+  EXPECT_GT(find_colour(img, 800, 450, 800, 450, c.static_rgba).count, 1000u);
 }
 
 TEST(RenderSequence, WritesEveryKthPoseAsNumberedPngs) {
