@@ -1,5 +1,6 @@
 // `cmg render`: pictures of a path file's motion: a frame strip PNG, a numbered PNG sequence
 // and/or an MP4 (ffmpeg). The problem and the oracle settings come from the path's sidecar.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -94,6 +95,11 @@ int run_render(RenderOptions& o) {
   apply_sidecar_setup(sidecar, *o.app, o.setup);
   const SetupConfig setup = resolve(o.setup);
   PreparedProblem p = prepare_problem(load_problem(problem_of(o, sidecar)), setup);
+  const auto& planned = sidecar.value("normalization", nlohmann::json::object());
+  if (planned.contains("scale") && planned["scale"].is_number() &&
+      std::abs(planned["scale"].get<double>() / p.normalized.normalization.scale - 1) > 1e-6)
+    std::cerr << "warning: the path was written for a problem of another size (normalization "
+                 "scale differs); is --problem / problem_file the right one?\n";
 
   int code = kOk;
   if (!o.strip.empty()) {
