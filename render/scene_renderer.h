@@ -37,7 +37,7 @@ class SceneRenderer {
   RenderCamera camera_;
 };
 
-/// The MJCF text SceneRenderer loads (meshes inline with crease-angle normals); exposed for tests
+/// The MJCF text SceneRenderer loads (meshes inline, split along creases); exposed for tests
 /// and debugging.
 std::string scene_mjcf(const Mesh& static_part, const Mesh& moving_part, const RenderCamera& camera,
                        const RenderConfig& config);
