@@ -226,8 +226,8 @@ std::vector<int> grow_patch(Context& cx, int seed, int id, std::vector<int>& ver
   return p.tris;
 }
 
-// Largest signed distance of samples on the piece's surface (vertices, face centres and
-// `spacing`-dense random points). Stops early above `stop`.
+// Largest signed distance of samples on the piece's surface (vertices, face centres, points
+// along the edges and `spacing`-dense random points). Stops early above `stop`.
 double sample_bulge(const MeshQuery& q, const ConvexPiece& piece, double spacing,
                     std::mt19937_64& rng, double stop, std::size_t* count = nullptr) {
   double worst = -1e300;
@@ -246,6 +246,12 @@ double sample_bulge(const MeshQuery& q, const ConvexPiece& piece, double spacing
     const Vector3d& b = piece.vertices[piece.faces[f][1]];
     const Vector3d& c = piece.vertices[piece.faces[f][2]];
     if ((done = test((a + b + c) / 3.0))) break;
+    // Along the edges too: slivers bulge along their length, where area samples are sparse.
+    for (const auto& [p, q] : {std::pair{&a, &b}, std::pair{&b, &c}, std::pair{&c, &a}}) {
+      const int m = static_cast<int>(std::ceil((*q - *p).norm() / spacing));
+      for (int i = 1; i < m && !done; ++i) done = test(*p + (*q - *p) * (double(i) / m));
+    }
+    if (done) break;
     const double area = 0.5 * (b - a).cross(c - a).norm();
     const int k = std::max(4, static_cast<int>(std::ceil(area / (spacing * spacing))));
     for (int i = 0; i < k && !done; ++i) {

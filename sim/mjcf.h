@@ -13,9 +13,9 @@
 namespace cmg::sim {
 
 struct MjcfConfig {
-  double margin = 0.02;      ///< contacts are reported below this distance, forces only below 0
-  double timestep = 0.0005;  ///< dynamic replay step (s)
-  double friction = 0.1;     ///< sliding friction; low so grazing contacts do not jam
+  double margin = 0.02;     ///< contacts are reported below this distance, forces only below 0
+  double timestep = 0.001;  ///< dynamic replay step (s)
+  double friction = 0.1;    ///< sliding friction; low so grazing contacts do not jam
   double contact_timeconst = 0.002;  ///< contact solref time constant (>= 2 timesteps)
   double weld_timeconst = 0.01;      ///< drag weld, 5x softer than contacts: it cannot push through
   double gravity = 0.0;              ///< along -z, normalized units / s^2 (0: none)

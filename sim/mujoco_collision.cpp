@@ -17,23 +17,60 @@ namespace {
 struct Shape {
   const float* vert;
   int nvert;
+  const int* graph;  // MuJoCo's hull graph of the mesh, or null
   const mjtNum* pos;
   const mjtNum* mat;  // row-major, local -> world
   double radius;      // sphere sweep
   double centre[3];   // local
+  mutable int warm;   // hill-climbing start (local hull vertex)
 };
 
 Shape make_shape(const mjModel* m, const mjData* d, int g, double radius) {
   const int mesh = m->geom_dataid[g];
+  const int adr = m->mesh_graphadr[mesh];
   Shape s{m->mesh_vert + 3 * m->mesh_vertadr[mesh],
           m->mesh_vertnum[mesh],
+          adr >= 0 ? m->mesh_graph + adr : nullptr,
           d->geom_xpos + 3 * g,
           d->geom_xmat + 9 * g,
           radius,
-          {0, 0, 0}};
+          {0, 0, 0},
+          0};
   for (int i = 0; i < s.nvert; ++i)
     for (int k = 0; k < 3; ++k) s.centre[k] += s.vert[3 * i + k] / s.nvert;
   return s;
+}
+
+double dot(const float* v, const double* w) {
+  return v[0] * w[0] + v[1] * w[1] + v[2] * w[2];
+}
+
+// Index of the vertex farthest along `w` (local frame). With the hull graph
+// ([numvert, numface, edge address[numvert], global id[numvert], -1 terminated neighbour lists])
+// this climbs from the previous answer, a few dot products instead of one per vertex.
+int farthest(const Shape& s, const double* w) {
+  if (!s.graph) {
+    int best = 0;
+    double best_dot = -1e300;
+    for (int i = 0; i < s.nvert; ++i)
+      if (const double d = dot(s.vert + 3 * i, w); d > best_dot) best_dot = d, best = i;
+    return best;
+  }
+  const int nv = s.graph[0];
+  const int* edge_adr = s.graph + 2;
+  const int* global = edge_adr + nv;
+  const int* edges = global + nv;
+  int cur = s.warm;
+  double best = dot(s.vert + 3 * global[cur], w);
+  for (bool moved = true; moved;) {
+    moved = false;
+    for (int k = edge_adr[cur]; edges[k] >= 0; ++k)
+      if (const double d = dot(s.vert + 3 * global[edges[k]], w); d > best) {
+        best = d, cur = edges[k], moved = true;
+      }
+  }
+  s.warm = cur;
+  return global[cur];
 }
 
 void support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
@@ -43,14 +80,7 @@ void support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
   const double local[3] = {R[0] * w[0] + R[3] * w[1] + R[6] * w[2],
                            R[1] * w[0] + R[4] * w[1] + R[7] * w[2],
                            R[2] * w[0] + R[5] * w[1] + R[8] * w[2]};
-  int best = 0;
-  double best_dot = -1e300;
-  for (int i = 0; i < s.nvert; ++i) {
-    const float* v = s.vert + 3 * i;
-    const double dot = v[0] * local[0] + v[1] * local[1] + v[2] * local[2];
-    if (dot > best_dot) best_dot = dot, best = i;
-  }
-  const float* v = s.vert + 3 * best;
+  const float* v = s.vert + 3 * farthest(s, local);
   const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
   for (int k = 0; k < 3; ++k)
     out->v[k] = s.pos[k] + R[3 * k] * v[0] + R[3 * k + 1] * v[1] + R[3 * k + 2] * v[2] +

@@ -231,8 +231,13 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     r.disagreements += flagged[i];
   }
 
-  if (c.dynamic) r.dynamic = run_dynamic(r.scene.xml, r.poses, p.normalized.goal, c.dynamic_config);
   r.scene.xml.clear();
+  if (c.dynamic) {
+    MjcfConfig dyn = c.mjcf;
+    dyn.margin = c.dynamic_config.margin;
+    const MjcfScene scene = make_mjcf(ds.pieces, dm.pieces, r.poses.front().pose, radius, dyn, "");
+    r.dynamic = run_dynamic(scene.xml, r.poses, p.normalized.goal, c.dynamic_config);
+  }
   judge(r, p, c);
   return r;
 }

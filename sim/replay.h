@@ -23,6 +23,7 @@ struct DynamicConfig {
   double goal_rotation_tolerance = 0.02;  ///< final rotation error allowed (rad)
   double stuck_translation = 0.05;        ///< tracking error beyond which the part is stuck
   double stuck_rotation = 0.2;            ///< rad
+  double margin = 0.005;  ///< contact margin of the dynamic model (fewer pairs: faster steps)
 };
 
 struct ReplayConfig {
