@@ -26,8 +26,12 @@ struct Hasher {
   }
 };
 
+// Bump when the decomposition method changes, so old cache files are not reused.
+constexpr std::uint32_t kMethodVersion = 3;
+
 std::uint64_t cache_key(const Mesh& mesh, const DecompositionConfig& c) {
   Hasher h;
+  h.value(kMethodVersion);
   for (const auto& v : mesh.vertices) h.bytes(v.data(), 3 * sizeof(double));
   for (const auto& t : mesh.triangles) h.bytes(t.data(), 3 * sizeof(int));
   h.value(c.max_bulge);
