@@ -6,36 +6,12 @@
 #include <map>
 #include <utility>
 
+#include "sim/triangle.h"
+
 namespace cmg::sim {
 namespace {
 
 using Eigen::Vector3d;
-
-// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5) and which
-// feature it lies on: 0-2 vertex a/b/c, 3-5 edge ab/bc/ca, 6 interior. The feature picks the
-// pseudonormal that gives a correct sign.
-Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3d& b,
-                             const Vector3d& c, int& feature) {
-  const Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return feature = 0, a;
-  const Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return feature = 1, b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return feature = 3, a + ab * (d1 / (d1 - d3));
-  const Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return feature = 2, c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return feature = 5, a + ac * (d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return feature = 4, b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  const double denom = 1.0 / (va + vb + vc);
-  feature = 6;
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
 
 double box_distance2(const Eigen::AlignedBox3d& box, const Vector3d& p) {
   return (p - p.cwiseMax(box.min()).cwiseMin(box.max())).squaredNorm();
@@ -110,11 +86,14 @@ MeshQuery::Closest MeshQuery::closest(const Vector3d& p) const {
       for (int i = n.begin; i < n.end; ++i) {
         const int t = order[i];
         const auto& tri = mesh_.triangles[t];
-        int feature;
-        const Vector3d q = closest_on_triangle(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]],
-                                               mesh_.vertices[tri[2]], feature);
+        const Vector3d& a = mesh_.vertices[tri[0]];
+        const Vector3d& b = mesh_.vertices[tri[1]];
+        const Vector3d& c = mesh_.vertices[tri[2]];
+        double l[3];
+        closest_on_triangle(p, a, b, c, l);
+        const Vector3d q = l[0] * a + l[1] * b + l[2] * c;
         const double d2 = (q - p).squaredNorm();
-        if (d2 < best.d2) best = {d2, q, t, feature};
+        if (d2 < best.d2) best = {d2, q, t, 6};
       }
       continue;
     }

@@ -35,7 +35,7 @@ class MeshQuery {
     double d2;
     Eigen::Vector3d point;
     int triangle;
-    int feature;  ///< 0-2 vertex, 3-5 edge (ab, bc, ca), 6 face
+    int feature;  ///< 0-2 vertex, 3-5 edge (ab, bc, ca), 6 face (classified in signed_distance)
   };
   Closest closest(const Eigen::Vector3d& p) const;
 
