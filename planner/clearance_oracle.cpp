@@ -86,10 +86,6 @@ struct GridContext {
   float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
     return coarse_value(u) - r - coarse_slack;  // NaN outside: every comparison is false
   }
-  // Upper bound of G over the sphere (NaN outside the coarse box).
-  float coarse_upper_bound(const Eigen::Vector3f& u, float r) const {
-    return coarse_value(u) + r + coarse_slack;
-  }
   float coarse_value(const Eigen::Vector3f& u) const {
     if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
           u.y() <= coarse_max_v && u.z() <= coarse_max_w))
@@ -104,12 +100,19 @@ struct GridContext {
     const std::size_t sy = coarse.nx, sz = static_cast<std::size_t>(coarse.nx) * coarse.ny;
     return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
   }
-  // Best available bound for a large sphere: coarse first, the fine grid when that is undecided.
-  float large_sphere_bound(const Eigen::Vector3f& u, float r, float decide_above) const {
-    const float c = coarse_lower_bound(u, r);
-    if (c > decide_above) return c;
+  // Bounds of G over a sphere with the coarse value read once: `upper` from the coarse grid
+  // (NaN outside its box); `lower` from the coarse grid, refined by the fine grid only when the
+  // coarse bound leaves `threshold` undecided and the sphere is not wholly below it.
+  struct SphereBounds {
+    float lower, upper;
+  };
+  SphereBounds sphere_bounds(const Eigen::Vector3f& u, float r, float threshold) const {
+    const float c = coarse_value(u);
+    SphereBounds b{c - r - coarse_slack, c + r + coarse_slack};
+    if (b.upper <= threshold || b.lower > threshold) return b;
     const float f = lower_bound(value_index(u), u, r);
-    return c > f ? c : f;  // c may be NaN (outside the coarse box)
+    b.lower = b.lower > f ? b.lower : f;  // NaN (outside the coarse box) yields f
+    return b;
   }
 
   // Value at an index-space point (outside: clamped value + distance to the box).
@@ -214,7 +217,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   if (s.size() == 0) return true;
   const auto& root = s.root();
   const Eigen::Vector3f ru = pose(root.center);
-  if (g.large_sphere_bound(ru, root.radius, threshold) > threshold) return true;
+  if (g.sphere_bounds(ru, root.radius, threshold).lower > threshold) return true;
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
   constexpr int kStack = 256;
@@ -228,11 +231,10 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   int open = 0;
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const Eigen::Vector3f u = pose(groups[gi].center);
-    // A group wholly below the threshold decides at once (deep overlaps).
-    if (g.coarse_upper_bound(u, groups[gi].radius) <= threshold) return false;
-    const float lb = g.large_sphere_bound(u, groups[gi].radius, threshold);
-    if (lb > threshold) continue;
-    order[open++] = {lb, static_cast<int>(gi)};
+    const auto b = g.sphere_bounds(u, groups[gi].radius, threshold);
+    if (b.upper <= threshold) return false;  // wholly below: decides at once (deep overlaps)
+    if (b.lower > threshold) continue;
+    order[open++] = {b.lower, static_cast<int>(gi)};
   }
   std::sort(order, order + open);
   float values[SampleHierarchy::kClusterSize];
@@ -241,8 +243,9 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
     for (int c = group.begin; c < group.end; ++c) {
       const auto& cl = clusters[c];
       const Eigen::Vector3f u = pose(cl.center);
-      if (g.large_sphere_bound(u, cl.radius, threshold) > threshold) continue;
-      if (g.coarse_upper_bound(u, cl.radius) <= threshold) return false;
+      const auto b = g.sphere_bounds(u, cl.radius, threshold);
+      if (b.upper <= threshold) return false;
+      if (b.lower > threshold) continue;
       cluster_values(s, cl, u, pose, g, values);
       for (int p = 0; p < cl.end - cl.begin; ++p)
         if (!(values[p] > threshold)) return false;

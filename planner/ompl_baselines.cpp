@@ -244,11 +244,6 @@ void append_motion(const ob::StateSpace& space, const StateValidity& validity, c
   out.insert(out.end(), pieces.begin(), pieces.end());
 }
 
-std::string collision_message(const char* what, double clearance, double delta) {
-  return std::string(what) + " is in collision: penetration " + std::to_string(-clearance) +
-         " (normalized) exceeds delta " + std::to_string(delta);
-}
-
 }  // namespace
 
 std::vector<std::string> ompl_planner_names() {
@@ -272,18 +267,7 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
   PlanStats& st = result.stats;
 
   StateValidity validity(oracle);
-  const double delta = oracle.config().delta;
-  const double start_f = validity.clearance(start), goal_f = validity.clearance(goal);
-  if (!(start_f > -delta)) {
-    result.status = PlanStatus::kInvalidStart;
-    result.message = collision_message("start", start_f, delta);
-    return result;
-  }
-  if (!(goal_f > -delta)) {
-    result.status = PlanStatus::kInvalidGoal;
-    result.message = collision_message("goal", goal_f, delta);
-    return result;
-  }
+  if (!check_endpoints(validity, start, goal, result)) return result;
 
   LogLevelScope quiet(ompl::msg::LOG_WARN);
   {

@@ -59,6 +59,23 @@ std::uint64_t splitmix(std::uint64_t x) {
 
 }  // namespace
 
+bool check_endpoints(const StateValidity& validity, const Config& start, const Config& goal,
+                     PlanResult& result) {
+  const double delta = validity.delta();
+  auto reject = [&](PlanStatus status, const char* what, double clearance) {
+    result.status = status;
+    result.message = std::string(what) + " is in collision: penetration " +
+                     std::to_string(-clearance) + " (normalized) exceeds delta " +
+                     std::to_string(delta);
+    return false;
+  };
+  const double start_f = validity.clearance(start);
+  if (!(start_f > -delta)) return reject(PlanStatus::kInvalidStart, "start", start_f);
+  const double goal_f = validity.clearance(goal);
+  if (!(goal_f > -delta)) return reject(PlanStatus::kInvalidGoal, "goal", goal_f);
+  return true;
+}
+
 PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const Config& goal_in,
                     const PlannerConfig& config, const std::atomic<bool>* interrupt,
                     const std::function<void(const PlanProgress&)>& progress) {
@@ -70,20 +87,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   PlanStats& st = result.stats;
 
   StateValidity sv(oracle);
-  const double delta = oracle.config().delta;
-  const double start_f = sv.clearance(start_in), goal_f = sv.clearance(goal_in);
-  if (!(start_f > -delta)) {
-    result.status = PlanStatus::kInvalidStart;
-    result.message = "start is in collision: penetration " + std::to_string(-start_f) +
-                     " (normalized) exceeds delta " + std::to_string(delta);
-    return result;
-  }
-  if (!(goal_f > -delta)) {
-    result.status = PlanStatus::kInvalidGoal;
-    result.message = "goal is in collision: penetration " + std::to_string(-goal_f) +
-                     " (normalized) exceeds delta " + std::to_string(delta);
-    return result;
-  }
+  if (!check_endpoints(sv, start_in, goal_in, result)) return result;
 
   const bool use_boxes = config.planner == "cmg";
   ExtendConfig ec = config.extend;

@@ -80,6 +80,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start, const Co
                     const PlannerConfig& config, const std::atomic<bool>* interrupt = nullptr,
                     const std::function<void(const PlanProgress&)>& progress = {});
 
+/// Sets `result` to kInvalidStart / kInvalidGoal with the penetration (normalized) and returns
+/// false when start or goal is not in the delta-free space (both directions). Shared by every
+/// planner so they refuse the same problems with the same message.
+bool check_endpoints(const StateValidity& validity, const Config& start, const Config& goal,
+                     PlanResult& result);
+
 /// Throws InputError for an unknown planner name or impossible parameters.
 void validate(const PlannerConfig& config);
 
