@@ -31,19 +31,17 @@ void cluster_rows(std::vector<Contact>& contacts, const ExtendConfig& c,
   clusters.clear();
   std::sort(contacts.begin(), contacts.end(),
             [](const Contact& a, const Contact& b) { return a.distance < b.distance; });
-  std::vector<ConstraintRow> unit;
   for (const auto& contact : contacts) {
     const double n = contact.row.norm();
     if (n < 1e-9) continue;
     const ConstraintRow r = contact.row / n;
     bool merged = false;
-    for (const auto& u : unit)
-      if (u.dot(r) > c.cluster_cosine) {
+    for (const auto& k : clusters)
+      if (k.dot(r) / k.norm() > c.cluster_cosine) {
         merged = true;
         break;
       }
     if (merged) continue;
-    unit.push_back(r);
     clusters.push_back(contact.row);
     if (static_cast<int>(clusters.size()) >= c.max_clusters) break;
   }
