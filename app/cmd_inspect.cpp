@@ -87,13 +87,15 @@ void print_human(const json& j) {
     if (m["misoriented_edges"].get<std::size_t>())
       std::printf(", %zu misoriented edges", m["misoriented_edges"].get<std::size_t>());
     if (m["degenerate_triangles"].get<std::size_t>())
-      std::printf(", %zu degenerate triangles removed", m["degenerate_triangles"].get<std::size_t>());
+      std::printf(", %zu degenerate triangles removed",
+                  m["degenerate_triangles"].get<std::size_t>());
     std::printf("  [%s]\n", m["source"].get<std::string>().c_str());
   }
   const auto& n = j["normalization"];
-  std::printf("normalize scale %.6g (1 normalized unit = %.6g input units), centre (%.4g %.4g %.4g)\n",
-              n["scale"].get<double>(), 1.0 / n["scale"].get<double>(), n["center"][0].get<double>(),
-              n["center"][1].get<double>(), n["center"][2].get<double>());
+  std::printf(
+      "normalize scale %.6g (1 normalized unit = %.6g input units), centre (%.4g %.4g %.4g)\n",
+      n["scale"].get<double>(), 1.0 / n["scale"].get<double>(), n["center"][0].get<double>(),
+      n["center"][1].get<double>(), n["center"][2].get<double>());
   for (const char* part : {"static", "moving"}) {
     if (!j["sdf"].contains(part)) continue;
     const auto& s = j["sdf"][part];
@@ -107,9 +109,12 @@ void print_human(const json& j) {
         s["far_seconds"].get<double>(), s["far_error_bound"].get<double>(),
         s["lipschitz"].get<double>());
   }
-  std::printf("samples   %d per part (seed %llu), %.3f s\n", j["config"]["samples"].get<int>(),
-              static_cast<unsigned long long>(j["config"]["sample_seed"].get<std::uint64_t>()),
-              j["sampling_seconds"].get<double>());
+  std::printf(
+      "samples   %d per part (seed %llu) + feature points: moving %zu, static %zu, %.3f s\n",
+      j["config"]["samples"].get<int>(),
+      static_cast<unsigned long long>(j["config"]["sample_seed"].get<std::uint64_t>()),
+      j["feature_samples"]["moving"].get<std::size_t>(),
+      j["feature_samples"]["static"].get<std::size_t>(), j["sampling_seconds"].get<double>());
   for (const char* which : {"start", "goal"}) {
     const auto& c = j[which];
     std::printf("%-9s F = %+.5f (input units %+.5g)", which, c["clearance"].get<double>(),
@@ -146,12 +151,16 @@ int run_inspect(const InspectOptions& o) {
   j["sdf"]["static"] = sdf_json(*p.static_sdf, p.static_sdf_stats);
   if (p.moving_sdf) j["sdf"]["moving"] = sdf_json(*p.moving_sdf, p.moving_sdf_stats);
   j["sampling_seconds"] = p.sampling_seconds;
+  j["feature_samples"] = {{"moving", p.moving_feature_samples},
+                          {"static", p.static_feature_samples}};
   j["config"] = to_json(config);
   j["start"] = clearance_json(p, p.normalized.start);
   j["goal"] = clearance_json(p, p.normalized.goal);
 
-  if (o.json_output) std::cout << j.dump(2) << "\n";
-  else print_human(j);
+  if (o.json_output)
+    std::cout << j.dump(2) << "\n";
+  else
+    print_human(j);
   const bool ok = j["start"]["valid"].get<bool>() && j["goal"]["valid"].get<bool>();
   if (!ok)
     std::cerr << "warning: start or goal is in collision beyond delta = " << config.oracle.delta
@@ -164,7 +173,8 @@ int run_inspect(const InspectOptions& o) {
 Runner register_inspect(CLI::App& root) {
   auto opts = std::make_shared<InspectOptions>();
   CLI::App* sub = root.add_subcommand(
-      "inspect", "Load a problem; report meshes, normalization, SDF build and start/goal clearance");
+      "inspect",
+      "Load a problem; report meshes, normalization, SDF build and start/goal clearance");
   sub->add_option("problem", opts->problem_file, "instance.json or scene file")
       ->required()
       ->check(CLI::ExistingFile);

@@ -28,6 +28,19 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
   app.add_option("--sample-seed", c.sample_seed, "surface sampling seed")
       ->capture_default_str()
       ->group("Oracle");
+  app.add_option(
+         "--feature-samples", c.feature_samples,
+         "also sample crease vertices and edges, where polyhedra penetrate deepest (true/false)")
+      ->capture_default_str()
+      ->group("Oracle");
+  app.add_option("--crease-angle", c.features.crease_angle_deg,
+                 "feature samples: edges whose faces meet at more than this (degrees)")
+      ->capture_default_str()
+      ->group("Oracle");
+  app.add_option("--edge-spacing", c.features.edge_spacing,
+                 "feature samples: max spacing of points along a crease (normalized units)")
+      ->capture_default_str()
+      ->group("Oracle");
   app.add_option("--delta", c.oracle.delta,
                  "allowed penetration (normalized units): valid iff F(q) > -delta")
       ->capture_default_str()
@@ -40,10 +53,18 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
 
 SetupConfig resolve(const SetupOptions& o) {
   SetupConfig c = o.config;
-  if (o.no_cache) c.cache_dir.clear();
-  else c.cache_dir = o.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(o.cache_dir);
+  if (o.no_cache)
+    c.cache_dir.clear();
+  else
+    c.cache_dir = o.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(o.cache_dir);
   if (c.samples < 1 || c.samples > 10'000'000)
     throw InputError("--samples must be in [1, 10000000], got " + std::to_string(c.samples));
+  if (!(c.features.edge_spacing >= 1e-4 && c.features.edge_spacing <= 1.0))
+    throw InputError("--edge-spacing must be in [0.0001, 1] (normalized units), got " +
+                     std::to_string(c.features.edge_spacing));
+  if (!(c.features.crease_angle_deg >= 0.0 && c.features.crease_angle_deg < 180.0))
+    throw InputError("--crease-angle must be in [0, 180) degrees, got " +
+                     std::to_string(c.features.crease_angle_deg));
   if (!(c.oracle.delta >= 0.0 && c.oracle.delta < 1.0))
     throw InputError("--delta must be in [0, 1) (normalized units), got " +
                      std::to_string(c.oracle.delta));

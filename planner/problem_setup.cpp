@@ -21,12 +21,16 @@ nlohmann::json to_json(const SetupConfig& c) {
           {"oracle", to_json(c.oracle)},
           {"samples", c.samples},
           {"sample_seed", c.sample_seed},
+          {"feature_samples", c.feature_samples},
+          {"crease_angle_deg", c.features.crease_angle_deg},
+          {"edge_spacing", c.features.edge_spacing},
           {"cache_dir", c.cache_dir.string()}};
 }
 
 std::filesystem::path default_cache_dir() {
   if (const char* d = std::getenv("CMG_CACHE_DIR"); d && *d) return d;
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return std::filesystem::path(d) / "cmg";
+  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d)
+    return std::filesystem::path(d) / "cmg";
   if (const char* d = std::getenv("HOME"); d && *d)
     return std::filesystem::path(d) / ".cache" / "cmg";
   return std::filesystem::temp_directory_path() / "cmg-cache";
@@ -45,18 +49,31 @@ PreparedProblem prepare_problem(Problem problem, const SetupConfig& config) {
         SdfGrid::build_cached(mesh, config.sdf, config.cache_dir, &stats));
   };
   out.static_sdf = build(out.normalized.static_part, out.static_sdf_stats);
-  if (config.oracle.reverse) out.moving_sdf = build(out.normalized.moving_part, out.moving_sdf_stats);
+  if (config.oracle.reverse)
+    out.moving_sdf = build(out.normalized.moving_part, out.moving_sdf_stats);
 
   const auto t0 = clock::now();
-  out.moving_samples = sample_surface(out.normalized.moving_part, config.samples, config.sample_seed);
+  // Area samples, then the feature points where polyhedra penetrate deepest (surface_sampler.h).
+  auto samples = [&](const Mesh& mesh, std::uint64_t seed, std::size_t& features) {
+    SurfaceSamples s = sample_surface(mesh, config.samples, seed);
+    if (!config.feature_samples) return s;
+    SurfaceSamples f = sample_features(mesh, config.features);
+    features = f.points.size();
+    s.points.insert(s.points.end(), f.points.begin(), f.points.end());
+    s.normals.insert(s.normals.end(), f.normals.begin(), f.normals.end());
+    s.triangles.insert(s.triangles.end(), f.triangles.begin(), f.triangles.end());
+    return s;
+  };
+  out.moving_samples =
+      samples(out.normalized.moving_part, config.sample_seed, out.moving_feature_samples);
   if (config.oracle.reverse)
     out.static_samples =
-        sample_surface(out.normalized.static_part, config.samples, config.sample_seed + 1);
+        samples(out.normalized.static_part, config.sample_seed + 1, out.static_feature_samples);
   out.sampling_seconds = std::chrono::duration<double>(clock::now() - t0).count();
 
-  out.oracle = std::make_unique<ClearanceOracle>(out.static_sdf, out.moving_samples.points,
-                                                 config.oracle, out.moving_sdf,
-                                                 out.static_samples.points);
+  out.oracle =
+      std::make_unique<ClearanceOracle>(out.static_sdf, out.moving_samples.points, config.oracle,
+                                        out.moving_sdf, out.static_samples.points);
   return out;
 }
 

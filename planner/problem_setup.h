@@ -14,11 +14,13 @@
 namespace cmg {
 
 struct SetupConfig {
-  SdfGridConfig sdf;                 ///< both parts' grids
+  SdfGridConfig sdf;  ///< both parts' grids
   OracleConfig oracle;
-  int samples = 10000;               ///< surface samples per part (paper: 10,000)
-  std::uint64_t sample_seed = 1;     ///< surface sampling seed
-  std::filesystem::path cache_dir;   ///< empty: no SDF cache
+  int samples = 10000;              ///< surface samples per part (paper: 10,000)
+  std::uint64_t sample_seed = 1;    ///< surface sampling seed
+  bool feature_samples = true;      ///< add crease vertices and edge points to both sample sets
+  FeatureSampling features;         ///< edge_spacing in normalized units
+  std::filesystem::path cache_dir;  ///< empty: no SDF cache
 };
 
 nlohmann::json to_json(const SdfGridConfig& c);
@@ -29,12 +31,14 @@ nlohmann::json to_json(const SetupConfig& c);
 std::filesystem::path default_cache_dir();
 
 struct PreparedProblem {
-  Problem problem;              ///< input units
+  Problem problem;  ///< input units
   NormalizedProblem normalized;
   std::shared_ptr<const SdfGrid> static_sdf;
   std::shared_ptr<const SdfGrid> moving_sdf;  ///< null when the reverse direction is off
-  SurfaceSamples moving_samples;  ///< moving part, centroid frame, normalized
-  SurfaceSamples static_samples;  ///< static part, world frame, normalized
+  SurfaceSamples moving_samples;  ///< moving part, centroid frame, normalized (area, then features)
+  SurfaceSamples static_samples;  ///< static part, world frame, normalized (area, then features)
+  std::size_t moving_feature_samples = 0;  ///< of which crease vertices and edge points
+  std::size_t static_feature_samples = 0;
   std::unique_ptr<ClearanceOracle> oracle;
   SdfBuildStats static_sdf_stats;
   SdfBuildStats moving_sdf_stats;
