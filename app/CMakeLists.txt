@@ -6,7 +6,10 @@ if(NOT TARGET cmg_render)
   list(REMOVE_ITEM CMG_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.cpp)
 endif()
 add_executable(cmg ${CMG_APP_SOURCES})
-target_link_libraries(cmg PRIVATE cmg_planner CLI11::CLI11)
+target_link_libraries(cmg PRIVATE cmg_planner cmg_bench CLI11::CLI11)
+# `cmg bench run --preset` reads the shared benchmark instances from here by default.
+target_compile_definitions(cmg PRIVATE
+  CMG_DEFAULT_DATASET_DIR="${PROJECT_SOURCE_DIR}/../shared/datasets/rotational")
 # The README promises the executable at build/cmg.
 set_target_properties(cmg PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # Subcommands of optional libraries register only when the library is built.

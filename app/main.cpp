@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
 #ifdef CMG_HAVE_RENDER
   add(&cmg::app::register_render);
 #endif
+  add(&cmg::app::register_bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

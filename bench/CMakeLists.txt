@@ -10,3 +10,8 @@ if(TARGET cmg_sim)
   target_link_libraries(bench_replay PRIVATE cmg_sim OpenMP::OpenMP_CXX)
   target_compile_definitions(bench_replay PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+# Google Benchmark microbenchmarks of the kernels (built-in puzzle, no dataset).
+find_package(benchmark REQUIRED)
+add_executable(bench_micro micro_kernels.cpp)
+target_link_libraries(bench_micro PRIVATE cmg_planner benchmark::benchmark)
+target_compile_definitions(bench_micro PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,113 @@
+// Markdown report: the paper's Table 1 (per planner: success rate and time of the successful runs
+// in minutes) and one table per instance.
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "bench/harness/report.h"
+
+namespace cmg::bench {
+namespace {
+
+std::optional<double> median(std::vector<double> v) {
+  if (v.empty()) return std::nullopt;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::optional<double> mean(const std::vector<double>& v) {
+  if (v.empty()) return std::nullopt;
+  double s = 0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+std::string fmt(const std::optional<double>& v, const char* f = "%.3g") {
+  if (!v) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, *v);
+  return buf;
+}
+
+struct Group {
+  std::size_t runs = 0, solved = 0;
+  std::vector<double> times, lengths, penetrations;
+  std::map<std::string, std::size_t> outcomes;
+  void add(const RunResult& r) {
+    ++runs;
+    ++outcomes[r.outcome];
+    if (!r.solved) return;
+    ++solved;
+    if (r.time_s) times.push_back(*r.time_s);
+    if (r.path_length) lengths.push_back(*r.path_length);
+    if (r.max_penetration) penetrations.push_back(*r.max_penetration);
+  }
+  std::string outcome_text() const {
+    std::string s;
+    for (const auto& [k, n] : outcomes)
+      if (k != "ok" && k != "failed") s += (s.empty() ? "" : ", ") + std::to_string(n) + " " + k;
+    return s.empty() ? "-" : s;
+  }
+};
+
+}  // namespace
+
+std::string markdown_report(const SweepData& d) {
+  const BenchSpec& s = d.spec;
+  std::ostringstream o;
+  o << "# Benchmark `" << s.name << "`\n\n";
+  o << d.results.size() << " of " << d.expected << " runs finished";
+  if (d.results.size() < d.expected) o << " (**" << d.expected - d.results.size() << " missing**)";
+  o << "; " << s.seeds.size() << " seed(s) per instance and planner, time limit " << s.time_limit_s
+    << " s (+ " << s.grace_s << " s grace), memory cap " << s.memory_limit_mb << " MB, "
+    << s.threads << " thread(s) per run; spec hash `" << d.spec_hash << "`.\n\n";
+
+  std::map<std::string, Group> overall;
+  for (const auto& r : d.results) overall[r.label].add(r);
+  o << "## All instances (paper Table 1)\n\n";
+  o << "Success: solved and densely re-validated. Times are planning times (refine + search) of "
+       "the "
+       "successful runs.\n\n";
+  o << "| planner | runs | success % | avg. time (min) | median time (min) | crashes, timeouts, "
+       "... |\n";
+  o << "|---|---|---|---|---|---|\n";
+  for (const auto& p : s.planners) {
+    const Group& g = overall[p.label];
+    const auto pct = g.runs ? std::optional<double>(100.0 * static_cast<double>(g.solved) /
+                                                    static_cast<double>(g.runs))
+                            : std::nullopt;
+    auto minutes = [](std::optional<double> v) {
+      return v ? std::optional<double>(*v / 60.0) : std::nullopt;
+    };
+    o << "| " << p.label << " | " << g.runs << " | " << fmt(pct, "%.0f") << " | "
+      << fmt(minutes(mean(g.times)), "%.3f") << " | " << fmt(minutes(median(g.times)), "%.3f")
+      << " | " << g.outcome_text() << " |\n";
+  }
+
+  o << "\n## Per instance\n\n";
+  o << "Solved / runs, median planning time (s) and median path length (chart metric, normalized) "
+       "of the solved runs, deepest re-validated penetration (input units) over them.\n";
+  for (const auto& inst : instance_names(d)) {
+    std::map<std::string, Group> groups;
+    for (const auto& r : d.results)
+      if (r.instance_name == inst) groups[r.label].add(r);
+    o << "\n### " << inst << "\n\n";
+    o << "| planner | solved | median time (s) | median path length | max penetration | "
+         "crashes, timeouts, ... |\n";
+    o << "|---|---|---|---|---|---|\n";
+    for (const auto& p : s.planners) {
+      const Group& g = groups[p.label];
+      std::optional<double> pen;
+      if (!g.penetrations.empty())
+        pen = *std::max_element(g.penetrations.begin(), g.penetrations.end());
+      o << "| " << p.label << " | " << g.solved << "/" << g.runs << " | "
+        << fmt(median(g.times), "%.2f") << " | " << fmt(median(g.lengths), "%.3f") << " | "
+        << fmt(pen, "%.2g") << " | " << g.outcome_text() << " |\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace cmg::bench

@@ -1,0 +1,286 @@
+#include "bench/harness/spec.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "models/atomic_file.h"
+#include "models/error.h"
+
+namespace cmg::bench {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+void check_keys(const json& j, const std::vector<std::string>& allowed, const std::string& where) {
+  if (!j.is_object()) throw InputError(where + ": expected a JSON object");
+  std::vector<std::string> unknown;
+  for (const auto& [k, v] : j.items())
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) unknown.push_back(k);
+  if (!unknown.empty())
+    throw InputError(where + ": unknown key(s) " + join(unknown) + " (allowed: " + join(allowed) +
+                     ")");
+}
+
+template <class T>
+T get(const json& j, const std::string& key, const std::string& where) {
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    throw InputError(where + ": key \"" + key + "\" has the wrong type (" + j.at(key).dump() + ")");
+  }
+}
+
+void check_params(const json& params, const std::string& where) {
+  if (!params.is_object()) throw InputError(where + ": \"params\" must be an object");
+  // The harness sets these itself for every run.
+  static const std::vector<std::string> reserved = {"planner", "seed",   "time-limit", "out",
+                                                    "threads", "verify", "render",     "help"};
+  for (const auto& [k, v] : params.items()) {
+    if (k.empty() || k.front() == '-')
+      throw InputError(where + ": parameter \"" + k + "\" must be an option name without dashes");
+    if (std::find(reserved.begin(), reserved.end(), k) != reserved.end())
+      throw InputError(where + ": parameter \"" + k +
+                       "\" is set by the harness (reserved: " + join(reserved) + ")");
+    if (!(v.is_number() || v.is_string() || v.is_boolean()))
+      throw InputError(where + ": parameter \"" + k + "\" must be a number, string or boolean");
+  }
+}
+
+bool safe_char(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
+}
+
+}  // namespace
+
+BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
+  const std::string where = "bench spec";
+  check_keys(j,
+             {"name", "instances", "planners", "seeds", "time_limit_s", "grace_s",
+              "memory_limit_mb", "threads", "jobs", "replay", "params"},
+             where);
+  BenchSpec s;
+  if (j.contains("name")) s.name = get<std::string>(j, "name", where);
+  if (!j.contains("instances") || !j.contains("planners"))
+    throw InputError(where + ": \"instances\" and \"planners\" are required");
+  for (const auto& p : get<std::vector<std::string>>(j, "instances", where)) {
+    const fs::path path(p);
+    s.instances.push_back(
+        (path.is_absolute() ? path : base_dir / path).lexically_normal().string());
+  }
+  const json& planners = j.at("planners");
+  if (!planners.is_array()) throw InputError(where + ": \"planners\" must be an array");
+  for (std::size_t i = 0; i < planners.size(); ++i) {
+    const std::string w = where + ": planners[" + std::to_string(i) + "]";
+    const json& p = planners[i];
+    if (p.is_string()) {
+      s.planners.push_back({p.get<std::string>(), p.get<std::string>(), json::object()});
+      continue;
+    }
+    check_keys(p, {"label", "planner", "params"}, w);
+    if (!p.contains("planner")) throw InputError(w + ": \"planner\" is required");
+    PlannerEntry e;
+    e.planner = get<std::string>(p, "planner", w);
+    e.label = p.contains("label") ? get<std::string>(p, "label", w) : e.planner;
+    if (p.contains("params")) e.params = p.at("params");
+    s.planners.push_back(std::move(e));
+  }
+  if (j.contains("seeds")) {
+    const json& seeds = j.at("seeds");
+    s.seeds.clear();
+    if (seeds.is_number_unsigned()) {
+      for (std::uint64_t i = 1; i <= seeds.get<std::uint64_t>(); ++i) s.seeds.push_back(i);
+    } else {
+      s.seeds = get<std::vector<std::uint64_t>>(j, "seeds", where);
+    }
+  }
+  if (j.contains("time_limit_s")) s.time_limit_s = get<double>(j, "time_limit_s", where);
+  if (j.contains("grace_s")) s.grace_s = get<double>(j, "grace_s", where);
+  if (j.contains("memory_limit_mb")) s.memory_limit_mb = get<double>(j, "memory_limit_mb", where);
+  if (j.contains("threads")) s.threads = get<int>(j, "threads", where);
+  if (j.contains("jobs")) s.jobs = get<int>(j, "jobs", where);
+  if (j.contains("replay")) s.replay = get<bool>(j, "replay", where);
+  if (j.contains("params")) s.params = j.at("params");
+  validate(s, {});
+  return s;
+}
+
+BenchSpec load_spec(const fs::path& file) {
+  json j;
+  try {
+    j = json::parse(read_file(file));
+  } catch (const json::parse_error& e) {
+    throw InputError(file.string() + ": not valid JSON: " + e.what());
+  }
+  try {
+    return spec_from_json(j, fs::absolute(file).parent_path());
+  } catch (const InputError& e) {
+    throw InputError(file.string() + ": " + e.what());
+  }
+}
+
+json to_json(const BenchSpec& s) {
+  json planners = json::array();
+  for (const auto& p : s.planners)
+    planners.push_back({{"label", p.label}, {"planner", p.planner}, {"params", p.params}});
+  return {{"name", s.name},
+          {"instances", s.instances},
+          {"planners", planners},
+          {"seeds", s.seeds},
+          {"time_limit_s", s.time_limit_s},
+          {"grace_s", s.grace_s},
+          {"memory_limit_mb", s.memory_limit_mb},
+          {"threads", s.threads},
+          {"jobs", s.jobs},
+          {"replay", s.replay},
+          {"params", s.params}};
+}
+
+std::vector<std::string> preset_names() {
+  return {"quick", "paper"};
+}
+
+BenchSpec preset(const std::string& name, const fs::path& dataset_dir) {
+  BenchSpec s;
+  s.name = name;
+  s.instances = {dataset_dir.string()};
+  for (const char* p : {"cmg", "trrrt", "rrt", "RRTConnect", "BKPIECE1", "PRMstar", "BITstar"})
+    s.planners.push_back({p, p, json::object()});
+  if (name == "quick") {
+    // 10 instances x 7 planners x 2 seeds = 140 runs of at most 20 s search + ~2 s set-up,
+    // 2 at a time: 140 * 22 / 2 = 1540 s ~ 26 min when nothing solves early (docs/bench.md).
+    s.seeds = {1, 2};
+    s.time_limit_s = 20;
+    s.grace_s = 40;
+    s.memory_limit_mb = 4096;
+    s.threads = 1;
+    s.jobs = 2;
+  } else if (name == "paper") {
+    // The paper's protocol: 10 runs per instance and planner, 4 hours each.
+    s.seeds.clear();
+    for (std::uint64_t i = 1; i <= 10; ++i) s.seeds.push_back(i);
+    s.time_limit_s = 4 * 3600;
+    s.grace_s = 600;
+    s.memory_limit_mb = 8192;
+    s.threads = 1;
+    s.jobs = 2;
+  } else {
+    throw InputError("unknown preset \"" + name + "\" (presets: " + join(preset_names()) + ")");
+  }
+  return s;
+}
+
+std::string instance_name(const fs::path& instance) {
+  std::string raw = instance.filename() == "instance.json"
+                        ? instance.parent_path().filename().string()
+                        : instance.stem().string();
+  for (char& c : raw)
+    if (!safe_char(c)) c = '_';
+  return raw.empty() ? "instance" : raw;
+}
+
+BenchSpec resolve(const BenchSpec& spec) {
+  BenchSpec r = spec;
+  r.instances.clear();
+  for (const auto& given : spec.instances) {
+    const fs::path p = fs::absolute(given).lexically_normal();
+    if (fs::is_regular_file(p)) {
+      r.instances.push_back(p.string());
+      continue;
+    }
+    if (!fs::is_directory(p)) throw InputError("instance " + given + " does not exist");
+    if (fs::is_regular_file(p / "instance.json")) {
+      r.instances.push_back((p / "instance.json").string());
+      continue;
+    }
+    std::vector<fs::path> found;
+    for (const auto& e : fs::directory_iterator(p)) {
+      if (e.is_directory() && fs::is_regular_file(e.path() / "instance.json"))
+        found.push_back(e.path() / "instance.json");
+      else if (e.is_regular_file() && e.path().extension() == ".json")
+        found.push_back(e.path());
+    }
+    std::sort(found.begin(), found.end());
+    if (found.empty())
+      throw InputError("folder " + given + " holds no instance (no instance.json, no *.json)");
+    for (const auto& f : found) r.instances.push_back(f.string());
+  }
+  std::set<std::string> names;
+  for (const auto& i : r.instances)
+    if (!names.insert(instance_name(i)).second)
+      throw InputError("two instances are both named \"" + instance_name(i) + "\" (" + i +
+                       "); rename one: the name identifies the experiment in the reports");
+  return r;
+}
+
+void validate(const BenchSpec& s, const std::vector<std::string>& known) {
+  const std::string where = "bench spec";
+  if (s.instances.empty()) throw InputError(where + ": \"instances\" is empty");
+  if (s.planners.empty()) throw InputError(where + ": \"planners\" is empty");
+  if (s.seeds.empty()) throw InputError(where + ": \"seeds\" is empty");
+  if (std::set<std::uint64_t>(s.seeds.begin(), s.seeds.end()).size() != s.seeds.size())
+    throw InputError(where + ": \"seeds\" has duplicates");
+  auto positive = [&](double v, const char* key) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw InputError(where + ": \"" + key + "\" must be a positive number, got " +
+                       std::to_string(v));
+  };
+  positive(s.time_limit_s, "time_limit_s");
+  positive(s.memory_limit_mb, "memory_limit_mb");
+  if (!(s.grace_s >= 0) || !std::isfinite(s.grace_s))
+    throw InputError(where + ": \"grace_s\" must be >= 0");
+  if (s.threads < 0) throw InputError(where + ": \"threads\" must be >= 0 (0 = all cores)");
+  if (s.jobs < 1 || s.jobs > 1024) throw InputError(where + ": \"jobs\" must be in [1, 1024]");
+  check_params(s.params, where);
+  std::set<std::string> labels;
+  for (const auto& p : s.planners) {
+    const std::string w = where + ": planner \"" + p.label + "\"";
+    if (p.label.empty() || !std::all_of(p.label.begin(), p.label.end(), safe_char))
+      throw InputError(w + ": a label must be non-empty and use only [A-Za-z0-9_.-]");
+    if (!labels.insert(p.label).second) throw InputError(w + ": duplicate label");
+    check_params(p.params, w);
+    if (!known.empty() && std::find(known.begin(), known.end(), p.planner) == known.end())
+      throw InputError(w + ": unknown planner \"" + p.planner + "\" (known: " + join(known) + ")");
+  }
+}
+
+std::vector<std::string> plan_arguments(const json& params) {
+  std::vector<std::string> args;
+  for (const auto& [k, v] : params.items()) {  // sorted by key (nlohmann::json object)
+    if (v.is_boolean()) {
+      if (v.get<bool>()) args.push_back("--" + k);
+      continue;
+    }
+    args.push_back("--" + k);
+    args.push_back(v.is_string() ? v.get<std::string>() : v.dump());
+  }
+  return args;
+}
+
+std::string hash_hex(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string spec_hash(const BenchSpec& spec) {
+  json j = to_json(spec);
+  j.erase("jobs");
+  return hash_hex(j.dump());
+}
+
+}  // namespace cmg::bench

@@ -1,0 +1,64 @@
+#pragma once
+// A benchmark sweep specification: instances x planners (with parameter overrides) x seeds, plus
+// the per-run limits. Read from JSON with strict keys, or built from a preset (quick, paper).
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace cmg::bench {
+
+/// One planner configuration of a sweep. `params` are `cmg plan` options without the leading
+/// dashes: {"eta": 0.02, "max-iterations": 500, "no-tangent-cone": true}.
+struct PlannerEntry {
+  std::string label;    ///< unique within the sweep; default: the planner name
+  std::string planner;  ///< any name `cmg plan --planner` accepts
+  nlohmann::json params = nlohmann::json::object();
+};
+
+struct BenchSpec {
+  std::string name = "sweep";
+  std::vector<std::string> instances;  ///< files or folders (resolved: files only, absolute)
+  std::vector<PlannerEntry> planners;
+  std::vector<std::uint64_t> seeds{1};
+  double time_limit_s = 60.0;     ///< `plan --time-limit` (search, refine included)
+  double grace_s = 60.0;          ///< watchdog = time limit + grace (load, SDF, post-processing)
+  double memory_limit_mb = 4096;  ///< RLIMIT_AS of each run
+  int threads = 1;                ///< `plan --threads` of each run
+  int jobs = 1;                   ///< concurrent runs
+  bool replay = false;            ///< `plan --verify` (MuJoCo replay + FCL verdict)
+  nlohmann::json params = nlohmann::json::object();  ///< overrides for every planner
+};
+
+/// Strict parse: unknown keys, wrong types and impossible values throw InputError naming the key
+/// (and listing the allowed ones). Relative instance paths are taken relative to `base_dir`.
+BenchSpec spec_from_json(const nlohmann::json& j, const std::filesystem::path& base_dir);
+BenchSpec load_spec(const std::filesystem::path& file);
+nlohmann::json to_json(const BenchSpec& spec);
+
+/// Built-in presets; `dataset_dir` holds the instances (a folder of instance folders).
+std::vector<std::string> preset_names();
+BenchSpec preset(const std::string& name, const std::filesystem::path& dataset_dir);
+
+/// Expands folders (their instance.json, else their sorted *.json files and sub-folders holding an
+/// instance.json) and checks that every file exists. Throws InputError for missing paths, empty
+/// folders and two instances with the same name.
+BenchSpec resolve(const BenchSpec& spec);
+
+/// Checks planner names against `known` and parameter keys the harness sets itself.
+void validate(const BenchSpec& spec, const std::vector<std::string>& known_planners);
+
+/// Readable instance name: the folder of an instance.json, else the file stem, as [A-Za-z0-9_.-].
+std::string instance_name(const std::filesystem::path& instance);
+
+/// `cmg plan` arguments from overrides: numbers/strings -> "--key value", true -> "--key",
+/// false -> nothing.
+std::vector<std::string> plan_arguments(const nlohmann::json& params);
+
+/// 16 hex digits (FNV-1a 64) of a string; used for run ids and the spec hash.
+std::string hash_hex(const std::string& text);
+/// Hash of everything that changes results (not `jobs`).
+std::string spec_hash(const BenchSpec& spec);
+
+}  // namespace cmg::bench

@@ -1,0 +1,142 @@
+// Google Benchmark microbenchmarks of the planner's kernels on the built-in ring_on_rod puzzle
+// (no dataset needed): SDF trilinear query, exact F(q), validity query, exact nearest neighbour
+// on 10^4 / 10^5 nodes, one contact-aware extension, one Refine level of the subdivision sampler.
+//   build/bench/bench_micro [--benchmark_filter=REGEX] [--benchmark_format=json]
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "models/problem.h"
+#include "planner/contact_extender.h"
+#include "planner/metric.h"
+#include "planner/nearest_neighbor.h"
+#include "planner/problem_setup.h"
+#include "planner/state_validity.h"
+#include "planner/subdivision_sampler.h"
+
+namespace {
+
+using namespace cmg;
+
+/// The puzzle, prepared once (SDF 240^3 as in the planner's default, no cache).
+struct Fixture {
+  PreparedProblem p;
+  Config start, goal;
+  std::vector<Config> near_contact;  ///< start perturbed by ~delta: the expensive queries
+  std::vector<Config> uniform;       ///< anywhere in the workspace: mostly far from contact
+  Fixture() {
+    SetupConfig sc;
+    sc.sdf.threads = 1;
+    p = prepare_problem(load_problem(CMG_SOURCE_DIR "/scenes/ring_on_rod.json"), sc);
+    start = pose_to_config(p.normalized.start);
+    goal = pose_to_config(p.normalized.goal);
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> n(0.0, 0.01);
+    ChartBounds bounds;
+    for (int i = 0; i < 1024; ++i) {
+      Config q = start;
+      for (int k = 0; k < 6; ++k) q[k] += n(rng);
+      near_contact.push_back(q);
+      uniform.push_back(random_config(rng, bounds));
+    }
+  }
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+void BM_SdfTrilinear(benchmark::State& state) {
+  const SdfGrid& g = fixture().p.oracle->static_sdf();
+  std::mt19937_64 rng(1);
+  std::vector<Eigen::Vector3f> pts;
+  const Eigen::Vector3f size =
+      (g.dims().cast<float>() - Eigen::Vector3f::Ones()) * static_cast<float>(g.spacing());
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  for (int i = 0; i < 4096; ++i)
+    pts.push_back(g.origin() + Eigen::Vector3f(u(rng), u(rng), u(rng)).cwiseProduct(size));
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(g.value(pts[i++ & 4095]));
+}
+BENCHMARK(BM_SdfTrilinear);
+
+void BM_ClearanceExact(benchmark::State& state) {
+  const auto& f = fixture();
+  const auto& qs = state.range(0) ? f.near_contact : f.uniform;
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(f.p.oracle->clearance(qs[i++ & 1023]));
+  state.SetLabel(state.range(0) ? "near contact" : "uniform");
+}
+BENCHMARK(BM_ClearanceExact)->Arg(1)->Arg(0);
+
+void BM_ValidityQuery(benchmark::State& state) {
+  const auto& f = fixture();
+  const auto& qs = state.range(0) ? f.near_contact : f.uniform;
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(f.p.oracle->is_valid(qs[i++ & 1023]));
+  state.SetLabel(state.range(0) ? "near contact" : "uniform");
+}
+BENCHMARK(BM_ValidityQuery)->Arg(1)->Arg(0);
+
+void BM_NearestNeighbor(benchmark::State& state) {
+  std::mt19937_64 rng(3);
+  ChartBounds bounds;
+  NearestNeighbors nn;
+  for (int64_t i = 0; i < state.range(0); ++i) nn.add(random_config(rng, bounds));
+  std::vector<Config> queries;
+  for (int i = 0; i < 256; ++i) queries.push_back(random_config(rng, bounds));
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(nn.nearest(queries[i++ & 255]));
+}
+BENCHMARK(BM_NearestNeighbor)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
+
+void BM_ContactExtension(benchmark::State& state) {
+  const auto& f = fixture();
+  StateValidity sv(*f.p.oracle);
+  ExtendConfig ec;
+  ec.contact_aware = state.range(0) != 0;
+  const ContactExtender ext(sv, ec);
+  ExtendWorkspace ws;
+  ExtendStats stats;
+  std::vector<Config> chain;
+  std::mt19937_64 rng(5);
+  ChartBounds bounds;
+  for (auto _ : state) {
+    chain.clear();
+    ext.extend(f.start, random_config(rng, bounds), chain, ws, stats);
+    benchmark::DoNotOptimize(chain.data());
+  }
+  state.counters["steps/ext"] =
+      static_cast<double>(stats.steps) / static_cast<double>(stats.extensions);
+  state.SetLabel(ec.contact_aware ? "contact-aware, from the start pose" : "straight steps");
+}
+BENCHMARK(BM_ContactExtension)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_RefineLevel(benchmark::State& state) {
+  const auto& f = fixture();
+  const ClearanceOracle& oracle = *f.p.oracle;
+  auto near = [&oracle](const Config& q, double r) {
+    const Eigen::Isometry3d pose = config_to_isometry(q);
+    return !oracle.is_above_forward(pose, r) && oracle.is_above_forward(pose, -r);
+  };
+  SubdivisionSampler base{ChartBounds{}};
+  for (int64_t i = 0; i < state.range(0); ++i) base.refine(near, 1);
+  std::size_t boxes = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    SubdivisionSampler s = base;
+    state.ResumeTiming();
+    s.refine(near, 1);
+    boxes = s.size();
+  }
+  state.counters["boxes_in"] = static_cast<double>(base.size());
+  state.counters["boxes_out"] = static_cast<double>(boxes);
+}
+BENCHMARK(BM_RefineLevel)->Arg(8)->Arg(12)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

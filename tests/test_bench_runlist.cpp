@@ -1,0 +1,185 @@
+// Benchmark harness, pure parts: the run list, shards, spec parsing and the OMPL log layout.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+
+#include "bench/harness/report.h"
+#include "bench/harness/run_list.h"
+#include "bench/harness/spec.h"
+#include "models/error.h"
+#include "tests/test_helpers.h"
+
+namespace cmg::bench {
+namespace {
+
+using nlohmann::json;
+
+BenchSpec three_by_three() {
+  BenchSpec s;
+  s.instances = {"/data/b/instance.json", "/data/a.json", "/data/c/instance.json"};
+  s.planners = {{"cmg", "cmg", json::object()},
+                {"rrt-fine", "rrt", json{{"eta", 0.005}}},
+                {"RRTConnect", "RRTConnect", json::object()}};
+  s.seeds = {4, 1, 9};
+  return s;
+}
+
+TEST(BenchRunList, IsDeterministicAndOrderedInstancePlannerSeed) {
+  const auto a = make_run_list(three_by_three());
+  const auto b = make_run_list(three_by_three());
+  ASSERT_EQ(a.size(), 27u);
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].id, b[i].id);
+    EXPECT_EQ(a[i].index, i);
+    ids.insert(a[i].id);
+  }
+  EXPECT_EQ(ids.size(), a.size());
+  // Instances as given, then planners in spec order, then seeds in spec order.
+  EXPECT_EQ(a[0].instance_name, "b");
+  EXPECT_EQ(a[9].instance_name, "a");
+  EXPECT_EQ(a[3].label, "rrt-fine");
+  EXPECT_EQ(a[1].seed, 1u);
+  EXPECT_EQ(a[3].params["eta"], 0.005);
+  EXPECT_EQ(a[0].id.substr(0, 11), "b.cmg.s4.") << a[0].id;
+}
+
+TEST(BenchRunList, IdChangesOnlyForTheRunsWhoseParametersChange) {
+  BenchSpec s = three_by_three();
+  const auto before = make_run_list(s);
+  s.planners[1].params["eta"] = 0.01;
+  const auto after = make_run_list(s);
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    if (after[i].label == "rrt-fine")
+      EXPECT_NE(before[i].id, after[i].id);
+    else
+      EXPECT_EQ(before[i].id, after[i].id);
+  }
+  s.jobs = 7;  // concurrency does not change results
+  EXPECT_EQ(make_run_list(s)[0].id, after[0].id);
+  s.time_limit_s = 1;
+  EXPECT_NE(make_run_list(s)[0].id, after[0].id);
+}
+
+TEST(BenchRunList, ShardsPartitionTheRunList) {
+  const auto all = make_run_list(three_by_three());
+  for (int n = 1; n <= 6; ++n) {
+    std::multiset<std::string> seen;
+    std::size_t smallest = all.size(), largest = 0;
+    for (int i = 1; i <= n; ++i) {
+      const auto part = select_shard(all, parse_shard(std::to_string(i) + "/" + std::to_string(n)));
+      for (const auto& r : part) {
+        seen.insert(r.id);
+        EXPECT_EQ(r.index % n, static_cast<std::size_t>(i - 1));
+      }
+      smallest = std::min(smallest, part.size());
+      largest = std::max(largest, part.size());
+    }
+    EXPECT_EQ(seen.size(), all.size()) << n;
+    for (const auto& r : all) EXPECT_EQ(seen.count(r.id), 1u) << r.id;
+    EXPECT_LE(largest - smallest, 1u);
+  }
+}
+
+TEST(BenchRunList, BadShardSyntaxIsRejected) {
+  EXPECT_EQ(parse_shard("2/3").index, 2);
+  EXPECT_EQ(parse_shard("2/3").count, 3);
+  for (const char* bad : {"3/2", "0/2", "1/0", "a/b", "1", "1/2/3", "/2", "2/", "-1/2", " 1/2", ""})
+    EXPECT_THROW(parse_shard(bad), InputError) << bad;
+}
+
+TEST(BenchSpecFile, StrictKeysNameTheKeyAndListTheAllowedOnes) {
+  const json ok = {{"instances", {"x.json"}}, {"planners", {"cmg", {{"planner", "rrt"}}}}};
+  const BenchSpec s = spec_from_json(ok, "/base");
+  EXPECT_EQ(s.instances[0], "/base/x.json");
+  EXPECT_EQ(s.planners[1].label, "rrt");
+  json bad = ok;
+  bad["time_limit"] = 3;
+  try {
+    spec_from_json(bad, "/");
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("unknown key(s) time_limit"), std::string::npos) << m;
+    EXPECT_NE(m.find("time_limit_s"), std::string::npos) << m;
+  }
+  json bad_planner = ok;
+  bad_planner["planners"][1]["lable"] = "x";
+  EXPECT_THROW(spec_from_json(bad_planner, "/"), InputError);
+  json reserved = ok;
+  reserved["params"] = {{"seed", 3}};
+  EXPECT_THROW(spec_from_json(reserved, "/"), InputError);
+  json dup = ok;
+  dup["planners"] = {"cmg", "cmg"};
+  EXPECT_THROW(spec_from_json(dup, "/"), InputError);
+  json seeds = ok;
+  seeds["seeds"] = 3;
+  EXPECT_EQ(spec_from_json(seeds, "/").seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  BenchSpec unknown = s;
+  EXPECT_THROW(validate(unknown, {"cmg"}), InputError);  // "rrt" is not in the list
+  EXPECT_NO_THROW(validate(unknown, {"cmg", "rrt"}));
+}
+
+TEST(BenchSpecFile, FoldersExpandSortedAndMissingPathsAreErrors) {
+  const auto dir = test::scratch_dir("bench_resolve");
+  for (const char* d : {"zeta", "alpha"}) {
+    std::filesystem::create_directories(dir / d);
+    std::ofstream(dir / d / "instance.json") << "{}";
+  }
+  std::ofstream(dir / "mid.json") << "{}";
+  std::ofstream(dir / "notes.txt") << "x";
+  BenchSpec s;
+  s.instances = {dir.string()};
+  s.planners = {{"cmg", "cmg", json::object()}};
+  const BenchSpec r = resolve(s);
+  ASSERT_EQ(r.instances.size(), 3u);
+  EXPECT_EQ(instance_name(r.instances[0]), "alpha");
+  EXPECT_EQ(instance_name(r.instances[1]), "mid");
+  EXPECT_EQ(instance_name(r.instances[2]), "zeta");
+  s.instances = {(dir / "nope.json").string()};
+  EXPECT_THROW(resolve(s), InputError);
+}
+
+TEST(BenchOmplLog, PropertiesSortedValuesEndWithSemicolonSpace) {
+  SweepData d;
+  d.spec = three_by_three();
+  d.spec.instances = {"/data/p/instance.json"};
+  d.spec_hash = spec_hash(d.spec);
+  RunResult r;
+  r.instance_name = "p";
+  r.label = "cmg";
+  r.seed = 4;
+  r.outcome = "ok";
+  r.solved = true;
+  r.status_code = 6;
+  r.time_s = 1.5;
+  r.nodes = 42;
+  d.results = {r};
+  const std::string log = ompl_log(d, "p");
+  EXPECT_NE(log.find("Experiment p\n"), std::string::npos);
+  EXPECT_NE(log.find("3 planners\n"), std::string::npos);
+  const auto props = log.find(" properties for each run\n");
+  ASSERT_NE(props, std::string::npos);
+  std::istringstream in(log.substr(log.rfind('\n', props) + 1));
+  int n = 0;
+  in >> n;
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (int i = 0; i < n; ++i) {
+    std::getline(in, line);
+    names.push_back(line);
+  }
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
+  EXPECT_NE(std::find(names.begin(), names.end(), "time REAL"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "solved BOOLEAN"), names.end());
+  std::getline(in, line);
+  EXPECT_EQ(line, "1 runs");
+  std::getline(in, line);
+  EXPECT_EQ(std::count(line.begin(), line.end(), ';'), n);
+  EXPECT_TRUE(line.ends_with("; ")) << line;
+}
+
+}  // namespace
+}  // namespace cmg::bench
