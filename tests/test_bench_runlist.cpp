@@ -42,7 +42,7 @@ TEST(BenchRunList, IsDeterministicAndOrderedInstancePlannerSeed) {
   EXPECT_EQ(a[3].label, "rrt-fine");
   EXPECT_EQ(a[1].seed, 1u);
   EXPECT_EQ(a[3].params["eta"], 0.005);
-  EXPECT_EQ(a[0].id.substr(0, 11), "b.cmg.s4.") << a[0].id;
+  EXPECT_EQ(a[0].id.substr(0, 9), "b.cmg.s4.") << a[0].id;
 }
 
 TEST(BenchRunList, IdChangesOnlyForTheRunsWhoseParametersChange) {

@@ -55,7 +55,8 @@ json tiny_spec(const std::vector<std::string>& scenes, const std::vector<std::st
 }
 
 fs::path write_spec(const fs::path& dir, const json& spec) {
-  const fs::path f = dir / "spec-in.json";
+  static int count = 0;  // a new file each time: a test may write several specs
+  const fs::path f = dir / ("spec-" + std::to_string(++count) + ".json");
   write_file_atomic(f, spec.dump(2));
   return f;
 }
@@ -375,6 +376,50 @@ TEST(BenchSweep, GnuParallelRunsTheShardsAndTheMergeEqualsOneSweep) {
   EXPECT_EQ(one.results.size(), 4u);
   expect_same_results(one, merged);
   EXPECT_EQ(load_sweeps({dir / "shard-1"}).results.size(), 2u);
+}
+
+TEST(BenchSweep, SlurmArrayScriptRunsOneShardPerTask) {
+  // No Slurm here: run the job script as two array tasks would, with Slurm's variables set.
+  const auto dir = test::scratch_dir("bench_slurm");
+  const auto exe = fake_planner(dir);
+  const auto spec = write_spec(dir, fake_spec({4, 5, 6, 7, 8}));
+  const std::string script = std::string(CMG_SOURCE_DIR) + "/bench/slurm/bench_array.sbatch";
+  for (int task = 1; task <= 2; ++task) {
+    // The stand-in planner goes through a tiny wrapper so the script's `cmg` is still CMG_EXE.
+    const fs::path wrapper = dir / "cmg_wrapper.sh";
+    write_file_atomic(wrapper, "#!/bin/sh\nexec " + std::string(CMG_EXE) + " \"$@\" --executable " +
+                                   exe.string() + "\n");
+    fs::permissions(wrapper, fs::perms::owner_all);
+    const std::string cmd =
+        "cd " + dir.string() + " && SLURM_ARRAY_TASK_COUNT=2 SLURM_ARRAY_TASK_MIN=1 " +
+        "SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
+        " SLURM_CPUS_PER_TASK=1 CMG=" + wrapper.string() + " bash " + script + " " + spec.string() +
+        " " + (dir / "sweep").string() + " > task" + std::to_string(task) + ".log 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0)
+        << read_file(dir / ("task" + std::to_string(task) + ".log"));
+  }
+  EXPECT_EQ(load_sweeps({dir / "sweep" / "shard-1"}).results.size(), 3u);
+  EXPECT_EQ(load_sweeps({dir / "sweep" / "shard-2"}).results.size(), 2u);
+  ASSERT_EQ(run("bench report " + (dir / "sweep" / "shard-1").string() + " " +
+                (dir / "sweep" / "shard-2").string() + " --out " + (dir / "merged").string()),
+            0);
+  const SweepData merged = load_sweeps({dir / "merged"});
+  ASSERT_EQ(merged.results.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(merged.results[i].index, i);
+}
+
+TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
+  // A 400^3 grid needs 256 MB on its own; the cap leaves room for the program's libraries only.
+  const auto dir = test::scratch_dir("bench_memory");
+  json spec = tiny_spec({"ring_on_rod"}, {"cmg"}, 1);
+  spec["memory_limit_mb"] = 250;
+  spec["params"]["sdf-resolution"] = 400;
+  ASSERT_EQ(run("bench run " + write_spec(dir, spec).string() + " --out " + (dir / "out").string()),
+            0);
+  const SweepData d = load_sweeps({dir / "out"});
+  ASSERT_EQ(d.results.size(), 1u);
+  EXPECT_EQ(d.results[0].outcome, "memory") << d.results[0].message;
+  EXPECT_FALSE(d.results[0].solved);
 }
 
 }  // namespace

@@ -207,7 +207,8 @@ RunResult make_result(const Run& run, const ProcessOutcome& p, const fs::path& r
   const std::string err = tail(run_dir / "stderr.txt", 8192);
   const bool out_of_memory = err.find("bad_alloc") != std::string::npos ||
                              err.find("Cannot allocate memory") != std::string::npos ||
-                             err.find("out of memory") != std::string::npos;
+                             err.find("out of memory") != std::string::npos ||
+                             err.find("failed to map segment") != std::string::npos;
   auto crash = [&](const std::string& outcome, const std::string& why) {
     r.outcome = outcome;
     r.solved = false;

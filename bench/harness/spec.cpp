@@ -97,8 +97,9 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
   if (j.contains("seeds")) {
     const json& seeds = j.at("seeds");
     s.seeds.clear();
-    if (seeds.is_number_unsigned()) {
-      for (std::uint64_t i = 1; i <= seeds.get<std::uint64_t>(); ++i) s.seeds.push_back(i);
+    if (seeds.is_number_integer()) {  // a count: seeds 1..N
+      for (std::int64_t i = 1; i <= seeds.get<std::int64_t>(); ++i)
+        s.seeds.push_back(static_cast<std::uint64_t>(i));
     } else {
       s.seeds = get<std::vector<std::uint64_t>>(j, "seeds", where);
     }
