@@ -63,21 +63,25 @@ void BM_SdfTrilinear(benchmark::State& state) {
 }
 BENCHMARK(BM_SdfTrilinear);
 
-void BM_ClearanceExact(benchmark::State& state) {
+/// One oracle query per iteration over 1024 configurations near contact (range 1) or uniform (0).
+template <class Query>
+void oracle_loop(benchmark::State& state, Query query) {
   const auto& f = fixture();
   const auto& qs = state.range(0) ? f.near_contact : f.uniform;
   std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(f.p.oracle->clearance(qs[i++ & 1023]));
+  for (auto _ : state) benchmark::DoNotOptimize(query(*f.p.oracle, qs[i++ & 1023]));
   state.SetLabel(state.range(0) ? "near contact" : "uniform");
+}
+
+/// Exact F(q) (forward direction: moving samples in the static part's grid).
+void BM_ClearanceExact(benchmark::State& state) {
+  oracle_loop(state, [](const ClearanceOracle& o, const Config& q) { return o.clearance(q); });
 }
 BENCHMARK(BM_ClearanceExact)->Arg(1)->Arg(0);
 
+/// F(q) > -delta with early exits, both directions (what the planner asks most).
 void BM_ValidityQuery(benchmark::State& state) {
-  const auto& f = fixture();
-  const auto& qs = state.range(0) ? f.near_contact : f.uniform;
-  std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(f.p.oracle->is_valid(qs[i++ & 1023]));
-  state.SetLabel(state.range(0) ? "near contact" : "uniform");
+  oracle_loop(state, [](const ClearanceOracle& o, const Config& q) { return o.is_valid(q); });
 }
 BENCHMARK(BM_ValidityQuery)->Arg(1)->Arg(0);
 

@@ -181,5 +181,23 @@ TEST(BenchOmplLog, PropertiesSortedValuesEndWithSemicolonSpace) {
   EXPECT_TRUE(line.ends_with("; ")) << line;
 }
 
+TEST(BenchSpecFile, PresetsAreTheDocumentedSweeps) {
+  const BenchSpec q = preset("quick", "/data/rotational");
+  EXPECT_EQ(q.instances, std::vector<std::string>{"/data/rotational"});
+  ASSERT_EQ(q.planners.size(), 7u);
+  EXPECT_EQ(q.planners[0].planner, "cmg");
+  EXPECT_EQ(q.planners[6].planner, "BITstar");
+  EXPECT_EQ(q.seeds.size(), 2u);
+  EXPECT_EQ(q.jobs, 2);
+  // 10 instances: 140 runs of at most limit + ~1 s, 2 at a time, must stay under 30 minutes.
+  EXPECT_LE(10 * 7 * q.seeds.size() * (q.time_limit_s + 1.0) / q.jobs, 30 * 60);
+  const BenchSpec p = preset("paper", "/data/rotational");
+  EXPECT_EQ(p.seeds.size(), 10u);
+  EXPECT_EQ(p.time_limit_s, 4 * 3600);
+  EXPECT_THROW(preset("slow", "/"), InputError);
+  // The resolved spec round-trips through its JSON form (spec.json of a sweep folder).
+  EXPECT_EQ(spec_hash(spec_from_json(to_json(q), "/")), spec_hash(q));
+}
+
 }  // namespace
 }  // namespace cmg::bench

@@ -363,9 +363,10 @@ TEST(BenchSweep, GnuParallelRunsTheShardsAndTheMergeEqualsOneSweep) {
   const auto dir = test::scratch_dir("bench_parallel");
   const auto spec = write_spec(dir, tiny_spec({"ring_on_rod"}, {"cmg", "rrt"}, 2)).string();
   ASSERT_EQ(run("bench run " + spec + " --jobs 2 --out " + (dir / "one").string()), 0);
-  // The documented command: one process per shard, each in its own folder, then one merge.
+  // The documented command: one process per shard, each in its own folder, then one merge;
+  // `--sshlogin 2/:` is the --sshlogin mode with the local machine (":", 2 slots) as the host.
   const std::string cmd =
-      "cd " + dir.string() + " && parallel --will-cite --halt now,fail=1 -j 2 " + CMG_EXE +
+      "cd " + dir.string() + " && parallel --will-cite --halt now,fail=1 --sshlogin 2/: --workdir . " + CMG_EXE +
       " bench run " + spec +
       " --jobs 1 --no-progress --shard {}/2 --out shard-{} ::: 1 2 > par.log 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << read_file(dir / "par.log");

@@ -60,15 +60,10 @@ std::optional<json> plan_report(const fs::path& run_dir) {
   return std::nullopt;
 }
 
-void fill_from_report(RunResult& r, const json& rep) {
-  r.solved = rep.value("solved", false);
-  r.status = rep.value("status", std::string("unknown"));
-  r.status_code = rep.value("status_code", 0);
-  r.message = rep.value("message", std::string());
-  read_opt(rep, "planning_time_s", r.time_s);
-  read_opt(rep, "max_penetration", r.max_penetration);
-  if (rep.contains("times") && rep["times"].is_object()) {
-    const json& t = rep["times"];
+/// "times" and "counts": the same keys in the plan report and in our result record.
+void read_times_and_counts(const json& j, RunResult& r) {
+  if (j.contains("times") && j["times"].is_object()) {
+    const json& t = j["times"];
     read_opt(t, "load_s", r.load_s);
     read_opt(t, "sdf_s", r.sdf_s);
     read_opt(t, "refine_s", r.refine_s);
@@ -76,13 +71,23 @@ void fill_from_report(RunResult& r, const json& rep) {
     read_opt(t, "postprocess_s", r.postprocess_s);
     read_opt(t, "total_s", r.total_s);
   }
-  if (rep.contains("counts") && rep["counts"].is_object()) {
-    const json& c = rep["counts"];
+  if (j.contains("counts") && j["counts"].is_object()) {
+    const json& c = j["counts"];
     read_opt(c, "iterations", r.iterations);
     read_opt(c, "nodes", r.nodes);
     read_opt(c, "boxes", r.boxes);
     read_opt(c, "oracle_queries", r.oracle_queries);
   }
+}
+
+void fill_from_report(RunResult& r, const json& rep) {
+  r.solved = rep.value("solved", false);
+  r.status = rep.value("status", std::string("unknown"));
+  r.status_code = rep.value("status_code", 0);
+  r.message = rep.value("message", std::string());
+  read_opt(rep, "planning_time_s", r.time_s);
+  read_opt(rep, "max_penetration", r.max_penetration);
+  read_times_and_counts(rep, r);
   if (rep.contains("path") && rep["path"].is_object()) {
     read_opt(rep["path"], "length_chart_normalized", r.path_length);
     read_opt(rep["path"], "length_translation", r.path_length_translation);
@@ -161,18 +166,7 @@ RunResult result_from_json(const json& j) {
   r.status_code = j.at("status_code").get<int>();
   r.message = j.at("message").get<std::string>();
   read_opt(j, "time_s", r.time_s);
-  const json& t = j.at("times");
-  read_opt(t, "load_s", r.load_s);
-  read_opt(t, "sdf_s", r.sdf_s);
-  read_opt(t, "refine_s", r.refine_s);
-  read_opt(t, "search_s", r.search_s);
-  read_opt(t, "postprocess_s", r.postprocess_s);
-  read_opt(t, "total_s", r.total_s);
-  const json& c = j.at("counts");
-  read_opt(c, "iterations", r.iterations);
-  read_opt(c, "nodes", r.nodes);
-  read_opt(c, "boxes", r.boxes);
-  read_opt(c, "oracle_queries", r.oracle_queries);
+  read_times_and_counts(j, r);
   read_opt(j, "path_length", r.path_length);
   read_opt(j, "path_length_translation", r.path_length_translation);
   read_opt(j, "max_penetration", r.max_penetration);
