@@ -195,7 +195,7 @@ TEST(BenchSweep, InterruptKeepsFinishedRunsAndResumeRedoesOnlyTheRest) {
   const auto spec = write_spec(dir, fake_spec({4, 5, 6, 7, 8, 9}, 30));
   const std::string cmd = "bench run " + spec.string() + " --jobs 1 --executable " + exe.string() +
                           " --out " + (dir / "out").string();
-  // Interrupt (SIGINT, as Ctrl-C) after about two runs.
+  // Interrupt (SIGINT, as Ctrl-C) after the first run.
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -206,7 +206,16 @@ TEST(BenchSweep, InterruptKeepsFinishedRunsAndResumeRedoesOnlyTheRest) {
             exe.c_str(), "--out", (dir / "out").c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  // Wait for the first finished run (not a fixed time: the machine may be loaded).
+  auto finished = [&] {
+    std::size_t n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir / "out" / "runs", ec))
+      n += fs::exists(e.path() / "result.json");
+    return n;
+  };
+  for (int i = 0; i < 600 && finished() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ::kill(pid, SIGINT);
   int status = 0;
   ::waitpid(pid, &status, 0);
@@ -366,7 +375,8 @@ TEST(BenchSweep, GnuParallelRunsTheShardsAndTheMergeEqualsOneSweep) {
   // The documented command: one process per shard, each in its own folder, then one merge;
   // `--sshlogin 2/:` is the --sshlogin mode with the local machine (":", 2 slots) as the host.
   const std::string cmd =
-      "cd " + dir.string() + " && parallel --will-cite --halt now,fail=1 --sshlogin 2/: --workdir . " + CMG_EXE +
+      "cd " + dir.string() +
+      " && parallel --will-cite --halt now,fail=1 --sshlogin 2/: --workdir . " + CMG_EXE +
       " bench run " + spec +
       " --jobs 1 --no-progress --shard {}/2 --out shard-{} ::: 1 2 > par.log 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << read_file(dir / "par.log");
