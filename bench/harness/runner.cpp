@@ -152,63 +152,72 @@ SweepSummary run_sweep(const BenchSpec& spec, const std::vector<Run>& runs,
   std::size_t next = 0;
   auto interrupted = [&] { return o.interrupt && o.interrupt->load(); };
 
-  while ((next < pending.size() || !active.empty()) && !interrupted()) {
-    while (static_cast<int>(active.size()) < o.jobs && next < pending.size() && !interrupted()) {
-      Active a;
-      a.run = *pending[next++];
-      a.dir = o.out_dir / "runs" / a.run.id;
-      a.started_at = now_iso();
-      a.start = Clock::now();
-      a.pid = launch(a.run, spec, o, a.dir, a.started_at);
-      active.push_back(std::move(a));
-    }
-    int status = 0;
-    struct rusage ru {};
-    const pid_t pid = ::wait4(-1, &status, WNOHANG, &ru);
-    if (pid > 0) {
-      auto it =
-          std::find_if(active.begin(), active.end(), [&](const Active& a) { return a.pid == pid; });
-      if (it == active.end()) continue;
-      ::kill(-pid, SIGKILL);  // anything the run left behind in its group
-      ProcessOutcome p;
-      p.wall_s = seconds_since(it->start);
-      p.timed_out = it->term_sent;
-      p.max_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;
-      if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
-      if (WIFSIGNALED(status)) p.signal = WTERMSIG(status);
-      const RunResult r = make_result(it->run, p, it->dir, it->started_at);
-      write_file_atomic(it->dir / "result.json", to_json(r).dump(2) + "\n");
-      ++sum.executed;
-      if (r.solved) ++sum.solved;
-      active.erase(it);
-      if (o.progress) {
-        const double el = seconds_since(t0);
-        const std::size_t left = pending.size() - sum.executed;
-        std::fprintf(
-            stderr,
-            "[bench] %zu/%zu done (%zu resumed), %zu solved, %zu running, elapsed %s, "
-            "ETA %s | %s: %s%s in %.1f s\n",
-            sum.skipped + sum.executed, sum.selected, sum.skipped, sum.solved, active.size(),
-            hms(el).c_str(),
-            hms(el / static_cast<double>(sum.executed) * static_cast<double>(left)).c_str(),
-            r.run_id.c_str(), r.outcome.c_str(), r.solved ? " (solved)" : "", p.wall_s);
+  try {
+    while ((next < pending.size() || !active.empty()) && !interrupted()) {
+      while (static_cast<int>(active.size()) < o.jobs && next < pending.size() && !interrupted()) {
+        Active a;
+        a.run = *pending[next++];
+        a.dir = o.out_dir / "runs" / a.run.id;
+        a.started_at = now_iso();
+        a.start = Clock::now();
+        a.pid = launch(a.run, spec, o, a.dir, a.started_at);
+        active.push_back(std::move(a));
       }
-      continue;
+      int status = 0;
+      struct rusage ru {};
+      const pid_t pid = ::wait4(-1, &status, WNOHANG, &ru);
+      if (pid > 0) {
+        auto it = std::find_if(active.begin(), active.end(),
+                               [&](const Active& a) { return a.pid == pid; });
+        if (it == active.end()) continue;
+        ::kill(-pid, SIGKILL);  // anything the run left behind in its group
+        ProcessOutcome p;
+        p.wall_s = seconds_since(it->start);
+        p.timed_out = it->term_sent;
+        p.max_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;
+        if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
+        if (WIFSIGNALED(status)) p.signal = WTERMSIG(status);
+        const RunResult r = make_result(it->run, p, it->dir, it->started_at);
+        write_file_atomic(it->dir / "result.json", to_json(r).dump(2) + "\n");
+        ++sum.executed;
+        if (r.solved) ++sum.solved;
+        active.erase(it);
+        if (o.progress) {
+          const double el = seconds_since(t0);
+          const std::size_t left = pending.size() - sum.executed;
+          std::fprintf(
+              stderr,
+              "[bench] %zu/%zu done (%zu resumed), %zu solved, %zu running, elapsed %s, "
+              "ETA %s | %s: %s%s in %.1f s\n",
+              sum.skipped + sum.executed, sum.selected, sum.skipped, sum.solved, active.size(),
+              hms(el).c_str(),
+              hms(el / static_cast<double>(sum.executed) * static_cast<double>(left)).c_str(),
+              r.run_id.c_str(), r.outcome.c_str(), r.solved ? " (solved)" : "", p.wall_s);
+        }
+        continue;
+      }
+      if (pid < 0 && errno != ECHILD && errno != EINTR)
+        throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
+      // Watchdog.
+      for (auto& a : active) {
+        const double el = seconds_since(a.start);
+        if (!a.term_sent && el > deadline) {
+          ::kill(-a.pid, SIGTERM);
+          a.term_sent = true;
+          a.term_time = Clock::now();
+        } else if (a.term_sent && seconds_since(a.term_time) > o.kill_after_s) {
+          ::kill(-a.pid, SIGKILL);
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    if (pid < 0 && errno != ECHILD && errno != EINTR)
-      throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
-    // Watchdog.
+  } catch (...) {
+    // The harness itself failed (e.g. a full disk): leave no run behind.
     for (auto& a : active) {
-      const double el = seconds_since(a.start);
-      if (!a.term_sent && el > deadline) {
-        ::kill(-a.pid, SIGTERM);
-        a.term_sent = true;
-        a.term_time = Clock::now();
-      } else if (a.term_sent && seconds_since(a.term_time) > o.kill_after_s) {
-        ::kill(-a.pid, SIGKILL);
-      }
+      ::kill(-a.pid, SIGKILL);
+      ::waitpid(a.pid, nullptr, 0);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    throw;
   }
 
   if (interrupted()) {
