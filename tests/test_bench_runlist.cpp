@@ -189,8 +189,10 @@ TEST(BenchSpecFile, PresetsAreTheDocumentedSweeps) {
   EXPECT_EQ(q.planners[6].planner, "BITstar");
   EXPECT_EQ(q.seeds.size(), 2u);
   EXPECT_EQ(q.jobs, 2);
-  // 10 instances: 140 runs of at most limit + ~1 s, 2 at a time, must stay under 30 minutes.
-  EXPECT_LE(10 * 7 * q.seeds.size() * (q.time_limit_s + 1.0) / q.jobs, 30 * 60);
+  // 10 instances: 140 runs of at most limit + ~1.5 s (measured, docs/bench.md), 2 at a time,
+  // must stay under 30 minutes.
+  EXPECT_LE(10 * 7 * q.seeds.size() * (q.time_limit_s + 1.5) / q.jobs, 30 * 60);
+  EXPECT_EQ(q.params, json({{"no-cache", true}}));
   const BenchSpec p = preset("paper", "/data/rotational");
   EXPECT_EQ(p.seeds.size(), 10u);
   EXPECT_EQ(p.time_limit_s, 4 * 3600);

@@ -178,7 +178,7 @@ TEST(BenchSweep, CrashHangAndInputErrorAreRecordedAndTheSweepGoesOn) {
     EXPECT_EQ(by_seed[s].iterations, s);
   }
   const std::string md = read_file(dir / "out" / "report.md");
-  EXPECT_NE(md.find("| cmg | 5 | 40 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| cmg | 5 | 40 | 0.004 | 0.004 |"), std::string::npos) << md;  // 0.25 s
   EXPECT_NE(md.find("1 crashed"), std::string::npos) << md;
   EXPECT_NE(md.find("1 timeout"), std::string::npos) << md;
   const std::string csv = read_file(dir / "out" / "runs.csv");

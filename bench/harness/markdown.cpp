@@ -40,7 +40,8 @@ struct Group {
     ++outcomes[r.outcome];
     if (!r.solved) return;
     ++solved;
-    if (r.time_s) times.push_back(*r.time_s);
+    // The paper's running time: SDF grids (build, or load on a cache hit) + refine + search.
+    if (r.time_s) times.push_back(*r.time_s + r.sdf_s.value_or(0.0));
     if (r.path_length) lengths.push_back(*r.path_length);
     if (r.max_penetration) penetrations.push_back(*r.max_penetration);
   }
@@ -67,11 +68,11 @@ std::string markdown_report(const SweepData& d) {
   std::map<std::string, Group> overall;
   for (const auto& r : d.results) overall[r.label].add(r);
   o << "## All instances (paper Table 1)\n\n";
-  o << "Success: solved and densely re-validated. Times are planning times (refine + search) of "
-       "the "
-       "successful runs.\n\n";
-  o << "| planner | runs | success % | avg. time (min) | median time (min) | crashes, timeouts, "
-       "... |\n";
+  o << "Success: solved and densely re-validated. AST: average success time, the running time of "
+       "the successful runs including the SDF grids (build, or load on a cache hit) + refine + "
+       "search, as in the paper.\n\n";
+  o << "| planner | runs | success (%) | AST (min) | median success time (min) | crashes, "
+       "timeouts, ... |\n";
   o << "|---|---|---|---|---|---|\n";
   for (const auto& p : s.planners) {
     const Group& g = overall[p.label];
@@ -87,7 +88,8 @@ std::string markdown_report(const SweepData& d) {
   }
 
   o << "\n## Per instance\n\n";
-  o << "Solved / runs, median planning time (s) and median path length (chart metric, normalized) "
+  o << "Solved / runs, median success time (s, as AST) and median path length (chart metric, "
+       "normalized) "
        "of the solved runs, deepest re-validated penetration (input units) over them.\n";
   for (const auto& inst : instance_names(d)) {
     std::map<std::string, Group> groups;
