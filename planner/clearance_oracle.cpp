@@ -510,6 +510,12 @@ bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) 
   return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_), IndexPose(pose.inverse(), *moving_sdf_), t);
 }
 
+bool ClearanceOracle::is_above_reverse(const Eigen::Isometry3d& pose, double threshold) const {
+  if (!has_reverse()) return true;
+  return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_),
+                   IndexPose(pose.inverse(), *moving_sdf_), static_cast<float>(threshold));
+}
+
 std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out,
                                              double low, double high,
                                              const Eigen::Matrix3d& frame) const {

@@ -114,6 +114,8 @@ class ClearanceOracle {
   bool is_above(const Eigen::Isometry3d& pose, double threshold) const;
   /// Forward direction only (moving samples in the static grid): F_{M2->M1}(q) > threshold.
   bool is_above_forward(const Eigen::Isometry3d& pose, double threshold) const;
+  /// Reverse direction only (static samples in the moving grid); true when it is disabled.
+  bool is_above_reverse(const Eigen::Isometry3d& pose, double threshold) const;
   /// Validity in the delta-free space: F(q) > -delta.
   bool is_valid(const Eigen::Isometry3d& pose) const { return is_above(pose, -config_.delta); }
   bool is_valid(const Config& q) const { return is_valid(config_to_isometry(q)); }

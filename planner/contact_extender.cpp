@@ -59,8 +59,13 @@ Config project_out(const Config& v, const std::vector<const ConstraintRow*>& row
 
 }  // namespace
 
-Config ContactExtender::project(const Config& q, const Config& direction, ExtendWorkspace& ws) const {
+Config ContactExtender::project(const Config& q, const Config& direction,
+                                ExtendWorkspace& ws) const {
   validity_.contacts(q, ws.contacts);
+  return project_on_contacts(direction, ws);
+}
+
+Config ContactExtender::project_on_contacts(const Config& direction, ExtendWorkspace& ws) const {
   if (ws.contacts.empty()) return direction;
   cluster_rows(ws.contacts, config_, ws.clusters);
   if (!config_.tangent_cone) {
@@ -91,26 +96,36 @@ Config ContactExtender::project(const Config& q, const Config& direction, Extend
 }
 
 bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const {
-  const double delta = validity_.delta();
-  const double accept = -config_.node_margin * delta;
-  if (validity_.above(q, accept)) return true;
-  ++stats.retractions;
   const StateValidity& sv = validity_;
+  const double delta = sv.delta();
+  const float accept = static_cast<float>(-config_.node_margin * delta);
+  // Forward samples below delta: their minimum decides the forward test (every other sample
+  // reads >= delta > accept), the penetrating ones drive Gauss-Newton, all are the contacts.
+  auto accepted = [&] {
+    sv.oracle_samples_below(q, delta, ws.contacts);
+    for (const auto& c : ws.contacts)
+      if (!(c.distance > accept)) return false;
+    return sv.above_reverse(q, accept);
+  };
+  if (accepted()) return true;
+  ++stats.retractions;
   for (int it = 0; it < config_.retract_iterations; ++it) {
     // Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm, damped.
-    sv.oracle_samples_below(q, 0.0, ws.contacts);
-    if (ws.contacts.empty()) break;
     Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
     Config jtr = Config::Zero();
     const double target = 0.25 * delta;  // aim a little outside so the margin test passes
+    int penetrating = 0;
     for (const auto& c : ws.contacts) {
+      if (!(c.distance < 0.0f)) continue;
+      ++penetrating;
       jtj += c.row * c.row.transpose();
       jtr += c.row * (target - c.distance);
     }
+    if (penetrating == 0) break;  // only the reverse direction fails: nothing to pull on
     const Config dq = jtj.ldlt().solve(jtr);
     if (!dq.allFinite()) break;
     q = canonical(q + dq);
-    if (sv.above(q, accept)) return true;
+    if (accepted()) return true;
   }
   ++stats.retraction_failures;
   return false;
@@ -121,6 +136,8 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
   ++stats.extensions;
   Config q = from;
   const std::size_t first = chain.size();
+  // Contacts at q; after each accepted step retract() leaves those of the new q.
+  if (config_.contact_aware) validity_.oracle_samples_below(q, validity_.delta(), ws.contacts);
   for (int step = 0; step < config_.max_steps; ++step) {
     Config dir = chart_difference(q, target);
     const double dist = dir.norm();
@@ -129,8 +146,9 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     const double len = std::min(config_.eta, dist);
     Config next;
     if (config_.contact_aware) {
-      Config d = project(q, dir, ws);
-      if (!ws.contacts.empty()) ++stats.contact_steps;
+      const bool in_contact = !ws.contacts.empty();
+      Config d = project_on_contacts(dir, ws);
+      if (in_contact) ++stats.contact_steps;
       const double norm = d.norm();
       if (norm < config_.min_progress) break;  // blocked by the contacts
       next = canonical(q + len * d / norm);

@@ -12,14 +12,14 @@
 namespace cmg {
 
 struct ExtendConfig {
-  double eta = 0.01;          ///< step length in the chart metric (normalized units / radians)
-  int max_steps = 50;         ///< steps per extension
-  bool contact_aware = true;  ///< false: plain straight steps (rrt)
-  bool tangent_cone = true;   ///< constrain only contacts the step would push in (false: TR-RRT's
-                              ///< equality projection onto all contact clusters)
-  int max_clusters = 4;       ///< clusters of contact rows (greedy on direction)
+  double eta = 0.01;            ///< step length in the chart metric (normalized units / radians)
+  int max_steps = 50;           ///< steps per extension
+  bool contact_aware = true;    ///< false: plain straight steps (rrt)
+  bool tangent_cone = true;     ///< constrain only contacts the step would push in (false: TR-RRT's
+                                ///< equality projection onto all contact clusters)
+  int max_clusters = 4;         ///< clusters of contact rows (greedy on direction)
   double cluster_cosine = 0.9;  ///< rows within this cosine share a cluster
-  double node_margin = 0.5;   ///< accepted nodes satisfy F > -node_margin * delta
+  double node_margin = 0.5;     ///< accepted nodes satisfy F > -node_margin * delta
   int retract_iterations = 6;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
@@ -40,7 +40,7 @@ struct ExtendStats {
 
 /// Per-thread scratch, reused across extensions (no allocation in steady state).
 struct ExtendWorkspace {
-  std::vector<Contact> contacts;
+  std::vector<Contact> contacts;  ///< during extend: the samples below delta at the current q
   std::vector<ConstraintRow> clusters;
 };
 
@@ -58,12 +58,17 @@ class ContactExtender {
   /// the projected direction (not normalized; zero when blocked). Exposed for tests.
   Config project(const Config& q, const Config& direction, ExtendWorkspace& ws) const;
 
-  /// Pulls q back into F > -node_margin * delta. Returns false when it cannot.
+  /// Pulls q back into F > -node_margin * delta. Returns false when it cannot. Either way
+  /// ws.contacts ends as the samples below delta at the final q, which the next step projects
+  /// against: one oracle scan serves the acceptance test, the retraction and the next contacts.
   bool retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const;
 
   const ExtendConfig& config() const { return config_; }
 
  private:
+  /// project() on the contacts already in ws.contacts.
+  Config project_on_contacts(const Config& direction, ExtendWorkspace& ws) const;
+
   const StateValidity& validity_;
   ExtendConfig config_;
 };
