@@ -313,8 +313,13 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
         ob::exactSolnPlannerTerminationCondition(pdef));
 
     const auto t0 = clock::now();
+    const OracleCounters before = oracle_counters();  // OMPL's planners run in this thread
     const ob::PlannerStatus status = planner->solve(ptc);
     st.search_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    const OracleCounters& after = oracle_counters();
+    st.extend.oracle_queries = after.queries - before.queries;
+    st.extend.oracle_spheres = after.sphere_tests - before.sphere_tests;
+    st.extend.oracle_points = after.points - before.points;
 
     ob::PlannerData data(si);
     planner->getPlannerData(data);
