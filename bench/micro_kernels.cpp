@@ -90,12 +90,31 @@ void BM_NearestNeighbor(benchmark::State& state) {
   ChartBounds bounds;
   NearestNeighbors nn;
   for (int64_t i = 0; i < state.range(0); ++i) nn.add(random_config(rng, bounds));
+  nn.build();  // steady state of a large tree queried often (see nearest_neighbor.h)
   std::vector<Config> queries;
   for (int i = 0; i < 256; ++i) queries.push_back(random_config(rng, bounds));
   std::size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(nn.nearest(queries[i++ & 255]));
 }
-BENCHMARK(BM_NearestNeighbor)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_NearestNeighbor)
+    ->Arg(10'000)
+    ->Arg(100'000)
+    ->Arg(1'000'000)
+    ->Unit(benchmark::kMicrosecond);
+
+// Rebuild after a random rotation (every point changes): the k-d tree over all of them.
+void BM_NearestNeighborRebuild(benchmark::State& state) {
+  std::mt19937_64 rng(4);
+  ChartBounds bounds;
+  std::vector<Config> points;
+  for (int64_t i = 0; i < state.range(0); ++i) points.push_back(random_config(rng, bounds));
+  NearestNeighbors nn;
+  for (auto _ : state) {
+    nn.rebuild(points);
+    nn.build();
+  }
+}
+BENCHMARK(BM_NearestNeighborRebuild)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
 
 void BM_ContactExtension(benchmark::State& state) {
   const auto& f = fixture();

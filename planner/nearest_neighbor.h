@@ -1,6 +1,15 @@
 #pragma once
-// Exact nearest neighbour under d_C (wrapped angles). Linear scan over structure-of-arrays
-// storage: exact by construction, vectorizable, and rebuilt in O(n) after a random rotation.
+// Exact nearest neighbour under d_C (wrapped angles): a static k-d tree over most points plus a
+// linearly scanned tail of recent insertions, merged when the tail grows past a fraction of the
+// tree (amortized O(log n) per insertion). The tree prunes with the exact per-axis lower bound of
+// d_C to a node's box (circular distance to an arc on the angle axes), so results equal a brute
+// force scan, ties going to the smaller index.
+// A random rotation changes every chart point: rebuild() replaces them all and drops the tree.
+// Building costs about 13 scans' worth of work per level (n log2 n x 13 point-distance
+// evaluations, measured), so the tree is rebuilt only once the queries since then have scanned
+// that much: with the planner's rotation every 100 extensions a large tree is mostly scanned
+// (cheaper than rebuilding it each time), without rotations it is indexed.
+#include <cstdint>
 #include <vector>
 
 #include "planner/configuration.h"
@@ -13,12 +22,37 @@ class NearestNeighbors {
   void add(const Config& q);  ///< ids are insertion indices
   /// Replaces every point (same ids), e.g. after the tree was re-expressed in a rotated frame.
   void rebuild(const std::vector<Config>& points);
-  /// Index of the point nearest to q under d_C; -1 when empty.
-  int nearest(const Config& q) const;
-  std::size_t size() const { return x_[0].size(); }
+  /// Indexes every point in the k-d tree now (otherwise queries decide when).
+  void build() { build_tree(); }
+  /// Index of the point nearest to q under d_C; -1 when empty. Not const: it may decide to
+  /// build the tree (deterministically, from the sequence of calls). Not thread-safe.
+  int nearest(const Config& q);
+  std::size_t size() const { return points_.size(); }
+  std::size_t indexed() const { return indexed_; }  ///< points in the k-d tree (rest: tail)
+
+  static constexpr int kLeafSize = 16;
+  static constexpr std::size_t kMinTail = 1024;      ///< tail scanned linearly before merging
+  static constexpr double kBuildCostInScans = 13.0;  ///< build work per point and tree level
 
  private:
-  std::vector<double> x_[6];
+  struct Node {
+    double lo[6], hi[6];  ///< tight bounds of the node's points
+    int begin, end;       ///< range in order_ / the leaf-ordered coordinates
+    int left = -1, right = -1;
+  };
+  struct Item {  ///< a point during the build: nth_element moves it as one contiguous record
+    double c[6];
+    int index;
+  };
+  void build_tree();
+  int build_node(std::vector<Item>& items, int begin, int end);
+
+  std::vector<Config> points_;     ///< insertion order
+  std::size_t indexed_ = 0;        ///< points_[0, indexed_) are in the tree
+  double scanned_ = 0.0;           ///< tail points scanned since the tree was last built/dropped
+  std::vector<int> order_;         ///< tree order -> insertion index
+  std::vector<double> coords_[6];  ///< coordinates in tree order (contiguous leaves)
+  std::vector<Node> nodes_;
 };
 
 }  // namespace cmg

@@ -13,7 +13,9 @@
 namespace cmg {
 namespace {
 
-Config random_chart(std::mt19937_64& rng) { return random_config(rng, ChartBounds{}); }
+Config random_chart(std::mt19937_64& rng) {
+  return random_config(rng, ChartBounds{});
+}
 
 TEST(Metric, PseudoMetricProperties) {
   std::mt19937_64 rng(1);
@@ -50,30 +52,58 @@ TEST(Metric, DisplacementBoundHolds) {
 }
 
 TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
+  // Uniform points and RRT-like chains (clustered, near the angle wrap), enough of them that the
+  // k-d tree holds most and a tail is scanned; queries near and across the +-pi seam.
   std::mt19937_64 rng(3);
   std::vector<Config> pts;
   NearestNeighbors nn;
-  for (int i = 0; i < 3000; ++i) {
-    pts.push_back(random_chart(rng));
-    nn.add(pts.back());
-  }
   auto brute = [&](const Config& q) {
     int best = 0;
     for (int i = 1; i < static_cast<int>(pts.size()); ++i)
       if (config_distance(pts[i], q) < config_distance(pts[best], q)) best = i;
     return best;
   };
-  for (int n = 0; n < 300; ++n) {
-    const Config q = random_chart(rng);
-    EXPECT_NEAR(config_distance(pts[nn.nearest(q)], q), config_distance(pts[brute(q)], q), 1e-12);
-  }
+  auto check = [&](int queries) {
+    for (int n = 0; n < queries; ++n) {
+      Config q = random_chart(rng);
+      if (n % 3 == 0) q[3] = M_PI - 1e-3 * uniform01(rng);  // at the seam
+      if (n % 5 == 0) q = pts[rng() % pts.size()];          // exactly on a point
+      const int got = nn.nearest(q), want = brute(q);
+      EXPECT_NEAR(config_distance(pts[got], q), config_distance(pts[want], q), 1e-12);
+      if (n % 5 == 0) {
+        EXPECT_EQ(got, want);  // exact ties go to the first index, as a scan does
+      }
+    }
+  };
+  auto grow = [&](int count) {
+    for (int i = 0; i < count; ++i) {
+      if (i % 2 == 0 || pts.empty()) {
+        pts.push_back(random_chart(rng));
+      } else {  // a chain step from the previous point, wrapping through +-pi
+        Config q = pts.back();
+        for (int a = 0; a < 6; ++a) q[a] += 0.02 * (uniform01(rng) - 0.5);
+        q[3] += 0.05;
+        pts.push_back(canonical(q));
+      }
+      nn.add(pts.back());
+    }
+  };
+  grow(500);
+  check(50);  // a tail only
+  grow(2500);
+  EXPECT_EQ(nn.indexed(), 0u);  // no tree until the queries' scanning pays for one
+  check(300);
+  ASSERT_EQ(nn.indexed(), nn.size());
+  grow(3000);  // the tail grows and is merged into the tree again and again
+  ASSERT_GT(nn.indexed(), 3000u);
+  ASSERT_LT(nn.indexed(), nn.size());  // both parts are searched
+  check(400);
   const Eigen::Matrix3d r = random_rotation(rng);
   for (auto& p : pts) p = rotate_config(r, p);
   nn.rebuild(pts);
-  for (int n = 0; n < 300; ++n) {
-    const Config q = random_chart(rng);
-    EXPECT_NEAR(config_distance(pts[nn.nearest(q)], q), config_distance(pts[brute(q)], q), 1e-12);
-  }
+  EXPECT_EQ(nn.indexed(), 0u);
+  check(400);
+  EXPECT_EQ(nn.indexed(), nn.size());
 }
 
 TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
