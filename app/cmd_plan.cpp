@@ -34,7 +34,9 @@ namespace {
 using nlohmann::json;
 
 std::atomic<bool> g_interrupt{false};
-extern "C" void on_sigint(int) { g_interrupt = true; }
+extern "C" void on_sigint(int) {
+  g_interrupt = true;
+}
 
 struct PlanOptions {
   std::string problem_file;
@@ -48,6 +50,7 @@ struct PlanOptions {
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
+  bool tree = false;    ///< write the explored tree (<name>.tree)
 };
 
 json normalization_json(const Normalization& n) {
@@ -59,8 +62,11 @@ json normalization_json(const Normalization& n) {
 int run_plan(PlanOptions& o) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
-  auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  auto since = [](clock::time_point t) {
+    return std::chrono::duration<double>(clock::now() - t).count();
+  };
   PlannerConfig pc = o.planner;
+  pc.keep_tree = o.tree;
   pc.threads = o.setup.config.sdf.threads;
   if (o.no_tangent_cone) pc.extend.tangent_cone = false;
 #ifdef CMG_HAVE_OMPL
@@ -77,7 +83,8 @@ int run_plan(PlanOptions& o) {
   const double load_s = since(t0);
   const std::string stem = problem.name.empty() ? "path" : problem.name;
   const std::filesystem::path out_dir =
-      o.out_dir.empty() ? std::filesystem::path("out") / (stem + "-" + pc.planner + "-s" + std::to_string(pc.seed))
+      o.out_dir.empty() ? std::filesystem::path("out") /
+                              (stem + "-" + pc.planner + "-s" + std::to_string(pc.seed))
                         : std::filesystem::path(o.out_dir);
   const std::filesystem::path path_file = std::filesystem::absolute(out_dir / (stem + ".path"));
   const std::filesystem::path report_file = sidecar_file(path_file);
@@ -104,10 +111,13 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["output_resolution"] = o.output_resolution;
   report["parameters"]["validation_resolution"] = o.validation_resolution;
   report["normalization"] = normalization_json(norm);
-  report["start_clearance"] = p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
-  report["goal_clearance"] = p.oracle->combined_clearance(p.normalized.goal.isometry()) / norm.scale;
-  write_file_atomic(out_dir / "config.json",
-                    json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
+  report["start_clearance"] =
+      p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
+  report["goal_clearance"] =
+      p.oracle->combined_clearance(p.normalized.goal.isometry()) / norm.scale;
+  write_file_atomic(
+      out_dir / "config.json",
+      json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
 
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
@@ -127,7 +137,8 @@ int run_plan(PlanOptions& o) {
   };
   PlanResult result;
 #ifdef CMG_HAVE_OMPL
-  if (use_ompl) result = plan_ompl(*p.oracle, start, goal, pc, &g_interrupt);
+  if (use_ompl)
+    result = plan_ompl(*p.oracle, start, goal, pc, &g_interrupt);
   else
 #endif
     result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress);
@@ -175,6 +186,21 @@ int run_plan(PlanOptions& o) {
     }
     write_path(out, path_file);
   }
+  if (o.tree && !result.tree.empty()) {
+    // One node per line, "parent x y z qx qy qz qw" in input units and frame (docs/formats.md).
+    std::string text = "# cmg tree: parent x y z qx qy qz qw (input units; parent -1 = start)\n";
+    char line[256];
+    for (std::size_t i = 0; i < result.tree.size(); ++i) {
+      const Pose w = norm.to_world(config_to_pose(result.tree[i]));
+      const Eigen::Quaterniond& r = w.orientation;
+      std::snprintf(line, sizeof line, "%d %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
+                    result.tree_parent[i], w.position.x(), w.position.y(), w.position.z(), r.x(),
+                    r.y(), r.z(), r.w());
+      text += line;
+    }
+    write_file_atomic(out_dir / (stem + ".tree"), text);
+    report["tree_file"] = std::filesystem::absolute(out_dir / (stem + ".tree")).string();
+  }
   const double post_s = since(t_post);
 
   report["solved"] = solved;
@@ -182,8 +208,10 @@ int run_plan(PlanOptions& o) {
   report["status_code"] = static_cast<int>(result.status);
   report["message"] = result.message;
   report["planning_time_s"] = result.stats.refine_seconds + result.stats.search_seconds;
-  report["path_file"] = result.status == PlanStatus::kExactSolution ? json(path_file.string()) : json(nullptr);
-  report["max_penetration"] = result.status == PlanStatus::kExactSolution ? json(max_penetration) : json(nullptr);
+  report["path_file"] =
+      result.status == PlanStatus::kExactSolution ? json(path_file.string()) : json(nullptr);
+  report["max_penetration"] =
+      result.status == PlanStatus::kExactSolution ? json(max_penetration) : json(nullptr);
   report["path"] = path_json;
   report["revalidation"] = reval_json;
   report["times"] = {{"load_s", load_s},
@@ -223,9 +251,8 @@ int run_plan(PlanOptions& o) {
   }
   write_file_atomic(report_file, report.dump(2) + "\n");
 
-  std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n",
-              pc.planner.c_str(), solved ? "SOLVED" : "not solved",
-              report["planning_time_s"].get<double>(),
+  std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n", pc.planner.c_str(),
+              solved ? "SOLVED" : "not solved", report["planning_time_s"].get<double>(),
               static_cast<unsigned long long>(result.stats.iterations),
               static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
   std::printf("  %s\n", result.message.c_str());
@@ -263,7 +290,11 @@ Runner register_plan(CLI::App& root) {
   sub->add_flag("--verify", o->verify,
                 "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
   sub->add_flag("--render", o->render, "render a frame strip of the path (<name>.strip.png)");
-  sub->add_option("--batch", c.batch, "extensions per parallel round (results depend on it, not on threads)")
+  sub->add_flag("--tree", o->tree,
+                "write the explored tree, solved or not (<name>.tree: parent + pose per node; cmg, "
+                "trrrt, rrt)");
+  sub->add_option("--batch", c.batch,
+                  "extensions per parallel round (results depend on it, not on threads)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--eta", c.extend.eta, "step length (chart metric, normalized units/radians)")

@@ -13,14 +13,22 @@ namespace cmg {
 
 const char* to_string(PlanStatus s) {
   switch (s) {
-    case PlanStatus::kUnknown: return "unknown";
-    case PlanStatus::kInvalidStart: return "invalid start";
-    case PlanStatus::kInvalidGoal: return "invalid goal";
-    case PlanStatus::kTimeout: return "timeout";
-    case PlanStatus::kApproximate: return "approximate solution";
-    case PlanStatus::kExactSolution: return "exact solution";
-    case PlanStatus::kCrash: return "crash";
-    case PlanStatus::kAbort: return "interrupted";
+    case PlanStatus::kUnknown:
+      return "unknown";
+    case PlanStatus::kInvalidStart:
+      return "invalid start";
+    case PlanStatus::kInvalidGoal:
+      return "invalid goal";
+    case PlanStatus::kTimeout:
+      return "timeout";
+    case PlanStatus::kApproximate:
+      return "approximate solution";
+    case PlanStatus::kExactSolution:
+      return "exact solution";
+    case PlanStatus::kCrash:
+      return "crash";
+    case PlanStatus::kAbort:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -156,8 +164,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       result.message = now >= config.time_limit ? "time limit reached" : "iteration limit reached";
       break;
     }
-    if (use_boxes && static_cast<double>(refine_work) * config.refine_factor <
-                         static_cast<double>(expand_work))
+    if (use_boxes &&
+        static_cast<double>(refine_work) * config.refine_factor < static_cast<double>(expand_work))
       do_refine();
     if (next_rotation && config.planner != "rrt" && st.iterations >= next_rotation) {
       // Re-express everything in a uniformly random frame; the SDF stays as built.
@@ -178,7 +186,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
       Config s;
       const double u = uniform01(rng);
-      if (u < config.goal_bias) s = goal;
+      if (u < config.goal_bias)
+        s = goal;
       else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
         s = rotate_config(frame, sampler.sample(rng));
       else
@@ -238,6 +247,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   st.levels = sampler.levels();
   st.search_seconds = elapsed() - st.refine_seconds;
 
+  if (config.keep_tree) {
+    const Eigen::Matrix3d to_oracle = frame.transpose();
+    result.tree.reserve(nodes.size());
+    for (const auto& q : nodes) result.tree.push_back(rotate_config(to_oracle, q));
+    result.tree_parent = parent;
+  }
   if (solved_node >= 0) {
     std::vector<int> chain;
     for (int n = solved_node; n >= 0; n = parent[n]) chain.push_back(n);
@@ -248,8 +263,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     auto emit_edge = [&](const Config& a_cur, const Config& b_cur, const Eigen::Matrix3d& fe) {
       const Eigen::Matrix3d to_e = fe * current_t, to_oracle = fe.transpose();
       const Config a = rotate_config(to_e, a_cur), b = rotate_config(to_e, b_cur);
-      const int steps = std::max(
-          1, static_cast<int>(std::ceil(sv.displacement(a, b) / config.path_resolution)));
+      const int steps =
+          std::max(1, static_cast<int>(std::ceil(sv.displacement(a, b) / config.path_resolution)));
       for (int k = 1; k <= steps; ++k)
         result.path.push_back(rotate_config(to_oracle, interpolate(a, b, double(k) / steps)));
     };

@@ -30,21 +30,22 @@ enum class PlanStatus : int {
 const char* to_string(PlanStatus s);
 
 struct PlannerConfig {
-  std::string planner = "cmg";          ///< cmg | trrrt | rrt
-  double time_limit = 600.0;            ///< seconds of search (refine included)
-  std::uint64_t max_iterations = 0;     ///< extensions; 0 = no limit
+  std::string planner = "cmg";       ///< cmg | trrrt | rrt
+  double time_limit = 600.0;         ///< seconds of search (refine included)
+  std::uint64_t max_iterations = 0;  ///< extensions; 0 = no limit
   std::uint64_t seed = 1;
-  int threads = 0;                      ///< 0 = all cores
-  int batch = 8;                        ///< extensions per parallel round
+  int threads = 0;  ///< 0 = all cores
+  int batch = 8;    ///< extensions per parallel round
   ExtendConfig extend;
-  int initial_refines = 12;             ///< Refine calls before the search (cmg)
-  double refine_factor = 10.0;          ///< refine when refine work * factor < expansion work
-  int rotation_interval = 100;          ///< N_rot: extensions between random rotations; 0 = off
-  double workspace = 1.0;               ///< translation box half-width (normalized units)
-  double goal_bias = 0.0;               ///< probability that a sample is the goal itself
-  double uniform_fraction = 0.0;        ///< cmg: probability of a uniform instead of a box sample
-  std::size_t max_boxes = 20'000'000;   ///< stop refining beyond this many boxes
-  double path_resolution = 0.01;        ///< max sample travel between returned configurations
+  int initial_refines = 12;            ///< Refine calls before the search (cmg)
+  double refine_factor = 10.0;         ///< refine when refine work * factor < expansion work
+  int rotation_interval = 100;         ///< N_rot: extensions between random rotations; 0 = off
+  double workspace = 1.0;              ///< translation box half-width (normalized units)
+  double goal_bias = 0.0;              ///< probability that a sample is the goal itself
+  double uniform_fraction = 0.0;       ///< cmg: probability of a uniform instead of a box sample
+  std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
+  double path_resolution = 0.01;       ///< max sample travel between returned configurations
+  bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
 };
 
 struct PlanStats {
@@ -67,6 +68,10 @@ struct PlanResult {
   std::vector<Config> path;  ///< start .. goal, oracle frame, normalized chart, dense: the
                              ///< certified motions sampled every path_resolution of travel
   PlanStats stats;
+  /// With PlannerConfig::keep_tree: every tree node (oracle frame, normalized chart) and the
+  /// index of its parent (-1 for the start), whether or not the goal was reached.
+  std::vector<Config> tree;
+  std::vector<int> tree_parent;
 };
 
 struct PlanProgress {

@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <array>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "models/path.h"
 #include "models/problem.h"
@@ -29,7 +31,9 @@ const std::string kSetup = " --sdf-resolution 128 --no-cache --quiet --time-limi
 void expect_solves(const std::string& scene, std::uint64_t seed) {
   const auto dir = test::scratch_dir("plan_" + scene + "_" + std::to_string(seed));
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/" + scene + ".json";
-  ASSERT_EQ(run("plan " + problem + " --seed " + std::to_string(seed) + " --out " + dir.string() + kSetup), 0);
+  ASSERT_EQ(run("plan " + problem + " --seed " + std::to_string(seed) + " --out " + dir.string() +
+                kSetup),
+            0);
   const auto path_file = dir / (scene + ".path");
   const auto report = nlohmann::json::parse(slurp(sidecar_file(path_file)));
   EXPECT_TRUE(report["solved"].get<bool>());
@@ -71,6 +75,37 @@ TEST(PlanE2E, SameSeedSamePathForAnyThreadCount) {
   ASSERT_EQ(run("plan " + problem + " --seed 7 --threads 1 --out " + a.string() + kSetup), 0);
   ASSERT_EQ(run("plan " + problem + " --seed 7 --threads 2 --out " + b.string() + kSetup), 0);
   EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
+}
+
+TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
+  // A budget too small to reach the goal: the tree is still written, rooted at the start.
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto dir = test::scratch_dir("plan_tree");
+  EXPECT_EQ(run("plan " + problem + " --tree --max-iterations 16 --out " + dir.string() + kSetup),
+            1);
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  ASSERT_TRUE(report.contains("tree_file"));
+  std::ifstream in(report["tree_file"].get<std::string>());
+  std::string line;
+  std::vector<std::array<double, 8>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::array<double, 8> r{};
+    for (auto& v : r) ASSERT_TRUE(static_cast<bool>(ls >> v)) << line;
+    rows.push_back(r);
+  }
+  ASSERT_EQ(rows.size(), report["counts"]["nodes"].get<std::size_t>());
+  const Problem prob = load_problem(problem);
+  EXPECT_EQ(rows[0][0], -1);
+  EXPECT_LT((Eigen::Vector3d(rows[0][1], rows[0][2], rows[0][3]) - prob.start.position).norm(),
+            1e-6);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_GE(rows[i][0], 0);
+    EXPECT_LT(rows[i][0], static_cast<double>(i));  // parents come first
+    EXPECT_NEAR(Eigen::Vector4d(rows[i][4], rows[i][5], rows[i][6], rows[i][7]).norm(), 1.0, 1e-6);
+  }
 }
 
 TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
