@@ -65,7 +65,8 @@ void bench_sdf(const Args& a, const std::string& instance, const std::string& pa
   // Random points in the grid box, off the nodes; exact signed distance by brute force.
   std::mt19937_64 rng(42);
   const Eigen::Vector3d lo = grid.origin().cast<double>();
-  const Eigen::Vector3d hi = lo + grid.spacing() * (grid.dims() - Eigen::Vector3i::Ones()).cast<double>();
+  const Eigen::Vector3d hi =
+      lo + grid.spacing() * (grid.dims() - Eigen::Vector3i::Ones()).cast<double>();
   std::vector<Eigen::Vector3d> pts(a.points);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (auto& p : pts) p = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
@@ -101,8 +102,8 @@ void bench_sdf(const Args& a, const std::string& instance, const std::string& pa
       "[brute force %.1f s]\n",
       instance.c_str(), part.c_str(), mesh.triangles.size(), grid.dims()[0], grid.dims()[1],
       grid.dims()[2], wall, stats.band_seconds, stats.sign_seconds, stats.far_seconds,
-      grid.lipschitz(), grid.spacing(), max_band, in_band, max_all, max_all / grid.spacing(), sum / pts.size(),
-      sign_errors, brute_seconds);
+      grid.lipschitz(), grid.spacing(), max_band, in_band, max_all, max_all / grid.spacing(),
+      sum / pts.size(), sign_errors, brute_seconds);
 }
 
 std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> fcl_model(const Mesh& m) {
@@ -126,6 +127,11 @@ void bench_queries(const Args& a, const std::string& instance) {
   const SurfaceSamples samples = sample_surface(n.moving_part, 10000, 1);
   OracleConfig oc;
   const ClearanceOracle oracle(grid, samples.points, oc);
+  // prepare_problem's default moving set: the same area samples followed by the feature points.
+  std::vector<Eigen::Vector3f> with_features = samples.points;
+  const SurfaceSamples features = sample_features(n.moving_part, FeatureSampling{});
+  with_features.insert(with_features.end(), features.points.begin(), features.points.end());
+  const ClearanceOracle oracle_features(grid, with_features, oc);
 
   fcl::CollisionObjectd static_obj(fcl_model(n.static_part), fcl::Transform3d::Identity());
   fcl::CollisionObjectd moving_obj(fcl_model(n.moving_part), fcl::Transform3d::Identity());
@@ -149,25 +155,39 @@ void bench_queries(const Args& a, const std::string& instance) {
 
   for (const auto* set : {&near, &uniform}) {
     const char* label = set == &near ? "near-contact" : "uniform";
-    std::vector<double> t_valid, t_exact, t_fcl;
+    std::vector<double> t_valid, t_exact, t_fcl, t_valid_features, t_exact_features;
+    std::vector<double> t_valid_yes, t_valid_no;  // validity time split by verdict
     t_valid.reserve(set->size());
     t_exact.reserve(set->size());
     t_fcl.reserve(set->size());
     int ours_valid = 0, fcl_free = 0, agree = 0, disagree_within = 0, disagree_beyond = 0;
     double worst_beyond = 0;
-    std::uint64_t valid_points = 0, valid_spheres = 0, exact_points = 0;
+    std::uint64_t valid_points = 0, valid_spheres = 0, valid_boxes = 0, exact_points = 0;
+    int no_grid_read = 0;  // validity queries decided by the surface boxes alone
     for (const auto& q : *set) {
       OracleCounters before = oracle_counters();
       auto t0 = clock_type::now();
       const bool valid = oracle.is_valid(q);
       t_valid.push_back(seconds_since(t0));
+      (valid ? t_valid_yes : t_valid_no).push_back(t_valid.back());
       valid_points += oracle_counters().points - before.points;
       valid_spheres += oracle_counters().sphere_tests - before.sphere_tests;
+      valid_boxes += oracle_counters().box_tests - before.box_tests;
+      no_grid_read += oracle_counters().sphere_tests == before.sphere_tests &&
+                      oracle_counters().points == before.points;
       before = oracle_counters();
       t0 = clock_type::now();
       const double f = oracle.clearance(q);
       t_exact.push_back(seconds_since(t0));
       exact_points += oracle_counters().points - before.points;
+      t0 = clock_type::now();
+      const bool valid_features = oracle_features.is_valid(q);
+      t_valid_features.push_back(seconds_since(t0));
+      t0 = clock_type::now();
+      const double f_features = oracle_features.clearance(q);
+      t_exact_features.push_back(seconds_since(t0));
+      // More samples can only lower F; keeps the calls from being optimized away.
+      if (f_features > f || (valid_features && !valid)) std::fprintf(stderr, "inconsistent\n");
       moving_obj.setTransform(q);
       fcl::CollisionRequestd request;
       fcl::CollisionResultd result;
@@ -193,9 +213,18 @@ void bench_queries(const Args& a, const std::string& instance) {
         "disagree within delta+h %d, beyond %d (max |F| %.4f)\n",
         instance.c_str(), label, set->size(), mv, me, mf, mf / mv, mf / me, ours_valid, fcl_free,
         100.0 * agree / set->size(), disagree_within, disagree_beyond, worst_beyond);
-    std::printf("  mean work per query: validity %.0f spheres + %.0f points, exact F %.0f points\n",
-                double(valid_spheres) / set->size(), double(valid_points) / set->size(),
-                double(exact_points) / set->size());
+    std::printf(
+        "  mean work per query: validity %.0f box tests + %.0f spheres + %.0f points (%.1f%% "
+        "decided without a grid read), exact F %.0f points\n",
+        double(valid_boxes) / set->size(), double(valid_spheres) / set->size(),
+        double(valid_points) / set->size(), 100.0 * no_grid_read / set->size(),
+        double(exact_points) / set->size());
+    std::printf("  validity median us by verdict: valid %.2f (%zu), invalid %.2f (%zu)\n",
+                median(t_valid_yes) * 1e6, t_valid_yes.size(), median(t_valid_no) * 1e6,
+                t_valid_no.size());
+    std::printf("  with feature samples (%zu + %zu points): median us: valid %.2f  exact F %.2f\n",
+                samples.points.size(), features.points.size(), median(t_valid_features) * 1e6,
+                median(t_exact_features) * 1e6);
   }
 }
 
@@ -214,20 +243,28 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (s == "--dataset") a.dataset = next();
-    else if (s == "--resolution") a.resolution = std::stoi(next());
-    else if (s == "--points") a.points = std::stoi(next());
-    else if (s == "--queries") a.queries = std::stoi(next());
-    else if (s == "--query-instance") query_instances.push_back(next());
-    else if (s == "--queries-only") queries_only = true;
-    else if (s == "--sdf-only") sdf_only = true;
+    if (s == "--dataset")
+      a.dataset = next();
+    else if (s == "--resolution")
+      a.resolution = std::stoi(next());
+    else if (s == "--points")
+      a.points = std::stoi(next());
+    else if (s == "--queries")
+      a.queries = std::stoi(next());
+    else if (s == "--query-instance")
+      query_instances.push_back(next());
+    else if (s == "--queries-only")
+      queries_only = true;
+    else if (s == "--sdf-only")
+      sdf_only = true;
     else if (s == "--help" || s == "-h") {
       std::printf(
           "bench_oracle [--dataset DIR (../shared/datasets/rotational)] [--resolution N (240)]\n"
           "             [--points N (10000)] [--queries N (100000)] [--query-instance NAME]...\n"
           "             [--sdf-only | --queries-only] [instance:static|moving ...]\n");
       return 0;
-    } else a.items.push_back(s);
+    } else
+      a.items.push_back(s);
   }
   if (a.items.empty()) a.items = {"09301:static", "abc_light:static", "az:moving"};
   if (query_instances.empty()) query_instances = {"09301", "abc_light", "az", "alpha"};
@@ -236,7 +273,8 @@ int main(int argc, char** argv) {
     if (!queries_only)
       for (const auto& item : a.items) {
         const auto colon = item.find(':');
-        bench_sdf(a, item.substr(0, colon), colon == std::string::npos ? "static" : item.substr(colon + 1));
+        bench_sdf(a, item.substr(0, colon),
+                  colon == std::string::npos ? "static" : item.substr(colon + 1));
       }
     if (!sdf_only)
       for (const auto& inst : query_instances) bench_queries(a, inst);

@@ -7,7 +7,7 @@
 #include <numeric>
 
 #include "models/error.h"
-#include "planner/grid_lookup.h"
+#include "planner/oracle_kernels.h"
 
 namespace cmg {
 
@@ -18,235 +18,80 @@ OracleCounters& oracle_counters() {
 
 namespace {
 
-// Spreads the low 10 bits of v so that two zero bits separate each (for 30-bit Morton codes).
-std::uint32_t spread_bits(std::uint32_t v) {
-  v &= 0x3ff;
-  v = (v | (v << 16)) & 0x030000ff;
-  v = (v | (v << 8)) & 0x0300f00f;
-  v = (v | (v << 4)) & 0x030c30c3;
-  v = (v | (v << 2)) & 0x09249249;
-  return v;
-}
+using oracle_detail::cluster_values;
+using oracle_detail::GridContext;
+using oracle_detail::IndexPose;
 
-SampleHierarchy::Sphere bounding_sphere(const Eigen::Vector3f* begin, const Eigen::Vector3f* end) {
-  Eigen::AlignedBox3f box;
-  for (auto* p = begin; p != end; ++p) box.extend(*p);
-  SampleHierarchy::Sphere s{box.center(), 0.0f, 0, 0};
-  for (auto* p = begin; p != end; ++p) s.radius = std::max(s.radius, (*p - s.center).norm());
-  s.radius *= 1.0f + 1e-6f;  // float rounding must not make the sphere exclude a point
-  return s;
-}
-
-// A pose folded into the grid's index space: u = A p + b with A = R / h, b = (t - origin) / h.
-struct IndexPose {
-  Eigen::Matrix3f a;
-  Eigen::Vector3f b;
-  IndexPose(const Eigen::Isometry3d& pose, const SdfGrid& grid) {
-    const double inv_h = 1.0 / grid.spacing();
-    a = (pose.rotation() * inv_h).cast<float>();
-    b = ((pose.translation() - grid.origin().cast<double>()) * inv_h).cast<float>();
-  }
-  Eigen::Vector3f operator()(const Eigen::Vector3f& p) const { return a * p + b; }
-};
-
-// Everything the skip tests and kernels need about one grid, precomputed per query.
-struct GridContext {
-  const float* data;
-  int nx, ny, nz;
-  int sy, sz;
-  float h, max_u, max_v, max_w;
-  float lipschitz;      // interpolant Lipschitz bound (with float slack)
-  float two_eps;        // 2 x guaranteed |G - d|
-  GridLookup lookup;
-  const CoarseGrid& coarse;
-  float coarse_slack;   // fine |G - d| bound + coarse error
-  float coarse_max_u, coarse_max_v, coarse_max_w;  // fine index-space extent covered
-  GridContext(const SdfGrid& g, const CoarseGrid& c)
-      : data(g.data().data()),
-        nx(g.dims()[0]),
-        ny(g.dims()[1]),
-        nz(g.dims()[2]),
-        sy(g.dims()[0]),
-        sz(g.dims()[0] * g.dims()[1]),
-        h(static_cast<float>(g.spacing())),
-        max_u(static_cast<float>(nx - 1)),
-        max_v(static_cast<float>(ny - 1)),
-        max_w(static_cast<float>(nz - 1)),
-        lipschitz(static_cast<float>(g.lipschitz()) * 1.0001f),
-        two_eps(static_cast<float>(2.0 * std::sqrt(3.0) * g.spacing()) + 2e-6f),
-        lookup(g),
-        coarse(c),
-        coarse_slack(0.5f * two_eps + c.error),
-        coarse_max_u(static_cast<float>(CoarseGrid::kFactor * (c.nx - 1))),
-        coarse_max_v(static_cast<float>(CoarseGrid::kFactor * (c.ny - 1))),
-        coarse_max_w(static_cast<float>(CoarseGrid::kFactor * (c.nz - 1))) {}
-
-  // Lower bound of G over a sphere from the coarse grid alone, or -inf when the centre is outside
-  // the coarse box: G(x) >= d(x) - eps >= d(c) - r - eps >= Gc(c) - r - eps - eps_c.
-  float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
-    return coarse_value(u) - r - coarse_slack;  // NaN outside: every comparison is false
-  }
-  float coarse_value(const Eigen::Vector3f& u) const {
-    if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
-          u.y() <= coarse_max_v && u.z() <= coarse_max_w))
-      return std::numeric_limits<float>::quiet_NaN();
-    ++oracle_counters().sphere_tests;
-    constexpr float kInv = 1.0f / CoarseGrid::kFactor;
-    const float cu = u.x() * kInv, cv = u.y() * kInv, cw = u.z() * kInv;
-    const int i = std::min(static_cast<int>(cu), coarse.nx - 2);
-    const int j = std::min(static_cast<int>(cv), coarse.ny - 2);
-    const int k = std::min(static_cast<int>(cw), coarse.nz - 2);
-    const float fu = cu - i, fv = cv - j, fw = cw - k;
-    const std::size_t sy = coarse.nx, sz = static_cast<std::size_t>(coarse.nx) * coarse.ny;
-    return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
-  }
-  // Bounds of G over a sphere with the coarse value read once: `upper` from the coarse grid
-  // (NaN outside its box); `lower` from the coarse grid, refined by the fine grid only when the
-  // coarse bound leaves `threshold` undecided and the sphere is not wholly below it.
-  struct SphereBounds {
-    float lower, upper;
-  };
-  SphereBounds sphere_bounds(const Eigen::Vector3f& u, float r, float threshold) const {
-    const float c = coarse_value(u);
-    SphereBounds b{c - r - coarse_slack, c + r + coarse_slack};
-    if (b.upper <= threshold || b.lower > threshold) return b;
-    const float f = lower_bound(value_index(u), u, r);
-    b.lower = b.lower > f ? b.lower : f;  // NaN (outside the coarse box) yields f
-    return b;
-  }
-
-  // Value at an index-space point (outside: clamped value + distance to the box).
-  float value_index(const Eigen::Vector3f& u) const {
-    const Eigen::Vector3f c(std::clamp(u.x(), 0.0f, max_u), std::clamp(u.y(), 0.0f, max_v),
-                            std::clamp(u.z(), 0.0f, max_w));
-    const float extra = h * (u - c).norm();
-    const int i = std::min(static_cast<int>(c.x()), nx - 2);
-    const int j = std::min(static_cast<int>(c.y()), ny - 2);
-    const int k = std::min(static_cast<int>(c.z()), nz - 2);
-    const float fu = c.x() - i, fv = c.y() - j, fw = c.z() - k;
-    const float* p = data + (static_cast<std::size_t>(k) * sz + static_cast<std::size_t>(j) * sy + i);
-    return trilinear_cell(p, sy, sz, fu, fv, fw) + extra;
-  }
-  bool sphere_inside(const Eigen::Vector3f& u, float radius_index) const {
-    return u.x() - radius_index >= 0.0f && u.y() - radius_index >= 0.0f &&
-           u.z() - radius_index >= 0.0f && u.x() + radius_index <= max_u &&
-           u.y() + radius_index <= max_v && u.z() + radius_index <= max_w;
-  }
-  // Lower bound of G over a sphere (index-space centre u, radius r in mesh units) given G(u).
-  float lower_bound(float center_value, const Eigen::Vector3f& u, float r) const {
-    ++oracle_counters().sphere_tests;
-    const bool inside = sphere_inside(u, 0.0f);
-    return center_value - (inside ? std::min(lipschitz * r, r + two_eps) : std::max(lipschitz, 1.0f) * r);
+// Scratch of at least n (bound, index) pairs: on the stack for the usual sizes, else per thread.
+template <int kStack>
+struct OrderBuffer {
+  std::pair<float, int> stack[kStack];
+  std::pair<float, int>* data;
+  explicit OrderBuffer(std::size_t n) : data(stack) {
+    thread_local std::vector<std::pair<float, int>> heap;
+    if (n > kStack) {
+      if (heap.size() < n) heap.resize(n);
+      data = heap.data();
+    }
   }
 };
 
-// Values of one cluster's kClusterSize consecutive SoA points (outside the box: clamped value +
-// distance to the box, as GridLookup). Written so the compiler vectorizes the transform, clamp,
-// index and interpolation steps; the 8 corner loads stay scalar (faster than gathers here).
-__attribute__((target_clones("avx2", "default"))) void cluster_values_kernel(
-    const float* __restrict xs, const float* __restrict ys, const float* __restrict zs,
-    const IndexPose& pose, const GridContext& g, float* __restrict out) {
-  constexpr int n = SampleHierarchy::kClusterSize;
-  float fu[n], fv[n], fw[n], extra[n];
-  int base[n];
-  const float a00 = pose.a(0, 0), a01 = pose.a(0, 1), a02 = pose.a(0, 2), b0 = pose.b.x();
-  const float a10 = pose.a(1, 0), a11 = pose.a(1, 1), a12 = pose.a(1, 2), b1 = pose.b.y();
-  const float a20 = pose.a(2, 0), a21 = pose.a(2, 1), a22 = pose.a(2, 2), b2 = pose.b.z();
-  const int lim_i = g.nx - 2, lim_j = g.ny - 2, lim_k = g.nz - 2;
-  const float mu = g.max_u, mv = g.max_v, mw = g.max_w, h = g.h;
-  for (int p = 0; p < n; ++p) {
-    const float u = a00 * xs[p] + a01 * ys[p] + a02 * zs[p] + b0;
-    const float v = a10 * xs[p] + a11 * ys[p] + a12 * zs[p] + b1;
-    const float w = a20 * xs[p] + a21 * ys[p] + a22 * zs[p] + b2;
-    const float cu = std::min(std::max(u, 0.0f), mu);
-    const float cv = std::min(std::max(v, 0.0f), mv);
-    const float cw = std::min(std::max(w, 0.0f), mw);
-    extra[p] = h * std::sqrt((u - cu) * (u - cu) + (v - cv) * (v - cv) + (w - cw) * (w - cw));
-    const int i = std::min(static_cast<int>(cu), lim_i);
-    const int j = std::min(static_cast<int>(cv), lim_j);
-    const int k = std::min(static_cast<int>(cw), lim_k);
-    fu[p] = cu - static_cast<float>(i);
-    fv[p] = cv - static_cast<float>(j);
-    fw[p] = cw - static_cast<float>(k);
-    base[p] = k * g.sz + j * g.sy + i;
-  }
-  const float* d = g.data;
-  const int sy = g.sy, sz = g.sz;
-  float c000[n], c100[n], c010[n], c110[n], c001[n], c101[n], c011[n], c111[n];
-  for (int p = 0; p < n; ++p) {
-    const float* c = d + base[p];
-    c000[p] = c[0];
-    c100[p] = c[1];
-    c010[p] = c[sy];
-    c110[p] = c[sy + 1];
-    c001[p] = c[sz];
-    c101[p] = c[sz + 1];
-    c011[p] = c[sz + sy];
-    c111[p] = c[sz + sy + 1];
-  }
-  for (int p = 0; p < n; ++p) {
-    const float c00 = c000[p] + fu[p] * (c100[p] - c000[p]);
-    const float c10 = c010[p] + fu[p] * (c110[p] - c010[p]);
-    const float c01 = c001[p] + fu[p] * (c101[p] - c001[p]);
-    const float c11 = c011[p] + fu[p] * (c111[p] - c011[p]);
-    const float c0 = c00 + fv[p] * (c10 - c00), c1 = c01 + fv[p] * (c11 - c01);
-    out[p] = c0 + fw[p] * (c1 - c0) + extra[p];
-  }
-}
-
-// Values of one cluster's points into out[0 .. cluster size). Non-finite poses go through the
-// scalar path (NaN in, NaN out) rather than into integer conversions.
-inline void cluster_values(const SampleHierarchy& s, const SampleHierarchy::Sphere& cl,
-                           const Eigen::Vector3f& center_index, const IndexPose& pose,
-                           const GridContext& g, float* out) {
-  const int begin = cl.begin;
-  oracle_counters().points += cl.end - cl.begin;
-  if (center_index.allFinite()) {
-    // Padded SoA arrays make every cluster a full kClusterSize block.
-    cluster_values_kernel(s.xs() + begin, s.ys() + begin, s.zs() + begin, pose, g, out);
-  } else {
-    for (int p = begin; p < cl.end; ++p) out[p - begin] = std::numeric_limits<float>::quiet_NaN();
-  }
-}
-
-// True iff every sample's value exceeds `threshold`, descending the sphere hierarchy; the most
+// True iff every sample's value exceeds `threshold`, descending the sphere hierarchy. Each
+// sphere is first tested against the grid's surface box for the threshold (a few flops, no grid
+// read), so separated parts exit at the root or after one pass over the groups; the most
 // penetrated groups are visited first so invalid configurations exit early.
 bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose,
                float threshold) {
   ++oracle_counters().queries;
   if (s.size() == 0) return true;
+  const int level = g.boxes.level_for(threshold);
   const auto& root = s.root();
   const Eigen::Vector3f ru = pose(root.center);
+  if (g.box_clear(level, ru, root.radius)) return true;
   if (g.sphere_bounds(ru, root.radius, threshold).lower > threshold) return true;
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
-  constexpr int kStack = 256;
-  std::pair<float, int> stack_order[kStack];
-  thread_local std::vector<std::pair<float, int>> heap_order;
-  std::pair<float, int>* order = stack_order;
-  if (groups.size() > kStack) {
-    if (heap_order.size() < groups.size()) heap_order.resize(groups.size());
-    order = heap_order.data();
-  }
+  // Groups that miss the box are settled; the rest are bounded from the (cache-resident) coarse
+  // grid only, and visited in the order of that bound. The fine grid is read per group when its
+  // turn comes, so a deep overlap exits after one group instead of reading every group's centre.
+  OrderBuffer<256> buffer(groups.size());
+  std::pair<float, int>* order = buffer.data;
   int open = 0;
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const Eigen::Vector3f u = pose(groups[gi].center);
-    const auto b = g.sphere_bounds(u, groups[gi].radius, threshold);
-    if (b.upper <= threshold) return false;  // wholly below: decides at once (deep overlaps)
-    if (b.lower > threshold) continue;
-    order[open++] = {b.lower, static_cast<int>(gi)};
+    const float r = groups[gi].radius;
+    if (g.box_clear(level, u, r)) continue;
+    const float c = g.coarse_value(u);
+    if (c + r + g.coarse_slack <= threshold) return false;  // wholly below: decides at once
+    const float lower = c - r - g.coarse_slack;
+    if (lower > threshold) continue;
+    order[open++] = {lower == lower ? lower : -std::numeric_limits<float>::infinity(),
+                     static_cast<int>(gi)};
   }
   std::sort(order, order + open);
   float values[SampleHierarchy::kClusterSize];
+  int pending[SampleHierarchy::kGroupSize];
+  Eigen::Vector3f pending_u[SampleHierarchy::kGroupSize];
   for (int o = 0; o < open; ++o) {
     const auto& group = groups[order[o].second];
+    // Clusters the surface boxes settle cost no grid read; one fine read at the group's centre
+    // may settle the rest at once.
+    int np = 0;
     for (int c = group.begin; c < group.end; ++c) {
-      const auto& cl = clusters[c];
-      const Eigen::Vector3f u = pose(cl.center);
-      const auto b = g.sphere_bounds(u, cl.radius, threshold);
+      const Eigen::Vector3f u = pose(clusters[c].center);
+      if (g.box_clear(level, u, clusters[c].radius)) continue;
+      pending_u[np] = u;
+      pending[np++] = c;
+    }
+    if (np == 0) continue;
+    const Eigen::Vector3f gu = pose(group.center);
+    if (np > 1 && g.lower_bound(g.value_index(gu), gu, group.radius) > threshold) continue;
+    for (int k = 0; k < np; ++k) {
+      const auto& cl = clusters[pending[k]];
+      const auto b = g.sphere_bounds(pending_u[k], cl.radius, threshold);
       if (b.upper <= threshold) return false;
       if (b.lower > threshold) continue;
-      cluster_values(s, cl, u, pose, g, values);
+      cluster_values(s, cl, pending_u[k], pose, g, values);
       for (int p = 0; p < cl.end - cl.begin; ++p)
         if (!(values[p] > threshold)) return false;
     }
@@ -254,42 +99,60 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   return true;
 }
 
-// Exact minimum of the sample values, skipping clusters whose lower bound cannot beat it.
+// A lower bound of G over a sphere that is >= `enough` whenever the surface box of the level
+// for `enough`, the coarse grid or the fine grid (tried in that order) shows it.
+float sphere_lower_bound(const GridContext& g, const Eigen::Vector3f& u, float r, float enough) {
+  const int level = g.boxes.level_for(enough);
+  if (g.box_clear(level, u, r)) return g.boxes.levels[level];
+  const float c = g.coarse_lower_bound(u, r);
+  if (c >= enough) return c;
+  const float f = g.lower_bound(g.value_index(u), u, r);
+  return c > f ? c : f;  // NaN (outside the coarse box) yields f
+}
+
+// Exact minimum of the sample values by branch and bound: groups and, inside each, clusters are
+// visited in order of their lower bound, and anything whose bound cannot beat the current
+// minimum is skipped.
 float minimum(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
   ++oracle_counters().queries;
-  if (s.size() == 0) return std::numeric_limits<float>::infinity();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  if (s.size() == 0) return kInf;
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
-  constexpr int kStack = 256;
-  float stack_lb[kStack];
-  thread_local std::vector<float> heap_lb;
-  float* lb = stack_lb;
-  if (groups.size() > kStack) {
-    if (heap_lb.size() < groups.size()) heap_lb.resize(groups.size());
-    lb = heap_lb.data();
-  }
-  std::size_t first = 0;
+  OrderBuffer<256> group_buffer(groups.size());
+  std::pair<float, int>* order = group_buffer.data;
+  // Group order from the cheap bounds (surface boxes, coarse grid); the fine grid is read per
+  // group only when its turn comes and its bound could still beat the minimum.
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const Eigen::Vector3f u = pose(groups[gi].center);
-    lb[gi] = g.lower_bound(g.value_index(u), u, groups[gi].radius);
-    lb[gi] = std::max(lb[gi], g.coarse_lower_bound(u, groups[gi].radius));
-    if (lb[gi] < lb[first]) first = gi;
+    const float r = groups[gi].radius;
+    const float c = g.coarse_lower_bound(u, r);
+    order[gi] = {std::max(g.box_lower_bound(u, r), c == c ? c : -kInf), static_cast<int>(gi)};
   }
-  float best = std::numeric_limits<float>::infinity();
+  std::sort(order, order + groups.size());
+  float best = kInf;
   float values[SampleHierarchy::kClusterSize];
-  auto scan_group = [&](std::size_t gi) {
-    for (int c = groups[gi].begin; c < groups[gi].end; ++c) {
-      const auto& cl = clusters[c];
-      const Eigen::Vector3f u = pose(cl.center);
-      if (g.coarse_lower_bound(u, cl.radius) >= best) continue;
-      if (g.lower_bound(g.value_index(u), u, cl.radius) >= best) continue;
-      cluster_values(s, cl, u, pose, g, values);
+  std::pair<float, int> cl_order[SampleHierarchy::kGroupSize];
+  Eigen::Vector3f cl_u[SampleHierarchy::kGroupSize];
+  for (std::size_t o = 0; o < groups.size() && order[o].first < best; ++o) {
+    const auto& group = groups[order[o].second];
+    const Eigen::Vector3f gu = pose(group.center);
+    if (g.lower_bound(g.value_index(gu), gu, group.radius) >= best) continue;
+    int open = 0;
+    for (int c = group.begin; c < group.end; ++c) {
+      const Eigen::Vector3f u = pose(clusters[c].center);
+      const float lb = sphere_lower_bound(g, u, clusters[c].radius, best);
+      if (!(lb < best)) continue;
+      cl_u[c - group.begin] = u;
+      cl_order[open++] = {lb, c};
+    }
+    std::sort(cl_order, cl_order + open);
+    for (int k = 0; k < open && cl_order[k].first < best; ++k) {
+      const auto& cl = clusters[cl_order[k].second];
+      cluster_values(s, cl, cl_u[cl_order[k].second - group.begin], pose, g, values);
       for (int p = 0; p < cl.end - cl.begin; ++p) best = std::min(best, values[p]);
     }
-  };
-  scan_group(first);  // the most promising group first gives a tight bound early
-  for (std::size_t gi = 0; gi < groups.size(); ++gi)
-    if (gi != first && lb[gi] < best) scan_group(gi);
+  }
   return best;
 }
 
@@ -344,8 +207,8 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
 }
 
 bool certify_side(const MotionSide& side, const SdfGrid& sdf,
-                  const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
-                  double dtheta, float delta, double resolution) {
+                  const std::function<Eigen::Isometry3d(double)>& pose_at, double dt, double dtheta,
+                  float delta, double resolution) {
   const SampleHierarchy& s = side.samples;
   const GridContext& g = side.grid;
   ++oracle_counters().queries;
@@ -378,8 +241,8 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
       pending.push_back({p, va, vb, rp});
     }
   }
-  return certify_points(side, std::move(pending), 0.0, 1.0, pose_at, dt, dtheta, delta,
-                        resolution, sdf);
+  return certify_points(side, std::move(pending), 0.0, 1.0, pose_at, dt, dtheta, delta, resolution,
+                        sdf);
 }
 
 }  // namespace
@@ -387,80 +250,14 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
 bool ClearanceOracle::certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at,
                                      double dt, double dtheta, double resolution) const {
   const float delta = static_cast<float>(config_.delta);
-  const GridContext forward(*static_sdf_, static_coarse_);
-  if (!certify_side({moving_, forward, false}, *static_sdf_, pose_at, dt, dtheta, delta, resolution))
+  const GridContext forward(*static_sdf_, static_coarse_, static_boxes_);
+  if (!certify_side({moving_, forward, false}, *static_sdf_, pose_at, dt, dtheta, delta,
+                    resolution))
     return false;
   if (!has_reverse()) return true;
-  const GridContext backward(*moving_sdf_, moving_coarse_);
+  const GridContext backward(*moving_sdf_, moving_coarse_, moving_boxes_);
   return certify_side({reverse_, backward, true}, *moving_sdf_, pose_at, dt, dtheta, delta,
                       resolution);
-}
-
-CoarseGrid::CoarseGrid(const SdfGrid& fine) {
-  const Eigen::Vector3i& n = fine.dims();
-  nx = std::max(2, (n[0] - 1) / kFactor + 1);
-  ny = std::max(2, (n[1] - 1) / kFactor + 1);
-  nz = std::max(2, (n[2] - 1) / kFactor + 1);
-  data.resize(static_cast<std::size_t>(nx) * ny * nz);
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i)
-        data[(static_cast<std::size_t>(k) * ny + j) * nx + i] =
-            fine.node(std::min(i * kFactor, n[0] - 1), std::min(j * kFactor, n[1] - 1),
-                      std::min(k * kFactor, n[2] - 1));
-  // Interpolating a 1-Lipschitz field from nodes H apart errs by <= H sqrt(3)/2; the sampled
-  // fine nodes carry at most the fine grid's far-field error.
-  const double big_h = kFactor * fine.spacing();
-  error = static_cast<float>(0.5 * std::sqrt(3.0) * big_h + fine.far_error_bound()) + 1e-6f;
-}
-
-SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
-  if (input.empty()) return;
-  Eigen::AlignedBox3f box;
-  for (const auto& p : input) box.extend(p);
-  const Eigen::Vector3f extent = box.sizes().cwiseMax(1e-12f);
-  std::vector<std::pair<std::uint32_t, int>> keyed(input.size());
-  for (std::size_t n = 0; n < input.size(); ++n) {
-    const Eigen::Vector3f u = ((input[n] - box.min()).cwiseQuotient(extent) * 1023.0f);
-    const auto q = [](float x) { return static_cast<std::uint32_t>(std::clamp(x, 0.0f, 1023.0f)); };
-    keyed[n] = {spread_bits(q(u.x())) | (spread_bits(q(u.y())) << 1) | (spread_bits(q(u.z())) << 2),
-                static_cast<int>(n)};
-  }
-  std::stable_sort(keyed.begin(), keyed.end());
-  points_.reserve(input.size());
-  for (const auto& [code, n] : keyed) points_.push_back(input[n]);
-
-  const int n = static_cast<int>(points_.size());
-  for (int b = 0; b < n; b += kClusterSize) {
-    const int e = std::min(n, b + kClusterSize);
-    Sphere s = bounding_sphere(points_.data() + b, points_.data() + e);
-    s.begin = b;
-    s.end = e;
-    clusters_.push_back(s);
-  }
-  const int nc = static_cast<int>(clusters_.size());
-  for (int b = 0; b < nc; b += kGroupSize) {
-    const int e = std::min(nc, b + kGroupSize);
-    const int pb = clusters_[b].begin, pe = clusters_[e - 1].end;
-    Sphere s = bounding_sphere(points_.data() + pb, points_.data() + pe);
-    s.begin = b;
-    s.end = e;
-    groups_.push_back(s);
-  }
-  root_ = bounding_sphere(points_.data(), points_.data() + n);
-  const std::size_t padded = clusters_.size() * kClusterSize;
-  xs_.resize(padded);
-  ys_.resize(padded);
-  zs_.resize(padded);
-  for (const auto& cl : clusters_)
-    for (int p = cl.begin; p < cl.begin + kClusterSize; ++p) {
-      const auto& q = points_[std::min(p, cl.end - 1)];
-      xs_[p] = q.x();
-      ys_[p] = q.y();
-      zs_[p] = q.z();
-    }
-  root_.begin = 0;
-  root_.end = static_cast<int>(groups_.size());
 }
 
 ClearanceOracle::ClearanceOracle(std::shared_ptr<const SdfGrid> static_sdf,
@@ -475,20 +272,24 @@ ClearanceOracle::ClearanceOracle(std::shared_ptr<const SdfGrid> static_sdf,
   if (!static_sdf_ || static_sdf_->data().empty())
     throw InputError("clearance oracle needs a built static SDF grid");
   static_coarse_ = CoarseGrid(*static_sdf_);
-  if (moving_sdf_) moving_coarse_ = CoarseGrid(*moving_sdf_);
+  static_boxes_ = SurfaceBoxes(*static_sdf_);
+  if (moving_sdf_) {
+    moving_coarse_ = CoarseGrid(*moving_sdf_);
+    moving_boxes_ = SurfaceBoxes(*moving_sdf_);
+  }
   if (moving_samples.empty()) throw InputError("clearance oracle needs moving-part samples");
   if (!(config_.delta >= 0.0) || !std::isfinite(config_.delta))
     throw InputError("delta must be a finite number >= 0, got " + std::to_string(config_.delta));
 }
 
 double ClearanceOracle::clearance(const Eigen::Isometry3d& pose) const {
-  const GridContext g(*static_sdf_, static_coarse_);
+  const GridContext g(*static_sdf_, static_coarse_, static_boxes_);
   return minimum(moving_, g, IndexPose(pose, *static_sdf_));
 }
 
 double ClearanceOracle::reverse_clearance(const Eigen::Isometry3d& pose) const {
   if (!moving_sdf_ || reverse_.size() == 0) return std::numeric_limits<double>::infinity();
-  const GridContext g(*moving_sdf_, moving_coarse_);
+  const GridContext g(*moving_sdf_, moving_coarse_, moving_boxes_);
   return minimum(reverse_, g, IndexPose(pose.inverse(), *moving_sdf_));
 }
 
@@ -498,28 +299,29 @@ double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const 
 }
 
 bool ClearanceOracle::is_above_forward(const Eigen::Isometry3d& pose, double threshold) const {
-  return all_above(moving_, GridContext(*static_sdf_, static_coarse_), IndexPose(pose, *static_sdf_),
-                   static_cast<float>(threshold));
+  return all_above(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
+                   IndexPose(pose, *static_sdf_), static_cast<float>(threshold));
 }
 
 bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) const {
   const float t = static_cast<float>(threshold);
-  if (!all_above(moving_, GridContext(*static_sdf_, static_coarse_), IndexPose(pose, *static_sdf_), t))
+  if (!all_above(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
+                 IndexPose(pose, *static_sdf_), t))
     return false;
   if (!has_reverse()) return true;
-  return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_), IndexPose(pose.inverse(), *moving_sdf_), t);
+  return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
+                   IndexPose(pose.inverse(), *moving_sdf_), t);
 }
 
-std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out,
-                                             double low, double high,
-                                             const Eigen::Matrix3d& frame) const {
+std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out, double low,
+                                             double high, const Eigen::Matrix3d& frame) const {
   out.clear();
   Eigen::Isometry3d iso = config_to_isometry(q);
   iso.linear() = frame.transpose() * iso.linear();
   iso.translation() = frame.transpose() * iso.translation();
   const Eigen::Matrix3f frame_f = frame.cast<float>();
   const IndexPose index_pose(iso, *static_sdf_);
-  const GridContext g(*static_sdf_, static_coarse_);
+  const GridContext g(*static_sdf_, static_coarse_, static_boxes_);
   const GridLookup& grid = g.lookup;
   const Eigen::Matrix3f rot = iso.rotation().cast<float>();
   const Eigen::Vector3f trans = iso.translation().cast<float>();

@@ -13,8 +13,10 @@
 // thread-safe, allocation-free.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -31,11 +33,11 @@ struct OracleConfig {
 /// One contact: a sample within delta of the other part's surface, with its constraint row
 /// d(distance)/d(chart coordinates) at q.
 struct Contact {
-  int sample = 0;           ///< index into the oracle's (Morton-ordered) sample array
-  float distance = 0.0f;    ///< signed distance at q
+  int sample = 0;         ///< index into the oracle's (Morton-ordered) sample array
+  float distance = 0.0f;  ///< signed distance at q
   Eigen::Vector3f point = Eigen::Vector3f::Zero();   ///< world position of the sample at q
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< SDF gradient at that point (world)
-  ConstraintRow row = ConstraintRow::Zero();          ///< gradient w.r.t. (x,y,z,roll,pitch,yaw)
+  ConstraintRow row = ConstraintRow::Zero();         ///< gradient w.r.t. (x,y,z,roll,pitch,yaw)
 };
 
 /// A sample set with its bounding-sphere hierarchy, in the frame of the part it lies on.
@@ -76,7 +78,8 @@ class SampleHierarchy {
 /// sample evaluations this thread has done. Planners read them for their reports.
 struct OracleCounters {
   std::uint64_t queries = 0;
-  std::uint64_t sphere_tests = 0;
+  std::uint64_t sphere_tests = 0;  ///< sphere bounds that read a grid (coarse or fine)
+  std::uint64_t box_tests = 0;     ///< sphere-vs-SurfaceBoxes tests (no grid read)
   std::uint64_t points = 0;
 };
 OracleCounters& oracle_counters();
@@ -90,6 +93,56 @@ struct CoarseGrid {
   float error = 0.0f;  ///< coarse interpolation error + fine node error
   CoarseGrid() = default;
   explicit CoarseGrid(const SdfGrid& fine);
+};
+
+/// Exact bounds without any Lipschitz constant or grid read. For levels tau_0 = 0 and
+/// tau_k = h 2^(k-1):
+///  * box k: the index-space bounding box of every grid cell with a corner value <= tau_k (+ float
+///    slack), faces on the grid's boundary pushed to infinity;
+///  * bricks (levels < kBrickLevels): which bricks of kBrick^3 cells hold such a cell, as 3-D
+///    prefix sums, so any box of bricks is counted with 8 reads.
+/// A trilinear value is a convex combination of its cell's corners, so outside box k (outside the
+/// occupied bricks) every value exceeds tau_k; points outside the grid read their clamped point
+/// plus a non-negative distance, hence the infinite boundary faces and the clamped brick range.
+/// A sphere that misses box k or touches no occupied brick holds only values > tau_k.
+struct SurfaceBoxes {
+  static constexpr int kBrick = 8;
+  static constexpr int kBrickLevels = 9;
+  std::vector<float> levels;                         ///< ascending
+  std::vector<Eigen::Vector3f> lo, hi;               ///< box k in index space (empty: lo > hi)
+  Eigen::Vector3i cells = Eigen::Vector3i::Zero();   ///< cells per axis (dims - 1)
+  Eigen::Vector3i bricks = Eigen::Vector3i::Zero();  ///< bricks per axis
+  std::vector<std::vector<std::uint32_t>> prefix;    ///< per level, (bricks + 1)^3 prefix sums
+  SurfaceBoxes() = default;
+  explicit SurfaceBoxes(const SdfGrid& grid);
+  /// The smallest level >= t (its box decides "> t"), or levels.size() if none.
+  int level_for(float t) const {
+    return static_cast<int>(std::lower_bound(levels.begin(), levels.end(), t) - levels.begin());
+  }
+  /// True iff the sphere (index-space centre u, radius in index units) misses box k.
+  bool misses(int k, const Eigen::Vector3f& u, float radius) const {
+    const Eigen::Vector3f d = (lo[k] - u).cwiseMax(u - hi[k]).cwiseMax(0.0f);
+    const float r = slack_radius(radius);
+    return d.squaredNorm() > r * r;
+  }
+  /// True iff the sphere's bounding box (clamped to the grid) touches no brick occupied at level
+  /// k; false for levels without bricks and for non-finite centres.
+  bool misses_bricks(int k, const Eigen::Vector3f& u, float radius) const;
+  /// Largest level whose box the sphere misses (every value on it is greater), or -inf. The
+  /// boxes are nested, so "misses" is monotone in the level: binary search.
+  float lower_bound(const Eigen::Vector3f& u, float radius) const {
+    int lo_k = 0, hi_k = static_cast<int>(levels.size());  // misses(< lo_k), !misses(>= hi_k)
+    while (lo_k < hi_k) {
+      const int mid = (lo_k + hi_k) / 2;
+      if (misses(mid, u, radius))
+        lo_k = mid + 1;
+      else
+        hi_k = mid;
+    }
+    return lo_k == 0 ? -std::numeric_limits<float>::infinity() : levels[lo_k - 1];
+  }
+  /// The radius with the float slack of a transformed centre (index units).
+  static float slack_radius(float radius) { return radius * (1.0f + 1e-5f) + 1e-3f; }
 };
 
 class ClearanceOracle {
@@ -145,6 +198,8 @@ class ClearanceOracle {
   const SampleHierarchy& moving_samples() const { return moving_; }
   const SampleHierarchy& reverse_samples() const { return reverse_; }
   const SdfGrid& moving_sdf() const { return *moving_sdf_; }  ///< only when has_reverse()
+  const SurfaceBoxes& static_boxes() const { return static_boxes_; }
+  const SurfaceBoxes& moving_boxes() const { return moving_boxes_; }
   bool has_reverse() const { return moving_sdf_ && !reverse_.points().empty() && config_.reverse; }
 
  private:
@@ -152,6 +207,8 @@ class ClearanceOracle {
   std::shared_ptr<const SdfGrid> moving_sdf_;
   CoarseGrid static_coarse_;
   CoarseGrid moving_coarse_;
+  SurfaceBoxes static_boxes_;
+  SurfaceBoxes moving_boxes_;
   SampleHierarchy moving_;   ///< moving samples, moving frame
   SampleHierarchy reverse_;  ///< static samples, world frame
   OracleConfig config_;

@@ -137,6 +137,33 @@ TEST(Oracle, ContactsMatchBruteForceAndRowsMatchFiniteDifferences) {
   EXPECT_LT(rows_bad, rows_checked / 100) << rows_bad << " of " << rows_checked;
 }
 
+// Uniform configurations (mostly separated or deep: the cases the surface boxes and bricks
+// decide) and the refine's positive thresholds: every answer equals brute force over the grid.
+TEST(Oracle, UniformConfigurationsAndPositiveThresholdsMatchBruteForce) {
+  const Fixture f;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> t(-1.0, 1.0), a(-M_PI, M_PI);
+  int above = 0, below = 0;
+  for (int n = 0; n < 600; ++n) {
+    Config q;
+    q << t(rng), t(rng), t(rng), a(rng), a(rng) / 2, a(rng);
+    const auto pose = config_to_isometry(q);
+    const float forward = brute_grid_min(*f.static_sdf, f.moving_samples.points, pose);
+    const float reverse = brute_grid_min(*f.moving_sdf, f.static_samples.points, pose.inverse());
+    ASSERT_NEAR(f.oracle->clearance(pose), forward, 2e-6) << q.transpose();
+    ASSERT_NEAR(f.oracle->reverse_clearance(pose), reverse, 2e-6) << q.transpose();
+    const float both = std::min(forward, reverse);
+    for (double threshold : {-0.005, 0.0, 0.01, 0.05, 0.2, 0.6}) {
+      if (std::abs(both - threshold) < 1e-5 || std::abs(forward - threshold) < 1e-5) continue;
+      EXPECT_EQ(f.oracle->is_above(pose, threshold), both > threshold) << q.transpose();
+      EXPECT_EQ(f.oracle->is_above_forward(pose, threshold), forward > threshold);
+      (both > threshold ? above : below)++;
+    }
+  }
+  EXPECT_GT(above, 500);
+  EXPECT_GT(below, 500);
+}
+
 TEST(Oracle, FarAndDeepConfigurations) {
   const Fixture f;
   Config far;

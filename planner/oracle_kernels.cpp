@@ -1,0 +1,323 @@
+// The clearance oracle's data structures (sample hierarchy, coarse grid, surface boxes) and its
+// vectorized per-cluster kernel; the queries are in clearance_oracle.cpp.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "planner/oracle_kernels.h"
+
+namespace cmg {
+
+namespace {
+
+// Spreads the low 10 bits of v so that two zero bits separate each (for 30-bit Morton codes).
+std::uint32_t spread_bits(std::uint32_t v) {
+  v &= 0x3ff;
+  v = (v | (v << 16)) & 0x030000ff;
+  v = (v | (v << 8)) & 0x0300f00f;
+  v = (v | (v << 4)) & 0x030c30c3;
+  v = (v | (v << 2)) & 0x09249249;
+  return v;
+}
+
+SampleHierarchy::Sphere bounding_sphere(const Eigen::Vector3f* begin, const Eigen::Vector3f* end) {
+  Eigen::AlignedBox3f box;
+  for (auto* p = begin; p != end; ++p) box.extend(*p);
+  SampleHierarchy::Sphere s{box.center(), 0.0f, 0, 0};
+  for (auto* p = begin; p != end; ++p) s.radius = std::max(s.radius, (*p - s.center).norm());
+  s.radius *= 1.0f + 1e-6f;  // float rounding must not make the sphere exclude a point
+  return s;
+}
+
+}  // namespace
+
+namespace oracle_detail {
+
+// Written so the compiler vectorizes the transform, clamp, index and interpolation steps; the 8
+// corner loads stay scalar (faster than gathers here). The distance to the box (points outside
+// the grid) is a separate pass taken only when some point is outside, so the main loop carries
+// no sqrt (whose errno semantics keep GCC from vectorizing it).
+__attribute__((target_clones("avx2", "default"))) void cluster_values_kernel(
+    const float* __restrict xs, const float* __restrict ys, const float* __restrict zs,
+    const IndexPose& pose, const GridContext& g, float* __restrict out) {
+  constexpr int n = SampleHierarchy::kClusterSize;
+  float fu[n], fv[n], fw[n], sq[n];
+  int base[n];
+  const float a00 = pose.a(0, 0), a01 = pose.a(0, 1), a02 = pose.a(0, 2), b0 = pose.b.x();
+  const float a10 = pose.a(1, 0), a11 = pose.a(1, 1), a12 = pose.a(1, 2), b1 = pose.b.y();
+  const float a20 = pose.a(2, 0), a21 = pose.a(2, 1), a22 = pose.a(2, 2), b2 = pose.b.z();
+  const int lim_i = g.nx - 2, lim_j = g.ny - 2, lim_k = g.nz - 2;
+  const float mu = g.max_u, mv = g.max_v, mw = g.max_w;
+  const int sy = g.sy, sz = g.sz;
+  int outside = 0;
+  for (int p = 0; p < n; ++p) {
+    const float u = a00 * xs[p] + a01 * ys[p] + a02 * zs[p] + b0;
+    const float v = a10 * xs[p] + a11 * ys[p] + a12 * zs[p] + b1;
+    const float w = a20 * xs[p] + a21 * ys[p] + a22 * zs[p] + b2;
+    const float cu = std::min(std::max(u, 0.0f), mu);
+    const float cv = std::min(std::max(v, 0.0f), mv);
+    const float cw = std::min(std::max(w, 0.0f), mw);
+    const float s = (u - cu) * (u - cu) + (v - cv) * (v - cv) + (w - cw) * (w - cw);
+    sq[p] = s;
+    outside |= static_cast<int>(s > 0.0f);
+    const int i = std::min(static_cast<int>(cu), lim_i);
+    const int j = std::min(static_cast<int>(cv), lim_j);
+    const int k = std::min(static_cast<int>(cw), lim_k);
+    fu[p] = cu - static_cast<float>(i);
+    fv[p] = cv - static_cast<float>(j);
+    fw[p] = cw - static_cast<float>(k);
+    base[p] = k * sz + j * sy + i;
+  }
+  const float* d = g.data;
+  // The cells of uniform (cold) queries miss the cache: ask for all of them before the loads.
+  for (int p = 0; p < n; ++p) {
+    __builtin_prefetch(d + base[p]);
+    __builtin_prefetch(d + base[p] + sy);
+    __builtin_prefetch(d + base[p] + sz);
+    __builtin_prefetch(d + base[p] + sz + sy);
+  }
+  float c000[n], c100[n], c010[n], c110[n], c001[n], c101[n], c011[n], c111[n];
+  for (int p = 0; p < n; ++p) {
+    const float* c = d + base[p];
+    c000[p] = c[0];
+    c100[p] = c[1];
+    c010[p] = c[sy];
+    c110[p] = c[sy + 1];
+    c001[p] = c[sz];
+    c101[p] = c[sz + 1];
+    c011[p] = c[sz + sy];
+    c111[p] = c[sz + sy + 1];
+  }
+  for (int p = 0; p < n; ++p) {
+    const float c00 = c000[p] + fu[p] * (c100[p] - c000[p]);
+    const float c10 = c010[p] + fu[p] * (c110[p] - c010[p]);
+    const float c01 = c001[p] + fu[p] * (c101[p] - c001[p]);
+    const float c11 = c011[p] + fu[p] * (c111[p] - c011[p]);
+    const float c0 = c00 + fv[p] * (c10 - c00), c1 = c01 + fv[p] * (c11 - c01);
+    out[p] = c0 + fw[p] * (c1 - c0);
+  }
+  if (outside)
+    for (int p = 0; p < n; ++p) out[p] += g.h * std::sqrt(sq[p]);
+}
+
+}  // namespace oracle_detail
+
+CoarseGrid::CoarseGrid(const SdfGrid& fine) {
+  const Eigen::Vector3i& n = fine.dims();
+  nx = std::max(2, (n[0] - 1) / kFactor + 1);
+  ny = std::max(2, (n[1] - 1) / kFactor + 1);
+  nz = std::max(2, (n[2] - 1) / kFactor + 1);
+  data.resize(static_cast<std::size_t>(nx) * ny * nz);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        data[(static_cast<std::size_t>(k) * ny + j) * nx + i] =
+            fine.node(std::min(i * kFactor, n[0] - 1), std::min(j * kFactor, n[1] - 1),
+                      std::min(k * kFactor, n[2] - 1));
+  // Interpolating a 1-Lipschitz field from nodes H apart errs by <= H sqrt(3)/2; the sampled
+  // fine nodes carry at most the fine grid's far-field error.
+  const double big_h = kFactor * fine.spacing();
+  error = static_cast<float>(0.5 * std::sqrt(3.0) * big_h + fine.far_error_bound()) + 1e-6f;
+}
+
+SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
+  if (input.empty()) return;
+  Eigen::AlignedBox3f box;
+  for (const auto& p : input) box.extend(p);
+  const Eigen::Vector3f extent = box.sizes().cwiseMax(1e-12f);
+  std::vector<std::pair<std::uint32_t, int>> keyed(input.size());
+  for (std::size_t n = 0; n < input.size(); ++n) {
+    const Eigen::Vector3f u = ((input[n] - box.min()).cwiseQuotient(extent) * 1023.0f);
+    const auto q = [](float x) { return static_cast<std::uint32_t>(std::clamp(x, 0.0f, 1023.0f)); };
+    keyed[n] = {spread_bits(q(u.x())) | (spread_bits(q(u.y())) << 1) | (spread_bits(q(u.z())) << 2),
+                static_cast<int>(n)};
+  }
+  std::stable_sort(keyed.begin(), keyed.end());
+  points_.reserve(input.size());
+  for (const auto& [code, n] : keyed) points_.push_back(input[n]);
+
+  const int n = static_cast<int>(points_.size());
+  for (int b = 0; b < n; b += kClusterSize) {
+    const int e = std::min(n, b + kClusterSize);
+    Sphere s = bounding_sphere(points_.data() + b, points_.data() + e);
+    s.begin = b;
+    s.end = e;
+    clusters_.push_back(s);
+  }
+  const int nc = static_cast<int>(clusters_.size());
+  for (int b = 0; b < nc; b += kGroupSize) {
+    const int e = std::min(nc, b + kGroupSize);
+    const int pb = clusters_[b].begin, pe = clusters_[e - 1].end;
+    Sphere s = bounding_sphere(points_.data() + pb, points_.data() + pe);
+    s.begin = b;
+    s.end = e;
+    groups_.push_back(s);
+  }
+  root_ = bounding_sphere(points_.data(), points_.data() + n);
+  const std::size_t padded = clusters_.size() * kClusterSize;
+  xs_.resize(padded);
+  ys_.resize(padded);
+  zs_.resize(padded);
+  for (const auto& cl : clusters_)
+    for (int p = cl.begin; p < cl.begin + kClusterSize; ++p) {
+      const auto& q = points_[std::min(p, cl.end - 1)];
+      xs_[p] = q.x();
+      ys_[p] = q.y();
+      zs_[p] = q.z();
+    }
+  root_.begin = 0;
+  root_.end = static_cast<int>(groups_.size());
+}
+
+namespace {
+
+// Per brick (kBrick^3 cells), the smallest value among the corners of its cells. Parallel over
+// brick layers along z: each layer's nodes are read by its own thread, which writes only there.
+std::vector<float> brick_minima(const SdfGrid& grid, const Eigen::Vector3i& cells,
+                                const Eigen::Vector3i& bricks) {
+  constexpr int kB = SurfaceBoxes::kBrick;
+  const Eigen::Vector3i& n = grid.dims();
+  const std::size_t bplane = static_cast<std::size_t>(bricks.x()) * bricks.y();
+  std::vector<float> out(bplane * bricks.z(), std::numeric_limits<float>::infinity());
+  const float* v = grid.data().data();
+  // Node i is a corner of cells i - 1 and i (those that exist): bricks [first, last].
+  auto first = [](int i) { return std::max(i - 1, 0) / kB; };
+  auto last = [&](int i, int a) { return std::min(i, cells[a] - 1) / kB; };
+#pragma omp parallel for schedule(dynamic)
+  for (int bz = 0; bz < bricks.z(); ++bz) {
+    float* layer = out.data() + bz * bplane;
+    const int k_end = std::min(kB * (bz + 1), n.z() - 1);
+    for (int k = kB * bz; k <= k_end; ++k)
+      for (int j = 0; j < n.y(); ++j) {
+        const float* row = v + (static_cast<std::size_t>(k) * n.y() + j) * n.x();
+        const int by0 = first(j), by1 = last(j, 1);
+        for (int i = 0; i < n.x(); ++i) {
+          const int bx0 = first(i), bx1 = last(i, 0);
+          for (int by = by0; by <= by1; ++by)
+            for (int bx = bx0; bx <= bx1; ++bx) {
+              float& m = layer[static_cast<std::size_t>(by) * bricks.x() + bx];
+              m = std::min(m, row[i]);
+            }
+        }
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+SurfaceBoxes::SurfaceBoxes(const SdfGrid& grid) {
+  if (grid.data().empty()) return;
+  const Eigen::Vector3i& n = grid.dims();
+  const float h = static_cast<float>(grid.spacing());
+  // Levels 0, h, 2h, 4h, ..., 2^14 h (beyond the values of any padded grid of the datasets).
+  constexpr int kLevels = 16;
+  levels.push_back(0.0f);
+  for (int k = 1; k < kLevels; ++k) levels.push_back(h * std::ldexp(1.0f, k - 1));
+  // Float slack: a trilinear blend of corners > tau + slack is > tau despite rounding (values
+  // are at most a few units, whose ulp is ~5e-7).
+  constexpr float kSlack = 1e-5f;
+  const int nx = n[0], ny = n[1], nz = n[2];
+  const int big = std::numeric_limits<int>::max();
+  // Per level l: index range of the nodes with levels[l-1] + slack < value <= levels[l] + slack;
+  // the prefix union below makes box l cover every node <= levels[l] + slack.
+  std::vector<Eigen::Vector3i> nlo(kLevels, Eigen::Vector3i::Constant(big));
+  std::vector<Eigen::Vector3i> nhi(kLevels, Eigen::Vector3i::Constant(-1));
+  const float* v = grid.data().data();
+#pragma omp parallel
+  {
+    std::vector<Eigen::Vector3i> tlo(kLevels, Eigen::Vector3i::Constant(big));
+    std::vector<Eigen::Vector3i> thi(kLevels, Eigen::Vector3i::Constant(-1));
+#pragma omp for schedule(static)
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j) {
+        const float* row = v + (static_cast<std::size_t>(k) * ny + j) * nx;
+        for (int i = 0; i < nx; ++i) {
+          const float x = row[i];
+          if (!(x <= levels.back() + kSlack)) continue;  // also skips NaN
+          int l = 0;
+          if (x > kSlack) {
+            int e = 0;
+            std::frexp(x / h, &e);  // x / h < 2^e, so levels[e + 1] >= x
+            l = std::clamp(e + 1, 1, kLevels - 1);
+            while (l > 0 && levels[l - 1] + kSlack >= x) --l;
+            while (levels[l] + kSlack < x) ++l;
+          }
+          const Eigen::Vector3i idx(i, j, k);
+          tlo[l] = tlo[l].cwiseMin(idx);
+          thi[l] = thi[l].cwiseMax(idx);
+        }
+      }
+#pragma omp critical
+    for (int l = 0; l < kLevels; ++l) {
+      nlo[l] = nlo[l].cwiseMin(tlo[l]);
+      nhi[l] = nhi[l].cwiseMax(thi[l]);
+    }
+  }
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int l = 0; l < kLevels; ++l) {
+    if (l > 0) {
+      nlo[l] = nlo[l].cwiseMin(nlo[l - 1]);
+      nhi[l] = nhi[l].cwiseMax(nhi[l - 1]);
+    }
+    Eigen::Vector3f a = Eigen::Vector3f::Constant(inf), b = Eigen::Vector3f::Constant(-inf);
+    if (nhi[l].x() >= 0)
+      for (int ax = 0; ax < 3; ++ax) {
+        // The cells with such a node as a corner span [node - 1, node + 1]; a face on the grid's
+        // boundary extends to infinity (outside points read their clamped point).
+        a[ax] = nlo[l][ax] - 1 <= 0 ? -inf : static_cast<float>(nlo[l][ax] - 1);
+        b[ax] = nhi[l][ax] + 1 >= n[ax] - 1 ? inf : static_cast<float>(nhi[l][ax] + 1);
+      }
+    lo.push_back(a);
+    hi.push_back(b);
+  }
+  // Bricks: occupancy per level as 3-D prefix sums over (bricks + 1)^3 entries.
+  cells = n - Eigen::Vector3i::Ones();
+  for (int a = 0; a < 3; ++a) bricks[a] = (cells[a] + kBrick - 1) / kBrick;
+  const std::vector<float> minima = brick_minima(grid, cells, bricks);
+  const int px = bricks.x() + 1, py = bricks.y() + 1, pz = bricks.z() + 1;
+  for (int l = 0; l < kBrickLevels && l < kLevels; ++l) {
+    std::vector<std::uint32_t> p(static_cast<std::size_t>(px) * py * pz, 0);
+    auto at = [&](int x, int y, int z) -> std::uint32_t& {
+      return p[(static_cast<std::size_t>(z) * py + y) * px + x];
+    };
+    for (int z = 1; z < pz; ++z)
+      for (int y = 1; y < py; ++y)
+        for (int x = 1; x < px; ++x) {
+          const float m =
+              minima[(static_cast<std::size_t>(z - 1) * bricks.y() + (y - 1)) * bricks.x() + x - 1];
+          const std::uint32_t occupied = m <= levels[l] + kSlack ? 1u : 0u;
+          at(x, y, z) = occupied + at(x - 1, y, z) + at(x, y - 1, z) + at(x, y, z - 1) -
+                        at(x - 1, y - 1, z) - at(x - 1, y, z - 1) - at(x, y - 1, z - 1) +
+                        at(x - 1, y - 1, z - 1);
+        }
+    prefix.push_back(std::move(p));
+  }
+}
+
+bool SurfaceBoxes::misses_bricks(int k, const Eigen::Vector3f& u, float radius) const {
+  if (k >= static_cast<int>(prefix.size()) || !u.allFinite()) return false;
+  const float r = slack_radius(radius);
+  int b0[3], b1[3];
+  for (int a = 0; a < 3; ++a) {
+    // Cells that hold a point of the clamped bounding box: min(floor(x), cells - 1).
+    const float top = static_cast<float>(cells[a]);
+    const int c0 = std::min(static_cast<int>(std::clamp(u[a] - r, 0.0f, top)), cells[a] - 1);
+    const int c1 = std::min(static_cast<int>(std::clamp(u[a] + r, 0.0f, top)), cells[a] - 1);
+    b0[a] = c0 / kBrick;
+    b1[a] = c1 / kBrick + 1;
+  }
+  const std::uint32_t* p = prefix[k].data();
+  const std::size_t sx = 1, sy = bricks.x() + 1, sz = sy * (bricks.y() + 1);
+  auto at = [&](int x, int y, int z) { return p[z * sz + y * sy + x * sx]; };
+  const std::int64_t count = std::int64_t(at(b1[0], b1[1], b1[2])) - at(b0[0], b1[1], b1[2]) -
+                             at(b1[0], b0[1], b1[2]) - at(b1[0], b1[1], b0[2]) +
+                             at(b0[0], b0[1], b1[2]) + at(b0[0], b1[1], b0[2]) +
+                             at(b1[0], b0[1], b0[2]) - at(b0[0], b0[1], b0[2]);
+  return count == 0;
+}
+
+}  // namespace cmg

@@ -1,0 +1,158 @@
+#pragma once
+// Internals of the clearance oracle shared by its translation units (clearance_oracle.cpp,
+// oracle_kernels.cpp): per-query grid context with the rigorous sphere bounds, and the
+// vectorized per-cluster value kernel. Not public API.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "planner/clearance_oracle.h"
+#include "planner/grid_lookup.h"
+
+namespace cmg::oracle_detail {
+
+// A pose folded into the grid's index space: u = A p + b with A = R / h, b = (t - origin) / h.
+struct IndexPose {
+  Eigen::Matrix3f a;
+  Eigen::Vector3f b;
+  IndexPose(const Eigen::Isometry3d& pose, const SdfGrid& grid) {
+    const double inv_h = 1.0 / grid.spacing();
+    a = (pose.rotation() * inv_h).cast<float>();
+    b = ((pose.translation() - grid.origin().cast<double>()) * inv_h).cast<float>();
+  }
+  Eigen::Vector3f operator()(const Eigen::Vector3f& p) const { return a * p + b; }
+};
+
+// Everything the skip tests and kernels need about one grid, precomputed per query.
+struct GridContext {
+  const float* data;
+  int nx, ny, nz;
+  int sy, sz;
+  float h, inv_h, max_u, max_v, max_w;
+  float lipschitz;  // interpolant Lipschitz bound (with float slack)
+  float two_eps;    // 2 x guaranteed |G - d|
+  GridLookup lookup;
+  const CoarseGrid& coarse;
+  const SurfaceBoxes& boxes;
+  float coarse_slack;                              // fine |G - d| bound + coarse error
+  float coarse_max_u, coarse_max_v, coarse_max_w;  // fine index-space extent covered
+  GridContext(const SdfGrid& g, const CoarseGrid& c, const SurfaceBoxes& b)
+      : data(g.data().data()),
+        nx(g.dims()[0]),
+        ny(g.dims()[1]),
+        nz(g.dims()[2]),
+        sy(g.dims()[0]),
+        sz(g.dims()[0] * g.dims()[1]),
+        h(static_cast<float>(g.spacing())),
+        inv_h(static_cast<float>(1.0 / g.spacing())),
+        max_u(static_cast<float>(nx - 1)),
+        max_v(static_cast<float>(ny - 1)),
+        max_w(static_cast<float>(nz - 1)),
+        lipschitz(static_cast<float>(g.lipschitz()) * 1.0001f),
+        two_eps(static_cast<float>(2.0 * std::sqrt(3.0) * g.spacing()) + 2e-6f),
+        lookup(g),
+        coarse(c),
+        boxes(b),
+        coarse_slack(0.5f * two_eps + c.error),
+        coarse_max_u(static_cast<float>(CoarseGrid::kFactor * (c.nx - 1))),
+        coarse_max_v(static_cast<float>(CoarseGrid::kFactor * (c.ny - 1))),
+        coarse_max_w(static_cast<float>(CoarseGrid::kFactor * (c.nz - 1))) {}
+
+  // Surface box test (no grid read): true iff the sphere (radius in mesh units) misses box k or
+  // touches none of its occupied bricks, so all its values exceed boxes.levels[k].
+  // k == levels.size() means "no usable level".
+  bool box_clear(int k, const Eigen::Vector3f& u, float r) const {
+    if (k >= static_cast<int>(boxes.levels.size())) return false;
+    ++oracle_counters().box_tests;
+    return boxes.misses(k, u, r * inv_h) || boxes.misses_bricks(k, u, r * inv_h);
+  }
+  float box_lower_bound(const Eigen::Vector3f& u, float r) const {
+    ++oracle_counters().box_tests;
+    return boxes.lower_bound(u, r * inv_h);
+  }
+
+  // Lower bound of G over a sphere from the coarse grid alone, or NaN when the centre is outside
+  // the coarse box: G(x) >= d(x) - eps >= d(c) - r - eps >= Gc(c) - r - eps - eps_c.
+  float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
+    return coarse_value(u) - r - coarse_slack;  // NaN outside: every comparison is false
+  }
+  float coarse_value(const Eigen::Vector3f& u) const {
+    if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
+          u.y() <= coarse_max_v && u.z() <= coarse_max_w))
+      return std::numeric_limits<float>::quiet_NaN();
+    ++oracle_counters().sphere_tests;
+    constexpr float kInv = 1.0f / CoarseGrid::kFactor;
+    const float cu = u.x() * kInv, cv = u.y() * kInv, cw = u.z() * kInv;
+    const int i = std::min(static_cast<int>(cu), coarse.nx - 2);
+    const int j = std::min(static_cast<int>(cv), coarse.ny - 2);
+    const int k = std::min(static_cast<int>(cw), coarse.nz - 2);
+    const float fu = cu - i, fv = cv - j, fw = cw - k;
+    const std::size_t sy = coarse.nx, sz = static_cast<std::size_t>(coarse.nx) * coarse.ny;
+    return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
+  }
+  // Bounds of G over a sphere with the coarse value read once: `upper` from the coarse grid
+  // (NaN outside its box); `lower` from the coarse grid, refined by the fine grid only when the
+  // coarse bound leaves `threshold` undecided and the sphere is not wholly below it.
+  struct SphereBounds {
+    float lower, upper;
+  };
+  SphereBounds sphere_bounds(const Eigen::Vector3f& u, float r, float threshold) const {
+    const float c = coarse_value(u);
+    SphereBounds b{c - r - coarse_slack, c + r + coarse_slack};
+    if (b.upper <= threshold || b.lower > threshold) return b;
+    const float f = lower_bound(value_index(u), u, r);
+    b.lower = b.lower > f ? b.lower : f;  // NaN (outside the coarse box) yields f
+    return b;
+  }
+
+  // Value at an index-space point (outside: clamped value + distance to the box).
+  float value_index(const Eigen::Vector3f& u) const {
+    const Eigen::Vector3f c(std::clamp(u.x(), 0.0f, max_u), std::clamp(u.y(), 0.0f, max_v),
+                            std::clamp(u.z(), 0.0f, max_w));
+    const float extra = h * (u - c).norm();
+    const int i = std::min(static_cast<int>(c.x()), nx - 2);
+    const int j = std::min(static_cast<int>(c.y()), ny - 2);
+    const int k = std::min(static_cast<int>(c.z()), nz - 2);
+    const float fu = c.x() - i, fv = c.y() - j, fw = c.z() - k;
+    const float* p =
+        data + (static_cast<std::size_t>(k) * sz + static_cast<std::size_t>(j) * sy + i);
+    return trilinear_cell(p, sy, sz, fu, fv, fw) + extra;
+  }
+  bool sphere_inside(const Eigen::Vector3f& u, float radius_index) const {
+    return u.x() - radius_index >= 0.0f && u.y() - radius_index >= 0.0f &&
+           u.z() - radius_index >= 0.0f && u.x() + radius_index <= max_u &&
+           u.y() + radius_index <= max_v && u.z() + radius_index <= max_w;
+  }
+  // Lower bound of G over a sphere (index-space centre u, radius r in mesh units) given G(u).
+  float lower_bound(float center_value, const Eigen::Vector3f& u, float r) const {
+    ++oracle_counters().sphere_tests;
+    const bool inside = sphere_inside(u, 0.0f);
+    return center_value -
+           (inside ? std::min(lipschitz * r, r + two_eps) : std::max(lipschitz, 1.0f) * r);
+  }
+};
+
+// Values of one cluster's kClusterSize consecutive SoA points (outside the box: clamped value +
+// distance to the box, as GridLookup).
+void cluster_values_kernel(const float* __restrict xs, const float* __restrict ys,
+                           const float* __restrict zs, const IndexPose& pose, const GridContext& g,
+                           float* __restrict out);
+
+// Values of one cluster's points into out[0 .. cluster size). Non-finite poses go through the
+// scalar path (NaN in, NaN out) rather than into integer conversions.
+inline void cluster_values(const SampleHierarchy& s, const SampleHierarchy::Sphere& cl,
+                           const Eigen::Vector3f& center_index, const IndexPose& pose,
+                           const GridContext& g, float* out) {
+  const int begin = cl.begin;
+  oracle_counters().points += cl.end - cl.begin;
+  if (center_index.allFinite()) {
+    // Padded SoA arrays make every cluster a full kClusterSize block.
+    cluster_values_kernel(s.xs() + begin, s.ys() + begin, s.zs() + begin, pose, g, out);
+  } else {
+    for (int p = begin; p < cl.end; ++p) out[p - begin] = std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
+}  // namespace cmg::oracle_detail

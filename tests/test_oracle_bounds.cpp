@@ -1,0 +1,119 @@
+// The oracle's grid-read-free bounds (SurfaceBoxes: level boxes and brick occupancy) against brute
+// force over the grid. The oracle's answers on the configurations they decide are checked in
+// test_oracle.cpp (UniformConfigurationsAndPositiveThresholds...).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "models/surface_sampler.h"
+#include "planner/clearance_oracle.h"
+#include "tests/test_helpers.h"
+
+namespace cmg {
+namespace {
+
+struct BoundsFixture {
+  Mesh mesh = test::torus_mesh(0.5, 0.15, 40, 20);
+  SdfGrid grid;
+  SurfaceBoxes boxes;
+  BoundsFixture() {
+    SdfGridConfig c;
+    c.resolution = 64;
+    c.padding = 0.12;
+    grid = SdfGrid::build(mesh, c);
+    boxes = SurfaceBoxes(grid);
+  }
+  Eigen::Vector3f to_index(const Eigen::Vector3f& p) const {
+    return (p - grid.origin()) / static_cast<float>(grid.spacing());
+  }
+  // Points near the surface, anywhere in (and around) the grid box, and far outside it.
+  std::vector<Eigen::Vector3f> probe_points(int n, std::uint64_t seed) const {
+    std::mt19937_64 rng(seed);
+    const SurfaceSamples near = sample_surface(mesh, n, seed);
+    std::normal_distribution<float> off(0.0f, 0.05f);
+    std::uniform_real_distribution<float> wide(-1.3f, 1.3f);
+    std::vector<Eigen::Vector3f> out;
+    for (int i = 0; i < n; ++i) {
+      out.push_back(near.points[i] + Eigen::Vector3f(off(rng), off(rng), off(rng)));
+      out.push_back(Eigen::Vector3f(wide(rng), wide(rng), wide(rng)));
+    }
+    return out;
+  }
+};
+
+TEST(OracleBounds, LevelsAreAscendingAndBoxesNested) {
+  const BoundsFixture f;
+  ASSERT_GE(f.boxes.levels.size(), 4u);
+  ASSERT_EQ(f.boxes.lo.size(), f.boxes.levels.size());
+  EXPECT_EQ(f.boxes.levels[0], 0.0f);
+  for (std::size_t k = 1; k < f.boxes.levels.size(); ++k) {
+    EXPECT_GT(f.boxes.levels[k], f.boxes.levels[k - 1]);
+    EXPECT_TRUE((f.boxes.lo[k].array() <= f.boxes.lo[k - 1].array()).all());
+    EXPECT_TRUE((f.boxes.hi[k].array() >= f.boxes.hi[k - 1].array()).all());
+  }
+  EXPECT_EQ(f.boxes.prefix.size(), static_cast<std::size_t>(SurfaceBoxes::kBrickLevels));
+  EXPECT_EQ(f.boxes.level_for(-0.005f), 0);
+  EXPECT_EQ(f.boxes.level_for(f.boxes.levels[2]), 2);
+}
+
+// Every point whose grid value is <= tau_k must lie in box k and in an occupied brick: a zero
+// radius sphere there must not be reported clear. Near-surface points make this fail for a box
+// or brick that is one cell too small, or for a boundary face not pushed to infinity.
+TEST(OracleBounds, PointsAtOrBelowALevelAreNeverCleared) {
+  const BoundsFixture f;
+  int checked = 0, cleared_above = 0;
+  for (const auto& p : f.probe_points(4000, 3)) {
+    const float v = f.grid.value(p);
+    const Eigen::Vector3f u = f.to_index(p);
+    for (int k = 0; k < static_cast<int>(f.boxes.levels.size()); ++k) {
+      const bool clear = f.boxes.misses(k, u, 0.0f) || f.boxes.misses_bricks(k, u, 0.0f);
+      if (v <= f.boxes.levels[k]) {
+        ++checked;
+        EXPECT_FALSE(clear) << "value " << v << " level " << f.boxes.levels[k] << " at "
+                            << p.transpose();
+      } else if (clear) {
+        ++cleared_above;
+      }
+    }
+  }
+  EXPECT_GT(checked, 5000);
+  EXPECT_GT(cleared_above, 2000);  // the bounds do decide (else this test proves nothing)
+}
+
+// A cleared sphere holds only values above the level: random points inside cleared spheres,
+// including spheres that reach outside the grid.
+TEST(OracleBounds, ClearedSpheresHoldOnlyValuesAboveTheLevel) {
+  const BoundsFixture f;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> radius(0.0f, 0.12f), unit(-1.0f, 1.0f);
+  const float h = static_cast<float>(f.grid.spacing());
+  int spheres = 0, by_bricks = 0, lowest = 0;
+  for (const auto& c : f.probe_points(3000, 7)) {
+    const float r = radius(rng);
+    for (int k = 0; k < static_cast<int>(f.boxes.levels.size()); ++k) {
+      const bool box = f.boxes.misses(k, f.to_index(c), r / h);
+      const bool bricks = f.boxes.misses_bricks(k, f.to_index(c), r / h);
+      if (!box && !bricks) continue;
+      ++spheres;
+      by_bricks += bricks && !box;
+      EXPECT_GE(f.boxes.lower_bound(f.to_index(c), r / h),
+                box ? f.boxes.levels[k] : -std::numeric_limits<float>::infinity());
+      float m = std::numeric_limits<float>::infinity();
+      for (int n = 0; n < 60; ++n) {
+        Eigen::Vector3f d(unit(rng), unit(rng), unit(rng));
+        if (d.norm() > 1.0f) d.normalize();
+        if (n == 0) d.setZero();
+        m = std::min(m, f.grid.value(c + r * d));
+      }
+      EXPECT_GT(m, f.boxes.levels[k]) << "centre " << c.transpose() << " r " << r;
+      lowest += m < f.boxes.levels[k] + 2 * h;  // tight cases were exercised
+      break;                                    // the lowest cleared level is the strongest claim
+    }
+  }
+  EXPECT_GT(spheres, 1000);
+  EXPECT_GT(by_bricks, 20);  // the torus hole: only the bricks clear it
+  EXPECT_GT(lowest, 20);
+}
+
+}  // namespace
+}  // namespace cmg
