@@ -48,7 +48,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   const auto& root = s.root();
   const Eigen::Vector3f ru = pose(root.center);
   if (g.box_clear(level, ru, root.radius)) return true;
-  if (g.sphere_bounds(ru, root.radius, threshold).lower > threshold) return true;
+  if (g.sphere_bounds(ru, root.radius, threshold, level).lower > threshold) return true;
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
   // Groups that miss the box are settled; the rest are bounded from the (cache-resident) coarse
@@ -79,7 +79,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
     int np = 0;
     for (int c = group.begin; c < group.end; ++c) {
       const Eigen::Vector3f u = pose(clusters[c].center);
-      if (g.box_clear(level, u, clusters[c].radius)) continue;
+      if (g.aabb_clear(level, u, clusters[c].radius)) continue;
       pending_u[np] = u;
       pending[np++] = c;
     }
@@ -88,7 +88,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
     if (np > 1 && g.lower_bound(g.value_index(gu), gu, group.radius) > threshold) continue;
     for (int k = 0; k < np; ++k) {
       const auto& cl = clusters[pending[k]];
-      const auto b = g.sphere_bounds(pending_u[k], cl.radius, threshold);
+      const auto b = g.sphere_bounds(pending_u[k], cl.radius, threshold, level);
       if (b.upper <= threshold) return false;
       if (b.lower > threshold) continue;
       cluster_values(s, cl, pending_u[k], pose, g, values);
@@ -103,9 +103,10 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
 // for `enough`, the coarse grid or the fine grid (tried in that order) shows it.
 float sphere_lower_bound(const GridContext& g, const Eigen::Vector3f& u, float r, float enough) {
   const int level = g.boxes.level_for(enough);
-  if (g.box_clear(level, u, r)) return g.boxes.levels[level];
+  if (g.aabb_clear(level, u, r)) return g.boxes.levels[level];
   const float c = g.coarse_lower_bound(u, r);
   if (c >= enough) return c;
+  if (g.bricks_clear(level, u, r)) return g.boxes.levels[level];
   const float f = g.lower_bound(g.value_index(u), u, r);
   return c > f ? c : f;  // NaN (outside the coarse box) yields f
 }
@@ -222,13 +223,17 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
   const auto& pts = s.points();
   std::vector<PendingPoint> pending;
   const float fdt = static_cast<float>(dt), fdth = static_cast<float>(dtheta);
+  const int level = g.boxes.level_for(-delta);
   for (const auto& cl : s.clusters()) {
     const Eigen::Vector3f ua = ia(cl.center), ub = ib(cl.center);
-    const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
-    const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
     // Rotational travel radius: |p| for moving samples; |x - t| (+ dt along the way) for static.
     const float rho = side.reverse ? (cl.center - origin_a).norm() + cl.radius + fdt
                                    : cl.center.norm() + cl.radius;
+    // Every point stays within its travel of where it starts: the start sphere grown by the
+    // travel holds the whole swept cluster, and a clear surface box settles it without a read.
+    if (g.box_clear(level, ua, cl.radius + fdt + rho * fdth)) continue;
+    const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
+    const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
     if (std::min(lba, lbb) - 0.5f * g.lipschitz * (fdt + rho * fdth) > -delta) continue;
     float values_a[SampleHierarchy::kClusterSize], values_b[SampleHierarchy::kClusterSize];
     cluster_values(s, cl, ua, ia, g, values_a);
@@ -328,8 +333,10 @@ std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contac
   const float lo = static_cast<float>(low), hi = static_cast<float>(high);
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = moving_.points();
+  const int level = g.boxes.level_for(hi);
   for (const auto& cl : moving_.clusters()) {
     const Eigen::Vector3f u = index_pose(cl.center);
+    if (g.box_clear(level, u, cl.radius)) continue;  // every value > a level >= hi
     const float center = g.value_index(u);
     const float reach = center - g.lower_bound(center, u, cl.radius);
     if (center - reach >= hi || center + reach <= lo) continue;  // nothing in the band inside

@@ -298,26 +298,4 @@ SurfaceBoxes::SurfaceBoxes(const SdfGrid& grid) {
   }
 }
 
-bool SurfaceBoxes::misses_bricks(int k, const Eigen::Vector3f& u, float radius) const {
-  if (k >= static_cast<int>(prefix.size()) || !u.allFinite()) return false;
-  const float r = slack_radius(radius);
-  int b0[3], b1[3];
-  for (int a = 0; a < 3; ++a) {
-    // Cells that hold a point of the clamped bounding box: min(floor(x), cells - 1).
-    const float top = static_cast<float>(cells[a]);
-    const int c0 = std::min(static_cast<int>(std::clamp(u[a] - r, 0.0f, top)), cells[a] - 1);
-    const int c1 = std::min(static_cast<int>(std::clamp(u[a] + r, 0.0f, top)), cells[a] - 1);
-    b0[a] = c0 / kBrick;
-    b1[a] = c1 / kBrick + 1;
-  }
-  const std::uint32_t* p = prefix[k].data();
-  const std::size_t sx = 1, sy = bricks.x() + 1, sz = sy * (bricks.y() + 1);
-  auto at = [&](int x, int y, int z) { return p[z * sz + y * sy + x * sx]; };
-  const std::int64_t count = std::int64_t(at(b1[0], b1[1], b1[2])) - at(b0[0], b1[1], b1[2]) -
-                             at(b1[0], b0[1], b1[2]) - at(b1[0], b1[1], b0[2]) +
-                             at(b0[0], b0[1], b1[2]) + at(b0[0], b1[1], b0[2]) +
-                             at(b1[0], b0[1], b0[2]) - at(b0[0], b0[1], b0[2]);
-  return count == 0;
-}
-
 }  // namespace cmg

@@ -60,13 +60,21 @@ struct GridContext {
         coarse_max_v(static_cast<float>(CoarseGrid::kFactor * (c.ny - 1))),
         coarse_max_w(static_cast<float>(CoarseGrid::kFactor * (c.nz - 1))) {}
 
-  // Surface box test (no grid read): true iff the sphere (radius in mesh units) misses box k or
-  // touches none of its occupied bricks, so all its values exceed boxes.levels[k].
-  // k == levels.size() means "no usable level".
-  bool box_clear(int k, const Eigen::Vector3f& u, float r) const {
+  // Surface box tests (no grid read): true iff the sphere (radius in mesh units) misses box k
+  // (aabb_clear) or touches none of its occupied bricks (bricks_clear), so all its values exceed
+  // boxes.levels[k]. k == levels.size() means "no usable level".
+  bool aabb_clear(int k, const Eigen::Vector3f& u, float r) const {
     if (k >= static_cast<int>(boxes.levels.size())) return false;
     ++oracle_counters().box_tests;
-    return boxes.misses(k, u, r * inv_h) || boxes.misses_bricks(k, u, r * inv_h);
+    return boxes.misses(k, u, r * inv_h);
+  }
+  bool bricks_clear(int k, const Eigen::Vector3f& u, float r) const {
+    if (k >= static_cast<int>(boxes.prefix.size())) return false;
+    ++oracle_counters().box_tests;
+    return boxes.misses_bricks(k, u, r * inv_h);
+  }
+  bool box_clear(int k, const Eigen::Vector3f& u, float r) const {
+    return aabb_clear(k, u, r) || bricks_clear(k, u, r);
   }
   float box_lower_bound(const Eigen::Vector3f& u, float r) const {
     ++oracle_counters().box_tests;
@@ -93,15 +101,17 @@ struct GridContext {
     return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
   }
   // Bounds of G over a sphere with the coarse value read once: `upper` from the coarse grid
-  // (NaN outside its box); `lower` from the coarse grid, refined by the fine grid only when the
-  // coarse bound leaves `threshold` undecided and the sphere is not wholly below it.
+  // (NaN outside its box); `lower` from the coarse grid, then (when that leaves `threshold`
+  // undecided and the sphere is not wholly below it) from the bricks of `level` (the level for
+  // the threshold: clear gives lower = +inf) and last from the fine grid.
   struct SphereBounds {
     float lower, upper;
   };
-  SphereBounds sphere_bounds(const Eigen::Vector3f& u, float r, float threshold) const {
+  SphereBounds sphere_bounds(const Eigen::Vector3f& u, float r, float threshold, int level) const {
     const float c = coarse_value(u);
     SphereBounds b{c - r - coarse_slack, c + r + coarse_slack};
     if (b.upper <= threshold || b.lower > threshold) return b;
+    if (bricks_clear(level, u, r)) return {std::numeric_limits<float>::infinity(), b.upper};
     const float f = lower_bound(value_index(u), u, r);
     b.lower = b.lower > f ? b.lower : f;  // NaN (outside the coarse box) yields f
     return b;
