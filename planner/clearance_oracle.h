@@ -8,7 +8,9 @@
 // clusters) with bounding spheres. A sphere of radius r whose centre reads G(c) holds only values
 // >= G(c) - min(L r, r + 2 eps): L is the interpolant's Lipschitz bound measured by the grid, and
 // the second form uses the true distance's 1-Lipschitz property with the grid's guaranteed error
-// eps = sqrt(3) h (docs/oracle.md). Whole clusters are skipped when that bound decides the
+// eps = sqrt(3) h (docs/oracle.md). Before any grid read, spheres are tested against the grid's
+// SurfaceBoxes (per value level: a bounding box and occupied bricks of the cells at or below
+// it), which settle separated parts exactly. Whole clusters are skipped when a bound decides the
 // query. All queries are exact with respect to the grid (skips are never approximations), const,
 // thread-safe, allocation-free.
 #include <Eigen/Core>
