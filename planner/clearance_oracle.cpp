@@ -309,13 +309,7 @@ bool ClearanceOracle::is_above_forward(const Eigen::Isometry3d& pose, double thr
 }
 
 bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) const {
-  const float t = static_cast<float>(threshold);
-  if (!all_above(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
-                 IndexPose(pose, *static_sdf_), t))
-    return false;
-  if (!has_reverse()) return true;
-  return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
-                   IndexPose(pose.inverse(), *moving_sdf_), t);
+  return is_above_forward(pose, threshold) && is_above_reverse(pose, threshold);
 }
 
 bool ClearanceOracle::is_above_reverse(const Eigen::Isometry3d& pose, double threshold) const {

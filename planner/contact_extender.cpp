@@ -59,13 +59,7 @@ Config project_out(const Config& v, const std::vector<const ConstraintRow*>& row
 
 }  // namespace
 
-Config ContactExtender::project(const Config& q, const Config& direction,
-                                ExtendWorkspace& ws) const {
-  validity_.contacts(q, ws.contacts);
-  return project_on_contacts(direction, ws);
-}
-
-Config ContactExtender::project_on_contacts(const Config& direction, ExtendWorkspace& ws) const {
+Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
   if (ws.contacts.empty()) return direction;
   cluster_rows(ws.contacts, config_, ws.clusters);
   if (!config_.tangent_cone) {
@@ -147,7 +141,7 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     Config next;
     if (config_.contact_aware) {
       const bool in_contact = !ws.contacts.empty();
-      Config d = project_on_contacts(dir, ws);
+      Config d = project(dir, ws);
       if (in_contact) ++stats.contact_steps;
       const double norm = d.norm();
       if (norm < config_.min_progress) break;  // blocked by the contacts

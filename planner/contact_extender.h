@@ -54,10 +54,6 @@ class ContactExtender {
   void extend(const Config& from, const Config& target, std::vector<Config>& chain,
               ExtendWorkspace& ws, ExtendStats& stats) const;
 
-  /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts at q; returns
-  /// the projected direction (not normalized; zero when blocked). Exposed for tests.
-  Config project(const Config& q, const Config& direction, ExtendWorkspace& ws) const;
-
   /// Pulls q back into F > -node_margin * delta. Returns false when it cannot. Either way
   /// ws.contacts ends as the samples below delta at the final q, which the next step projects
   /// against: one oracle scan serves the acceptance test, the retraction and the next contacts.
@@ -66,8 +62,9 @@ class ContactExtender {
   const ExtendConfig& config() const { return config_; }
 
  private:
-  /// project() on the contacts already in ws.contacts.
-  Config project_on_contacts(const Config& direction, ExtendWorkspace& ws) const;
+  /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts in
+  /// ws.contacts; returns the projected direction (not normalized; zero when blocked).
+  Config project(const Config& direction, ExtendWorkspace& ws) const;
 
   const StateValidity& validity_;
   ExtendConfig config_;

@@ -71,48 +71,48 @@ int NearestNeighbors::build_node(std::vector<Item>& items, int begin, int end) {
   nodes_.push_back(Node{});
   nodes_[id].begin = begin;
   nodes_[id].end = end;
-  Node bounds;
+  double lo[6], hi[6];  // the node's tight bounds (nodes_ may reallocate while children build)
   for (int a = 0; a < 6; ++a) {
-    bounds.lo[a] = std::numeric_limits<double>::infinity();
-    bounds.hi[a] = -std::numeric_limits<double>::infinity();
+    lo[a] = std::numeric_limits<double>::infinity();
+    hi[a] = -std::numeric_limits<double>::infinity();
   }
   if (end - begin <= kLeafSize) {
     for (int i = begin; i < end; ++i)
       for (int a = 0; a < 6; ++a) {
-        bounds.lo[a] = std::min(bounds.lo[a], items[i].c[a]);
-        bounds.hi[a] = std::max(bounds.hi[a], items[i].c[a]);
+        lo[a] = std::min(lo[a], items[i].c[a]);
+        hi[a] = std::max(hi[a], items[i].c[a]);
       }
   } else {
     // Split the widest axis at the median; the spread is estimated on a strided subset (cheap,
     // and any axis keeps the search exact).
-    double lo[6], hi[6];
+    double slo[6], shi[6];
     for (int a = 0; a < 6; ++a) {
-      lo[a] = std::numeric_limits<double>::infinity();
-      hi[a] = -std::numeric_limits<double>::infinity();
+      slo[a] = std::numeric_limits<double>::infinity();
+      shi[a] = -std::numeric_limits<double>::infinity();
     }
     const int stride = std::max(1, (end - begin) / 256);
     for (int i = begin; i < end; i += stride)
       for (int a = 0; a < 6; ++a) {
-        lo[a] = std::min(lo[a], items[i].c[a]);
-        hi[a] = std::max(hi[a], items[i].c[a]);
+        slo[a] = std::min(slo[a], items[i].c[a]);
+        shi[a] = std::max(shi[a], items[i].c[a]);
       }
     int axis = 0;
     for (int a = 1; a < 6; ++a)
-      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+      if (shi[a] - slo[a] > shi[axis] - slo[axis]) axis = a;
     const int mid = begin + (end - begin) / 2;
     std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
                      [axis](const Item& x, const Item& y) { return x.c[axis] < y.c[axis]; });
     const int left = build_node(items, begin, mid);
     const int right = build_node(items, mid, end);
-    nodes_[id].left = left;  // nodes_ may have reallocated: index again
+    nodes_[id].left = left;
     nodes_[id].right = right;
     for (int a = 0; a < 6; ++a) {  // tight bounds: the union of the children's
-      bounds.lo[a] = std::min(nodes_[left].lo[a], nodes_[right].lo[a]);
-      bounds.hi[a] = std::max(nodes_[left].hi[a], nodes_[right].hi[a]);
+      lo[a] = std::min(nodes_[left].lo[a], nodes_[right].lo[a]);
+      hi[a] = std::max(nodes_[left].hi[a], nodes_[right].hi[a]);
     }
   }
-  std::copy(bounds.lo, bounds.lo + 6, nodes_[id].lo);
-  std::copy(bounds.hi, bounds.hi + 6, nodes_[id].hi);
+  std::copy(lo, lo + 6, nodes_[id].lo);
+  std::copy(hi, hi + 6, nodes_[id].hi);
   return id;
 }
 

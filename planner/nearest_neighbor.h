@@ -5,10 +5,12 @@
 // d_C to a node's box (circular distance to an arc on the angle axes), so results equal a brute
 // force scan, ties going to the smaller index.
 // A random rotation changes every chart point: rebuild() replaces them all and drops the tree.
-// Building costs about 13 scans' worth of work per level (n log2 n x 13 point-distance
-// evaluations, measured), so the tree is rebuilt only once the queries since then have scanned
-// that much: with the planner's rotation every 100 extensions a large tree is mostly scanned
-// (cheaper than rebuilding it each time), without rotations it is indexed.
+// A build costs about 9-11 point-distance evaluations per point and tree level (bench_micro:
+// 0.52-0.63 s for 10^6 points, 20 levels, against ~3 ns per scanned point in the linear scan
+// it replaced), so the tree is rebuilt only once the queries since then have scanned
+// n log2 n x 13 points (rounded up: a build must pay for itself). With the planner's rotation
+// every 100 extensions a large tree is mostly scanned, cheaper than rebuilding it each time;
+// without rotations it is indexed.
 #include <cstdint>
 #include <vector>
 
@@ -32,7 +34,7 @@ class NearestNeighbors {
 
   static constexpr int kLeafSize = 16;
   static constexpr std::size_t kMinTail = 1024;      ///< tail scanned linearly before merging
-  static constexpr double kBuildCostInScans = 13.0;  ///< build work per point and tree level
+  static constexpr double kBuildCostInScans = 13.0;  ///< build work per point and level, in scans
 
  private:
   struct Node {

@@ -26,10 +26,8 @@ Eigen::Isometry3d StateValidity::oracle_pose(const Config& q) const {
   return t;
 }
 
-bool StateValidity::valid(const Config& q) const { return oracle_.is_valid(oracle_pose(q)); }
-
-bool StateValidity::above(const Config& q, double threshold) const {
-  return oracle_.is_above(oracle_pose(q), threshold);
+bool StateValidity::valid(const Config& q) const {
+  return oracle_.is_valid(oracle_pose(q));
 }
 
 double StateValidity::clearance(const Config& q) const {

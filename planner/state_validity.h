@@ -27,7 +27,6 @@ class StateValidity {
 
   double delta() const { return oracle_.config().delta; }
   bool valid(const Config& q) const;
-  bool above(const Config& q, double threshold) const;
   /// The reverse direction alone (static samples in the moving grid) above threshold.
   bool above_reverse(const Config& q, double threshold) const {
     return oracle_.is_above_reverse(oracle_pose(q), threshold);
