@@ -33,6 +33,7 @@ struct BenchRunOptions {
   std::string spec_file;
   std::string preset;
   std::vector<std::string> instances;
+  std::vector<std::string> planners;  ///< planner labels to run (empty: all)
   std::string shard = "1/1";
   std::string out_dir;
   int jobs = 0;
@@ -111,7 +112,18 @@ int run_bench(const BenchRunOptions& o) {
   if (::access(exe.c_str(), X_OK) != 0)
     throw InputError("--executable " + exe + " is not executable");
   const auto all = make_run_list(spec);
-  const auto runs = select_shard(all, shard);
+  auto runs = select_shard(all, shard);
+  if (!o.planners.empty()) {
+    // Runs keep their ids and hashes, so a sweep can be done one planner at a time in the same
+    // folder (e.g. a slow baseline on one core while the rest waits for a new build).
+    for (const auto& label : o.planners)
+      if (std::none_of(spec.planners.begin(), spec.planners.end(),
+                       [&](const PlannerEntry& p) { return p.label == label; }))
+        throw InputError("--planners: the spec has no planner labelled \"" + label + "\"");
+    std::erase_if(runs, [&](const Run& r) {
+      return std::find(o.planners.begin(), o.planners.end(), r.label) == o.planners.end();
+    });
+  }
   const fs::path out =
       o.out_dir.empty() ? fs::path("out") / ("bench-" + spec.name) : fs::path(o.out_dir);
   if (o.dry_run) {
@@ -177,6 +189,8 @@ Runner register_bench(CLI::App& root) {
   run->add_option("--instances", ro->instances,
                   "instance files or folders replacing the spec's (presets default: "
                   "$CMG_DATASET_DIR or ../shared/datasets/rotational)");
+  run->add_option("--planners", ro->planners,
+                  "run only the planners with these labels (ids unchanged; default: all)");
   run->add_option("--shard", ro->shard, "run shard I of N (runs with index % N == I-1)")
       ->capture_default_str();
   run->add_option("--out", ro->out_dir, "sweep folder (default out/bench-<spec name>)");

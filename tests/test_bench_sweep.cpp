@@ -299,6 +299,17 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
       run("bench run " + fb.string() + " --executable " + exe.string() + " --out " + b.string()),
       0);
   expect_error("bench report " + a.string() + " " + b.string(), "holds a different sweep");
+  expect_error("bench run " + spec + " --planners rrt --dry-run", "no planner labelled \"rrt\"");
+  // --planners keeps only that planner's runs, with the ids of the full sweep.
+  const auto two = write_spec(dir, tiny_spec({"peg_in_hole"}, {"cmg", "rrt"}, 2)).string();
+  EXPECT_EQ(run("bench run " + two + " --dry-run", dir / "all"), 0);
+  EXPECT_EQ(run("bench run " + two + " --planners rrt --dry-run", dir / "rrt"), 0);
+  const std::string all = read_file(dir / "all"), only = read_file(dir / "rrt");
+  EXPECT_NE(only.find("2 of 4 runs"), std::string::npos) << only;
+  EXPECT_EQ(only.find("--planner cmg"), std::string::npos) << only;
+  for (std::size_t at = only.find("peg_in_hole.rrt."); at != std::string::npos;
+       at = only.find("peg_in_hole.rrt.", at + 1))
+    EXPECT_NE(all.find(only.substr(at, only.find(' ', at) - at)), std::string::npos);
   // A dry run lists the runs with their commands and runs nothing.
   EXPECT_EQ(run("bench run " + spec + " --shard 1/1 --dry-run", dir / "dry"), 0);
   EXPECT_NE(
