@@ -340,7 +340,15 @@ std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contac
     const float center = g.value_index(u);
     const float reach = center - g.lower_bound(center, u, cl.radius);
     if (center - reach >= hi || center + reach <= lo) continue;  // nothing in the band inside
+    // Vectorized values first; the scalar value-and-gradient below (the one whose value decides
+    // membership) runs only for points near the band. The two evaluations of the same trilinear
+    // interpolant differ by float rounding only (~1e-6), far inside the margin.
+    alignas(32) float values[SampleHierarchy::kClusterSize];
+    cluster_values(moving_, cl, u, index_pose, g, values);
+    constexpr float kMargin = 1e-4f;
     for (int p = cl.begin; p < cl.end; ++p) {
+      const float v = values[p - cl.begin];
+      if (v <= lo - kMargin || v >= hi + kMargin) continue;
       const Eigen::Vector3f x = rot * points[p] + trans;
       Eigen::Vector3f g;
       const float d = grid.value_and_gradient(x, g);

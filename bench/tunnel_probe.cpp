@@ -1,0 +1,160 @@
+// Is there a delta-free passage along an arc? For each angle phi of a circular arc (a sleeve
+// following a bent rod, a ring around a hook), the best clearance over the cross-section at phi:
+//   F*(phi) = max over (radial offset, offset along the normal, three small rotations) of F(q),
+// with F the planner's own oracle (both directions, feature samples, exact w.r.t. the grid).
+// The moving frame rides the arc: its position is centre + Rot(n, phi)(start - centre) and its
+// orientation Rot(n, phi) * R_start, each perturbed by the optimised offsets. A passage exists
+// along this family only if min_phi F* > -delta; a local optimiser (pattern search, warm start
+// from the previous phi plus random restarts) gives a lower bound on F*, so a negative verdict is
+// strong evidence, not a proof. Used for the 08862 analysis in docs/planner.md.
+//
+// Usage: bench_tunnel_probe INSTANCE --centre X Y Z [--normal X Y Z] [--from X Y Z] --sweep DEG
+//   positions in the normalized frame of `cmg inspect`; phi = 0 at --from (default: the start)
+//   with the start's orientation
+#include <CLI/CLI.hpp>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "models/problem.h"
+#include "planner/problem_setup.h"
+
+namespace {
+
+using namespace cmg;
+
+struct ProbeArgs {
+  std::string instance;
+  std::vector<double> centre{0, 0, 0}, normal{0, 1, 0}, from;
+  double sweep_deg = 90, step_deg = 1;
+  int restarts = 6;
+  bool paper_samples = false;  ///< 10,000 area samples of the moving part only (the paper's set)
+};
+
+// Offsets: radial, along the normal, rotation about the normal, the radial and the tangent.
+using Offsets = std::array<double, 5>;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ProbeArgs a;
+  CLI::App app{"Best clearance over the cross-sections of an arc (delta-free passage probe)"};
+  app.add_option("instance", a.instance, "instance.json or scene file")->required();
+  app.add_option("--centre", a.centre, "arc centre (normalized frame)")->expected(3)->required();
+  app.add_option("--normal", a.normal, "arc axis; phi turns about it (right hand)")
+      ->expected(3)
+      ->capture_default_str();
+  app.add_option("--from", a.from,
+                 "position at phi = 0, with the start's orientation (default: the start pose)")
+      ->expected(3);
+  app.add_option("--sweep", a.sweep_deg, "arc angle in degrees (sign = direction)")
+      ->capture_default_str();
+  app.add_option("--step", a.step_deg, "angle between cross-sections, degrees")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--restarts", a.restarts, "random restarts per cross-section")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_flag("--paper-samples", a.paper_samples,
+               "the paper's sample set: 10,000 area samples, moving part in the static grid only");
+  CLI11_PARSE(app, argc, argv);
+
+  SetupConfig sc;
+  sc.cache_dir = default_cache_dir();
+  if (a.paper_samples) {
+    sc.feature_samples = false;
+    sc.oracle.reverse = false;
+  }
+  PreparedProblem pp;
+  try {
+    pp = prepare_problem(load_problem(a.instance), sc);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  const ClearanceOracle& oracle = *pp.oracle;
+  const Eigen::Vector3d c(a.centre[0], a.centre[1], a.centre[2]);
+  Eigen::Vector3d n(a.normal[0], a.normal[1], a.normal[2]);
+  if (!(n.norm() > 0)) {
+    std::fprintf(stderr, "error: --normal must be non-zero\n");
+    return 2;
+  }
+  n.normalize();
+  const Eigen::Isometry3d start = pp.normalized.start.isometry();
+  const Eigen::Vector3d p0 =
+      a.from.empty() ? start.translation() : Eigen::Vector3d(a.from[0], a.from[1], a.from[2]);
+  const Eigen::Vector3d r0 = p0 - c;
+  if (!(r0.cross(n).norm() > 1e-9)) {
+    std::fprintf(stderr, "error: the arc's start lies on its axis (radius 0)\n");
+    return 2;
+  }
+  auto pose = [&](double phi, const Offsets& v) {
+    const Eigen::Matrix3d turn = Eigen::AngleAxisd(phi, n).toRotationMatrix();
+    const Eigen::Vector3d radial = (turn * r0).normalized();
+    const Eigen::Vector3d tangent = n.cross(radial);
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.translation() = c + turn * r0 + v[0] * radial + v[1] * n;
+    t.linear() = (Eigen::AngleAxisd(v[2], n) * Eigen::AngleAxisd(v[3], radial) *
+                  Eigen::AngleAxisd(v[4], tangent))
+                     .toRotationMatrix() *
+                 turn * start.linear();
+    return t;
+  };
+  std::printf("# %s, delta %.4f, %s; start F %.5f\n", a.instance.c_str(), oracle.config().delta,
+              a.paper_samples ? "paper samples (area only, forward only)"
+                              : "default samples (area + features, both directions)",
+              oracle.combined_clearance(start));
+  std::printf("# phi_deg F* radial normal rot_n rot_radial rot_tangent\n");
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Offsets v{};
+  double worst = INFINITY, worst_phi = 0;
+  const int steps = static_cast<int>(std::floor(std::abs(a.sweep_deg) / a.step_deg + 1e-9));
+  for (int s = 0; s <= steps; ++s) {
+    const double phi = std::copysign(s * a.step_deg, a.sweep_deg) * M_PI / 180.0;
+    double best = -INFINITY;
+    Offsets best_v = v;
+    for (int r = 0; r <= a.restarts; ++r) {
+      Offsets w = v;
+      if (r > 0) {
+        const Offsets sigma{0.003, 0.002, 0.2, 0.03, 0.03};
+        for (int k = 0; k < 5; ++k) w[k] += sigma[k] * gauss(rng);
+      }
+      double f = oracle.combined_clearance(pose(phi, w));
+      Offsets h{0.004, 0.004, 0.1, 0.04, 0.04};
+      while (h[0] > 2e-6) {
+        bool improved = false;
+        for (int k = 0; k < 5; ++k)
+          for (double sign : {1.0, -1.0}) {
+            Offsets u = w;
+            u[k] += sign * h[k];
+            const double fu = oracle.combined_clearance(pose(phi, u));
+            if (fu > f) {
+              f = fu;
+              w = u;
+              improved = true;
+            }
+          }
+        if (!improved)
+          for (double& x : h) x *= 0.5;
+      }
+      if (f > best) {
+        best = f;
+        best_v = w;
+      }
+    }
+    v = best_v;
+    if (best < worst) {
+      worst = best;
+      worst_phi = phi * 180.0 / M_PI;
+    }
+    std::printf("%7.2f %+.5f %+.4f %+.4f %+.3f %+.3f %+.3f\n", phi * 180.0 / M_PI, best, v[0],
+                v[1], v[2], v[3], v[4]);
+  }
+  std::printf("# worst F* %.5f at phi %.2f deg: %s\n", worst, worst_phi,
+              worst > -oracle.config().delta ? "passage found (F* > -delta everywhere)"
+                                             : "no delta-free passage found along this arc");
+  return 0;
+}
