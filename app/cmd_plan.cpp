@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -75,6 +76,9 @@ int run_plan(PlanOptions& o) {
   const bool use_ompl = false;
 #endif
   if (!use_ompl) validate(pc);
+  if (use_ompl && pc.goal_test != "pose")
+    throw InputError("--goal-test " + pc.goal_test +
+                     ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
   if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
     throw InputError("--output-resolution and --validation-resolution must be positive");
   const SetupConfig setup = resolve(o.setup);
@@ -135,13 +139,17 @@ int run_plan(PlanOptions& o) {
                  s.best_goal_distance, tty ? "   " : "\n");
     std::fflush(stderr);
   };
+  std::unique_ptr<DisassemblyTest> disassembly;
+  if (pc.goal_test == "disassembled")
+    disassembly =
+        std::make_unique<DisassemblyTest>(p.normalized.static_part, p.normalized.moving_part);
   PlanResult result;
 #ifdef CMG_HAVE_OMPL
   if (use_ompl)
     result = plan_ompl(*p.oracle, start, goal, pc, &g_interrupt);
   else
 #endif
-    result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress);
+    result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress, disassembly.get());
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
@@ -160,7 +168,7 @@ int run_plan(PlanOptions& o) {
     std::vector<Pose> normalized;
     for (const auto& q : path) normalized.push_back(config_to_pose(q));
     normalized.front() = p.normalized.start;
-    normalized.back() = p.normalized.goal;
+    if (!disassembly) normalized.back() = p.normalized.goal;
     const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
     max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
     reval_json = {{"valid", rv.valid},
@@ -318,6 +326,16 @@ Runner register_plan(CLI::App& root) {
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--workspace", c.workspace, "translation sampling half-width (normalized)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--box-measure", c.box_measure,
+                  "cmg: chart (paper: uniform in a box's chart coordinates) | haar (boxes and "
+                  "points uniform under translation x Haar rotation)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--goal-test", c.goal_test,
+                  "pose: reach the goal pose | disassembled: stop once the convex hulls are "
+                  "apart and neither bounding box holds the other (Assemble-Them-All)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--goal-bias", c.goal_bias, "probability that a sample is the goal")

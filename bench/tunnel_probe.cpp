@@ -10,7 +10,7 @@
 //
 // Usage: bench_tunnel_probe INSTANCE --centre X Y Z [--normal X Y Z] [--from X Y Z] --sweep DEG
 //   positions in the normalized frame of `cmg inspect`; phi = 0 at --from (default: the start)
-//   with the start's orientation
+//   with the start's orientation turned by --turn0 about the normal
 #include <CLI/CLI.hpp>
 #include <array>
 #include <cmath>
@@ -29,6 +29,7 @@ struct ProbeArgs {
   std::string instance;
   std::vector<double> centre{0, 0, 0}, normal{0, 1, 0}, from;
   double sweep_deg = 90, step_deg = 1;
+  double turn0_deg = 0;  ///< orientation at phi = 0: Rot(normal, turn0) * R_start
   int restarts = 6;
   bool paper_samples = false;  ///< 10,000 area samples of the moving part only (the paper's set)
 };
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
   app.add_option("--from", a.from,
                  "position at phi = 0, with the start's orientation (default: the start pose)")
       ->expected(3);
+  app.add_option("--turn0", a.turn0_deg,
+                 "orientation at phi = 0: the start's turned by this about the normal (deg)")
+      ->capture_default_str();
   app.add_option("--sweep", a.sweep_deg, "arc angle in degrees (sign = direction)")
       ->capture_default_str();
   app.add_option("--step", a.step_deg, "angle between cross-sections, degrees")
@@ -92,6 +96,7 @@ int main(int argc, char** argv) {
   }
   auto pose = [&](double phi, const Offsets& v) {
     const Eigen::Matrix3d turn = Eigen::AngleAxisd(phi, n).toRotationMatrix();
+    const Eigen::Matrix3d turn0 = Eigen::AngleAxisd(a.turn0_deg * M_PI / 180.0, n).toRotationMatrix();
     const Eigen::Vector3d radial = (turn * r0).normalized();
     const Eigen::Vector3d tangent = n.cross(radial);
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -99,7 +104,7 @@ int main(int argc, char** argv) {
     t.linear() = (Eigen::AngleAxisd(v[2], n) * Eigen::AngleAxisd(v[3], radial) *
                   Eigen::AngleAxisd(v[4], tangent))
                      .toRotationMatrix() *
-                 turn * start.linear();
+                 turn * turn0 * start.linear();
     return t;
   };
   std::printf("# %s, delta %.4f, %s; start F %.5f\n", a.instance.c_str(), oracle.config().delta,

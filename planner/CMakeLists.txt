@@ -3,7 +3,9 @@ file(GLOB CMG_PLANNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 # The OMPL baselines are the separate library cmg_ompl below: cmg_planner builds without OMPL.
 list(REMOVE_ITEM CMG_PLANNER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ompl_baselines.cpp)
 add_library(cmg_planner STATIC ${CMG_PLANNER_SOURCES})
-target_link_libraries(cmg_planner PUBLIC cmg_models OpenMP::OpenMP_CXX)
+# libccd: GJK for the disassembled goal test (planner/disassembly_test.cpp).
+find_package(ccd REQUIRED)
+target_link_libraries(cmg_planner PUBLIC cmg_models OpenMP::OpenMP_CXX PRIVATE ccd)
 
 option(CMG_BUILD_OMPL "Build the OMPL baseline planners (cmg_ompl)" ON)
 if(CMG_BUILD_OMPL)

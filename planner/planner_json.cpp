@@ -28,8 +28,10 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"workspace", c.workspace},
           {"goal_bias", c.goal_bias},
           {"uniform_fraction", c.uniform_fraction},
+          {"box_measure", c.box_measure},
           {"max_boxes", c.max_boxes},
-          {"path_resolution", c.path_resolution}};
+          {"path_resolution", c.path_resolution},
+          {"goal_test", c.goal_test}};
 }
 
 nlohmann::json to_json(const PlanStats& s) {

@@ -54,6 +54,10 @@ void validate(const PlannerConfig& c) {
     throw InputError("--initial-refines must be in [0, 60]");
   if (!(c.extend.node_margin > 0 && c.extend.node_margin < 1))
     throw InputError("node margin must be in (0, 1)");
+  if (c.box_measure != "chart" && c.box_measure != "haar")
+    throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
+  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+    throw InputError("--goal-test must be pose or disassembled, got \"" + c.goal_test + "\"");
 }
 
 namespace {
@@ -86,8 +90,12 @@ bool check_endpoints(const StateValidity& validity, const Config& start, const C
 
 PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const Config& goal_in,
                     const PlannerConfig& config, const std::atomic<bool>* interrupt,
-                    const std::function<void(const PlanProgress&)>& progress) {
+                    const std::function<void(const PlanProgress&)>& progress,
+                    const DisassemblyTest* disassembly) {
   validate(config);
+  const bool to_pose = config.goal_test == "pose";
+  if (!to_pose && !disassembly)
+    throw std::invalid_argument("plan_rrt: goal test \"disassembled\" without a DisassemblyTest");
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
@@ -98,6 +106,9 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   if (!check_endpoints(sv, start_in, goal_in, result)) return result;
 
   const bool use_boxes = config.planner == "cmg";
+  const SubdivisionSampler::Measure box_measure = config.box_measure == "haar"
+                                                      ? SubdivisionSampler::Measure::kHaar
+                                                      : SubdivisionSampler::Measure::kChart;
   ExtendConfig ec = config.extend;
   if (config.planner == "rrt") ec.contact_aware = false;
   const ContactExtender extender(sv, ec);
@@ -189,7 +200,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       if (u < config.goal_bias)
         s = goal;
       else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
-        s = rotate_config(frame, sampler.sample(rng));
+        s = rotate_config(frame, sampler.sample(rng, box_measure));
       else
         s = rotate_config(frame, random_config(rng, bounds));
       near_index[b] = nn.nearest(s);
@@ -204,8 +215,15 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;
-      if (!chains[b].empty())
-        reaches_goal[b] = sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges) ? 1 : 0;
+      if (!chains[b].empty()) {
+        if (to_pose)
+          reaches_goal[b] = sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges) ? 1 : 0;
+        else
+          reaches_goal[b] = disassembly->disassembled(config_to_isometry(
+                                rotate_config(frame.transpose(), chains[b].back())))
+                                ? 1
+                                : 0;
+      }
       const OracleCounters& after = oracle_counters();
       batch_stats[b].oracle_queries = after.queries - before.queries;
       batch_stats[b].oracle_spheres = after.sphere_tests - before.sphere_tests;
@@ -232,7 +250,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     st.refine_level = sampler.level();
     if (solved_node >= 0) {
       result.status = PlanStatus::kExactSolution;
-      result.message = "goal reached";
+      result.message = to_pose ? "goal reached" : "disassembled";
       break;
     }
     if (progress && now - last_progress >= 1.0) {
@@ -271,9 +289,11 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     result.path.push_back(start_in);
     for (std::size_t i = 1; i < chain.size(); ++i)
       emit_edge(nodes[chain[i - 1]], nodes[chain[i]], frames[edge_frame[chain[i]]]);
-    emit_edge(nodes[chain.back()], goal, frame);  // the goal edge was certified in this frame
-    // Exact endpoints (the rotation round trip is only accurate to rounding).
-    result.path.back() = goal_in;
+    if (to_pose) {
+      emit_edge(nodes[chain.back()], goal, frame);  // the goal edge was certified in this frame
+      // Exact endpoints (the rotation round trip is only accurate to rounding).
+      result.path.back() = goal_in;
+    }
   }
   return result;
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "planner/contact_extender.h"
+#include "planner/disassembly_test.h"
 #include "planner/subdivision_sampler.h"
 
 namespace cmg {
@@ -43,9 +44,15 @@ struct PlannerConfig {
   double workspace = 1.0;              ///< translation box half-width (normalized units)
   double goal_bias = 0.0;              ///< probability that a sample is the goal itself
   double uniform_fraction = 0.0;       ///< cmg: probability of a uniform instead of a box sample
+  /// cmg: "chart" (the paper: uniform in the chart coordinates of a box) or "haar" (boxes and
+  /// points uniform under translation x Haar rotation, like trrrt's samples).
+  std::string box_measure = "chart";
   std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
   double path_resolution = 0.01;       ///< max sample travel between returned configurations
   bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
+  /// "pose": reach the goal pose (a straight certified edge to it, as the paper); "disassembled":
+  /// stop at the first node where Assemble-Them-All's test holds (planner/disassembly_test.h).
+  std::string goal_test = "pose";
 };
 
 struct PlanStats {
@@ -81,9 +88,12 @@ struct PlanProgress {
 
 /// Plans from start to goal (normalized chart, oracle frame). `interrupt` (may be null) stops
 /// the search cleanly when set; `progress` (may be empty) is called about once a second.
+/// `disassembly` is required with goal_test "disassembled"; the path then ends at the first
+/// extension end that passes it instead of at `goal`.
 PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start, const Config& goal,
                     const PlannerConfig& config, const std::atomic<bool>* interrupt = nullptr,
-                    const std::function<void(const PlanProgress&)>& progress = {});
+                    const std::function<void(const PlanProgress&)>& progress = {},
+                    const DisassemblyTest* disassembly = nullptr);
 
 /// Sets `result` to kInvalidStart / kInvalidGoal with the penetration (normalized) and returns
 /// false when start or goal is not in the delta-free space (both directions). Shared by every

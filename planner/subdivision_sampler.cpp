@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -74,12 +75,28 @@ bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>
   return true;
 }
 
-Config SubdivisionSampler::sample(std::mt19937_64& rng) const {
+Config SubdivisionSampler::sample(std::mt19937_64& rng, Measure measure) const {
   const std::size_t n = size();
-  const std::size_t i = std::min<std::size_t>(n - 1, static_cast<std::size_t>(uniform01(rng) * n));
-  Config q = center(i);
-  for (int a = 0; a < 6; ++a) q[a] += (uniform01(rng) - 0.5) * side_[a];
-  return canonical(q);
+  const double half_pitch = 0.5 * side_[4];
+  for (;;) {
+    const std::size_t i =
+        std::min<std::size_t>(n - 1, static_cast<std::size_t>(uniform01(rng) * n));
+    Config q = center(i);
+    if (measure == Measure::kChart) {
+      for (int a = 0; a < 6; ++a) q[a] += (uniform01(rng) - 0.5) * side_[a];
+      return canonical(q);
+    }
+    // R = Rz(yaw) Ry(pitch) Rx(roll) has Haar density cos(pitch): box i's share is proportional
+    // to sin(hi) - sin(lo) = 2 cos(centre) sin(half) <= 2 sin(half). Rejection against that bound
+    // draws boxes in proportion to it; inverting sin gives the cos density inside the box.
+    // Pitch ranges stay inside [-pi/2, pi/2] (the root's is exactly that), so cos >= 0.
+    const double lo = std::sin(q[4] - half_pitch), hi = std::sin(q[4] + half_pitch);
+    if (uniform01(rng) * 2.0 * std::sin(half_pitch) > hi - lo) continue;
+    for (int a = 0; a < 6; ++a)
+      if (a != 4) q[a] += (uniform01(rng) - 0.5) * side_[a];
+    q[4] = std::asin(std::clamp(lo + uniform01(rng) * (hi - lo), -1.0, 1.0));
+    return canonical(q);
+  }
 }
 
 }  // namespace cmg

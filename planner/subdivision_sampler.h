@@ -31,8 +31,14 @@ class SubdivisionSampler {
   /// An empty result keeps the previous boxes (and returns false): sampling never runs dry.
   bool refine(const std::function<bool(const Config&, double)>& near, int threads = 0);
 
-  /// A box uniformly at random, then a point uniformly in it.
-  Config sample(std::mt19937_64& rng) const;
+  /// How "uniformly" is measured when a box and a point in it are drawn.
+  enum class Measure {
+    kChart,  ///< the paper's Algorithm 3: uniform in the six chart coordinates
+    kHaar,   ///< uniform translation x Haar rotation: boxes drawn in proportion to their share
+             ///< of SO(3) (cos(pitch) density), so the root box samples like `trrrt`
+  };
+  /// A box at random, then a point in it, both uniform under `measure`.
+  Config sample(std::mt19937_64& rng, Measure measure = Measure::kChart) const;
 
   std::size_t size() const { return centers_.size() / 6; }
   int level() const { return static_cast<int>(levels_.size()); }

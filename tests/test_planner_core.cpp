@@ -1,6 +1,7 @@
 // Planner building blocks: metric, nearest neighbour, subdivision refine, contact-aware extension.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "models/surface_sampler.h"
@@ -136,6 +137,45 @@ TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
   for (int level = 0; level < 14; ++level) one.refine(near, 1);
   ASSERT_EQ(one.size(), s.size());
   for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(one.center(i), s.center(i));
+}
+
+// Kolmogorov-Smirnov distance of values in [-1, 1] from the uniform distribution there.
+double ks_uniform(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  double d = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double cdf = 0.5 * (v[i] + 1.0);
+    d = std::max({d, std::abs(cdf - double(i) / v.size()), std::abs(cdf - double(i + 1) / v.size())});
+  }
+  return d;
+}
+
+TEST(SubdivisionSampler, HaarMeasureSamplesRotationsUniformly) {
+  // Under Haar-uniform rotations R v is uniform on the sphere for every fixed v, so each
+  // coordinate of R e_x and R e_z is uniform on [-1, 1]. Checked at the root box and after
+  // refinements that keep every box.
+  auto keep_all = [](const Config&, double) { return true; };
+  std::mt19937_64 rng(11);
+  SubdivisionSampler s(ChartBounds{});
+  for (int round = 0; round < 2; ++round) {
+    std::vector<double> ex_z, ez_z, ex_z_chart;
+    for (int n = 0; n < 20000; ++n) {
+      const Eigen::Matrix3d r =
+          config_to_isometry(s.sample(rng, SubdivisionSampler::Measure::kHaar)).linear();
+      ex_z.push_back(r(2, 0));
+      ez_z.push_back(r(2, 2));
+      ex_z_chart.push_back(
+          config_to_isometry(s.sample(rng, SubdivisionSampler::Measure::kChart)).linear()(2, 0));
+    }
+    // 1.63 / sqrt(n) is the 1% critical value; the chart measure is far off (pitch uniform).
+    EXPECT_LT(ks_uniform(ex_z), 0.0115) << "round " << round;
+    EXPECT_LT(ks_uniform(ez_z), 0.0115) << "round " << round;
+    EXPECT_GT(ks_uniform(ex_z_chart), 0.05) << "round " << round;
+    if (round > 0) break;
+    for (int level = 0; level < 12; ++level) s.refine(keep_all, 1);
+    ASSERT_EQ(s.size(), 4096u);
+    ASSERT_LE(s.side()[4], M_PI / 4 + 1e-9);  // pitch in 4 ranges of unequal Haar share
+  }
 }
 
 struct SlabFixture {
