@@ -170,6 +170,10 @@ TEST(BenchSweep, CrashHangAndInputErrorAreRecordedAndTheSweepGoesOn) {
   EXPECT_EQ(by_seed[2].outcome, "timeout");
   EXPECT_GE(by_seed[2].wall_s, 1.5);
   EXPECT_EQ(by_seed[2].status_code, 4);
+  // CPU time is the process tree's, not wall time: the hung (sleeping) run used almost none.
+  ASSERT_TRUE(by_seed[2].cpu_s.has_value());
+  EXPECT_GE(*by_seed[2].cpu_s, 0.0);
+  EXPECT_LT(*by_seed[2].cpu_s, 0.2 * by_seed[2].wall_s);
   EXPECT_EQ(by_seed[3].outcome, "input-error");
   EXPECT_EQ(by_seed[3].message, "error: bad input");
   for (std::uint64_t s : {4, 5}) {

@@ -30,7 +30,7 @@ std::string field(const std::optional<T>& v) {
 std::string csv_report(const SweepData& d) {
   std::ostringstream o;
   o << "run_id,index,instance,label,planner,seed,outcome,exit_code,signal,solved,status,"
-       "status_code,time_s,wall_s,load_s,sdf_s,refine_s,search_s,postprocess_s,total_s,"
+       "status_code,time_s,wall_s,cpu_s,load_s,sdf_s,refine_s,search_s,postprocess_s,total_s,"
        "iterations,nodes,boxes,oracle_queries,path_length,path_length_translation,"
        "max_penetration,revalidation_valid,replay_verdict,max_rss_mb,host,started_at,message\n";
   for (const auto& r : d.results) {
@@ -38,7 +38,7 @@ std::string csv_report(const SweepData& d) {
       << ',' << field(r.planner) << ',' << r.seed << ',' << r.outcome << ',' << r.exit_code << ','
       << r.signal << ',' << (r.solved ? "true" : "false") << ',' << field(r.status) << ','
       << r.status_code << ',' << field(r.time_s) << ',' << nlohmann::json(r.wall_s).dump() << ','
-      << field(r.load_s) << ',' << field(r.sdf_s) << ',' << field(r.refine_s) << ','
+      << field(r.cpu_s) << ',' << field(r.load_s) << ',' << field(r.sdf_s) << ',' << field(r.refine_s) << ','
       << field(r.search_s) << ',' << field(r.postprocess_s) << ',' << field(r.total_s) << ','
       << field(r.iterations) << ',' << field(r.nodes) << ',' << field(r.boxes) << ','
       << field(r.oracle_queries) << ',' << field(r.path_length) << ','

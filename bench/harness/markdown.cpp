@@ -34,10 +34,12 @@ std::string fmt(const std::optional<double>& v, const char* f = "%.3g") {
 struct Group {
   std::size_t runs = 0, solved = 0;
   std::vector<double> times, lengths, penetrations;
+  std::vector<double> cpu_shares;  ///< every run's cpu_s / (wall_s x threads)
   std::map<std::string, std::size_t> outcomes;
-  void add(const RunResult& r) {
+  void add(const RunResult& r, int threads) {
     ++runs;
     ++outcomes[r.outcome];
+    if (r.cpu_s && r.wall_s > 0) cpu_shares.push_back(*r.cpu_s / (r.wall_s * threads));
     if (!r.solved) return;
     ++solved;
     // The paper's running time: SDF grids (build, or load on a cache hit) + refine + search.
@@ -66,7 +68,16 @@ std::string markdown_report(const SweepData& d) {
     << s.threads << " thread(s) per run; spec hash `" << d.spec_hash << "`.\n\n";
 
   std::map<std::string, Group> overall;
-  for (const auto& r : d.results) overall[r.label].add(r);
+  Group all;
+  for (const auto& r : d.results) {
+    overall[r.label].add(r, s.threads);
+    all.add(r, s.threads);
+  }
+  if (!all.cpu_shares.empty())
+    o << "CPU share per run (CPU time / (wall time x threads); 1.00 = the run had its cores to "
+         "itself, lower = the machine was oversubscribed and times are inflated): median "
+      << fmt(median(all.cpu_shares), "%.2f") << ", lowest "
+      << fmt(*std::min_element(all.cpu_shares.begin(), all.cpu_shares.end()), "%.2f") << ".\n\n";
   o << "## All instances (paper Table 1)\n\n";
   o << "Success: solved and densely re-validated. AST: average success time, the running time of "
        "the successful runs including the SDF grids (build, or load on a cache hit) + refine + "
@@ -94,11 +105,11 @@ std::string markdown_report(const SweepData& d) {
   for (const auto& inst : instance_names(d)) {
     std::map<std::string, Group> groups;
     for (const auto& r : d.results)
-      if (r.instance_name == inst) groups[r.label].add(r);
+      if (r.instance_name == inst) groups[r.label].add(r, s.threads);
     o << "\n### " << inst << "\n\n";
-    o << "| planner | solved | median time (s) | median path length | max penetration | "
-         "crashes, timeouts, ... |\n";
-    o << "|---|---|---|---|---|---|\n";
+    o << "| planner | solved | median time (s) | median path length | max penetration | CPU "
+         "share | crashes, timeouts, ... |\n";
+    o << "|---|---|---|---|---|---|---|\n";
     for (const auto& p : s.planners) {
       const Group& g = groups[p.label];
       std::optional<double> pen;
@@ -106,7 +117,8 @@ std::string markdown_report(const SweepData& d) {
         pen = *std::max_element(g.penetrations.begin(), g.penetrations.end());
       o << "| " << p.label << " | " << g.solved << "/" << g.runs << " | "
         << fmt(median(g.times), "%.2f") << " | " << fmt(median(g.lengths), "%.3f") << " | "
-        << fmt(pen, "%.2g") << " | " << g.outcome_text() << " |\n";
+        << fmt(pen, "%.2g") << " | " << fmt(median(g.cpu_shares), "%.2f") << " | "
+        << g.outcome_text() << " |\n";
     }
   }
   return o.str();

@@ -124,6 +124,7 @@ json to_json(const RunResult& r) {
           {"status_code", r.status_code},
           {"message", r.message},
           {"time_s", opt(r.time_s)},
+          {"cpu_s", opt(r.cpu_s)},
           {"times",
            {{"load_s", opt(r.load_s)},
             {"sdf_s", opt(r.sdf_s)},
@@ -166,6 +167,7 @@ RunResult result_from_json(const json& j) {
   r.status_code = j.at("status_code").get<int>();
   r.message = j.at("message").get<std::string>();
   read_opt(j, "time_s", r.time_s);
+  read_opt(j, "cpu_s", r.cpu_s);
   read_times_and_counts(j, r);
   read_opt(j, "path_length", r.path_length);
   read_opt(j, "path_length_translation", r.path_length_translation);
@@ -193,6 +195,7 @@ RunResult make_result(const Run& run, const ProcessOutcome& p, const fs::path& r
   r.signal = p.signal;
   r.wall_s = p.wall_s;
   r.max_rss_mb = p.max_rss_mb;
+  r.cpu_s = p.cpu_s;
   r.started_at = started_at;
   r.finished_at = now_iso();
   r.host = host_name();

@@ -19,6 +19,7 @@ struct ProcessOutcome {
   int signal = 0;          ///< terminating signal, 0 if it exited
   bool timed_out = false;  ///< the watchdog stopped it
   double wall_s = 0.0;
+  double cpu_s = 0.0;  ///< user + system time of the run's process tree
   double max_rss_mb = 0.0;
 };
 
@@ -39,6 +40,9 @@ struct RunResult {
   int status_code = 0;  ///< OMPL PlannerStatus value (7 = crash, 4 = timeout when killed)
   std::string message;
   std::optional<double> time_s;  ///< planning time (refine + search)
+  /// CPU seconds of the run (user + system); cpu_s / (wall_s x threads) near 1 means the run had
+  /// its cores to itself, well below 1 that the machine was oversubscribed and times are inflated.
+  std::optional<double> cpu_s;
   std::optional<double> load_s, sdf_s, refine_s, search_s, postprocess_s, total_s;
   std::optional<std::uint64_t> iterations, nodes, boxes, oracle_queries;
   std::optional<double> path_length, path_length_translation, max_penetration;

@@ -175,6 +175,8 @@ SweepSummary run_sweep(const BenchSpec& spec, const std::vector<Run>& runs,
         p.wall_s = seconds_since(it->start);
         p.timed_out = it->term_sent;
         p.max_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;
+        p.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                  1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
         if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
         if (WIFSIGNALED(status)) p.signal = WTERMSIG(status);
         const RunResult r = make_result(it->run, p, it->dir, it->started_at);
