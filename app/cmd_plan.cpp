@@ -311,6 +311,16 @@ Runner register_plan(CLI::App& root) {
   sub->add_option("--max-steps", c.extend.max_steps, "steps per extension")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--node-margin", c.extend.node_margin,
+                  "contact steps accept a node only at F > -node_margin * delta (edges between "
+                  "nodes are certified at -delta); in (0, 1)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--deep-margin", c.extend.deep_margin,
+                  "accept a retraction that cannot reach the node margin when F > -deep_margin * "
+                  "delta (tunnels tighter than the margin); 0 = off, else in [node margin, 1)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_flag("--no-tangent-cone", o->no_tangent_cone,
                 "project onto all contact constraints (TR-RRT) instead of the tangent cone")
       ->group("Planner");

@@ -14,6 +14,7 @@ void ExtendStats::add(const ExtendStats& o) {
   contact_steps += o.contact_steps;
   retractions += o.retractions;
   retraction_failures += o.retraction_failures;
+  deep_nodes += o.deep_nodes;
   edge_failures += o.edge_failures;
   edges.edges += o.edges.edges;
   edges.checks += o.edges.checks;
@@ -95,11 +96,14 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   const float accept = static_cast<float>(-config_.node_margin * delta);
   // Forward samples below delta: their minimum decides the forward test (every other sample
   // reads >= delta > accept), the penetrating ones drive Gauss-Newton, all are the contacts.
+  auto clears = [&](float threshold) {  // on the contacts of the last accepted() call
+    for (const auto& c : ws.contacts)
+      if (!(c.distance > threshold)) return false;
+    return sv.above_reverse(q, threshold);
+  };
   auto accepted = [&] {
     sv.oracle_samples_below(q, delta, ws.contacts);
-    for (const auto& c : ws.contacts)
-      if (!(c.distance > accept)) return false;
-    return sv.above_reverse(q, accept);
+    return clears(accept);
   };
   if (accepted()) return true;
   ++stats.retractions;
@@ -120,6 +124,10 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     if (!dq.allFinite()) break;
     q = canonical(q + dq);
     if (accepted()) return true;
+  }
+  if (config_.deep_margin > 0 && clears(static_cast<float>(-config_.deep_margin * delta))) {
+    ++stats.deep_nodes;
+    return true;
   }
   ++stats.retraction_failures;
   return false;

@@ -20,6 +20,10 @@ struct ExtendConfig {
   int max_clusters = 4;         ///< clusters of contact rows (greedy on direction)
   double cluster_cosine = 0.9;  ///< rows within this cosine share a cluster
   double node_margin = 0.5;     ///< accepted nodes satisfy F > -node_margin * delta
+  /// When the retraction cannot reach -node_margin * delta, its last iterate is still accepted
+  /// if F > -deep_margin * delta (tunnels narrower than the margin, e.g. 08862's elbows);
+  /// 0 = off (only node_margin counts). Must be 0 or in [node_margin, 1).
+  double deep_margin = 0.0;
   int retract_iterations = 6;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
@@ -30,6 +34,7 @@ struct ExtendStats {
   std::uint64_t contact_steps = 0;
   std::uint64_t retractions = 0;
   std::uint64_t retraction_failures = 0;
+  std::uint64_t deep_nodes = 0;  ///< retractions accepted at the deep margin only
   std::uint64_t edge_failures = 0;
   EdgeCheckStats edges;
   std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)

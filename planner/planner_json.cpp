@@ -10,6 +10,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"max_clusters", c.max_clusters},
           {"cluster_cosine", c.cluster_cosine},
           {"node_margin", c.node_margin},
+          {"deep_margin", c.deep_margin},
           {"retract_iterations", c.retract_iterations},
           {"min_progress", c.min_progress}};
 }
@@ -57,6 +58,7 @@ nlohmann::json to_json(const PlanStats& s) {
           {"contact_steps", s.extend.contact_steps},
           {"retractions", s.extend.retractions},
           {"retraction_failures", s.extend.retraction_failures},
+          {"deep_nodes", s.extend.deep_nodes},
           {"edge_failures", s.extend.edge_failures},
           {"edges_checked", s.extend.edges.edges},
           {"edge_oracle_checks", s.extend.edges.checks},

@@ -53,7 +53,10 @@ void validate(const PlannerConfig& c) {
   if (c.initial_refines < 0 || c.initial_refines > 60)
     throw InputError("--initial-refines must be in [0, 60]");
   if (!(c.extend.node_margin > 0 && c.extend.node_margin < 1))
-    throw InputError("node margin must be in (0, 1)");
+    throw InputError("--node-margin must be in (0, 1)");
+  if (!(c.extend.deep_margin == 0 ||
+        (c.extend.deep_margin >= c.extend.node_margin && c.extend.deep_margin < 1)))
+    throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
   if (c.box_measure != "chart" && c.box_measure != "haar")
     throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
   if (c.goal_test != "pose" && c.goal_test != "disassembled")

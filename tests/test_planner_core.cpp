@@ -251,6 +251,44 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
   EXPECT_LT(chain.back()[2], -0.05);  // and down the side
 }
 
+TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
+  // A cube 0.1 wide in a slot 0.093 wide: centred, each side penetrates 0.0035 = 0.7 delta,
+  // deeper than the default node margin (0.5 delta) allows, shallower than -delta.
+  Mesh walls = test::box_mesh({-0.8, -0.4, -0.4}, {0.8, -0.0465, 0.4});
+  const Mesh other = test::box_mesh({-0.8, 0.0465, -0.4}, {0.8, 0.4, 0.4});
+  const int offset = static_cast<int>(walls.vertices.size());
+  walls.vertices.insert(walls.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (const auto& t : other.triangles)
+    walls.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  SdfGridConfig gc;
+  gc.resolution = 96;
+  gc.padding = 0.2;
+  const auto grid = std::make_shared<const SdfGrid>(SdfGrid::build(walls, gc));
+  const Mesh cube = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
+  const ClearanceOracle oracle(grid, sample_surface(cube, 2000, 5).points);
+  const StateValidity sv(oracle);
+  const Config from = Config::Zero();
+  ASSERT_NEAR(sv.clearance(from), -0.0035, 3e-4);
+  Config target = from;
+  target[0] = 0.4;
+  ExtendConfig ec;
+  ec.max_steps = 60;
+  std::vector<Config> chain;
+  ExtendWorkspace ws;
+  ExtendStats stats;
+  ContactExtender(sv, ec).extend(from, target, chain, ws, stats);
+  EXPECT_LT(chain.empty() ? 0.0 : chain.back()[0], 0.02);  // no node clears -0.5 delta
+  EXPECT_GT(stats.retraction_failures, 0u);
+  ec.deep_margin = 0.98;
+  ExtendStats deep;
+  chain.clear();
+  ContactExtender(sv, ec).extend(from, target, chain, ws, deep);
+  ASSERT_FALSE(chain.empty());
+  EXPECT_GT(chain.back()[0], 0.39);  // slid the whole way
+  EXPECT_GT(deep.deep_nodes, 30u);
+  for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -0.98 * sv.delta()) << q.transpose();
+}
+
 TEST(StateValidity, CertifiedEdgesNeverCrossTheSlab) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
