@@ -79,7 +79,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
     int np = 0;
     for (int c = group.begin; c < group.end; ++c) {
       const Eigen::Vector3f u = pose(clusters[c].center);
-      if (g.aabb_clear(level, u, clusters[c].radius)) continue;
+      if (g.quick_clear(level, u, clusters[c].radius)) continue;
       pending_u[np] = u;
       pending[np++] = c;
     }
@@ -103,7 +103,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
 // for `enough`, the coarse grid or the fine grid (tried in that order) shows it.
 float sphere_lower_bound(const GridContext& g, const Eigen::Vector3f& u, float r, float enough) {
   const int level = g.boxes.level_for(enough);
-  if (g.aabb_clear(level, u, r)) return g.boxes.levels[level];
+  if (g.quick_clear(level, u, r)) return g.boxes.levels[level];
   const float c = g.coarse_lower_bound(u, r);
   if (c >= enough) return c;
   if (g.bricks_clear(level, u, r)) return g.boxes.levels[level];

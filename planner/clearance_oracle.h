@@ -4,13 +4,14 @@
 // Optionally also the reverse direction (static samples in the moving part's SDF), which catches
 // sharp static features poking between moving samples.
 //
-// Speed: samples are Morton-ordered and grouped into clusters (32 points) and groups (16
+// Speed: samples are ordered by recursive median splits into clusters (32 points) and groups (16
 // clusters) with bounding spheres. A sphere of radius r whose centre reads G(c) holds only values
 // >= G(c) - min(L r, r + 2 eps): L is the interpolant's Lipschitz bound measured by the grid, and
 // the second form uses the true distance's 1-Lipschitz property with the grid's guaranteed error
 // eps = sqrt(3) h (docs/oracle.md). Before any grid read, spheres are tested against the grid's
 // SurfaceBoxes (per value level: a bounding box and occupied bricks of the cells at or below
-// it), which settle separated parts exactly. Whole clusters are skipped when a bound decides the
+// it; for level 0 also a coarse distance field to those cells), which settle separated parts
+// exactly. Whole clusters are skipped when a bound decides the
 // query. All queries are exact with respect to the grid (skips are never approximations), const,
 // thread-safe, allocation-free.
 #include <Eigen/Core>
@@ -35,7 +36,7 @@ struct OracleConfig {
 /// One contact: a sample within delta of the other part's surface, with its constraint row
 /// d(distance)/d(chart coordinates) at q.
 struct Contact {
-  int sample = 0;         ///< index into the oracle's (Morton-ordered) sample array
+  int sample = 0;         ///< index into the oracle's (spatially ordered) sample array
   float distance = 0.0f;  ///< signed distance at q
   Eigen::Vector3f point = Eigen::Vector3f::Zero();   ///< world position of the sample at q
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< SDF gradient at that point (world)
@@ -102,7 +103,12 @@ struct CoarseGrid {
 ///  * box k: the index-space bounding box of every grid cell with a corner value <= tau_k (+ float
 ///    slack), faces on the grid's boundary pushed to infinity;
 ///  * bricks (levels < kBrickLevels): which bricks of kBrick^3 cells hold such a cell, as 3-D
-///    prefix sums, so any box of bricks is counted with 8 reads.
+///    prefix sums, so any box of bricks is counted with 8 reads;
+///  * reach (level 0 only): at every kReachStep-th node of each axis, the distance (index units,
+///    rounded down, at most 255) to the nearest cell with a corner value <= tau_0 (+ slack).
+///    Distance to a set is 1-Lipschitz, so a sphere centred at c (clamped to the grid) whose
+///    radius is below reach(n) - |c - n| for the lattice node n nearest to c touches no such
+///    cell: one byte read settles a sphere of any radius (docs/oracle.md).
 /// A trilinear value is a convex combination of its cell's corners, so outside box k (outside the
 /// occupied bricks) every value exceeds tau_k; points outside the grid read their clamped point
 /// plus a non-negative distance, hence the infinite boundary faces and the clamped brick range.
@@ -110,11 +116,14 @@ struct CoarseGrid {
 struct SurfaceBoxes {
   static constexpr int kBrick = 8;
   static constexpr int kBrickLevels = 9;
-  std::vector<float> levels;                         ///< ascending
-  std::vector<Eigen::Vector3f> lo, hi;               ///< box k in index space (empty: lo > hi)
-  Eigen::Vector3i cells = Eigen::Vector3i::Zero();   ///< cells per axis (dims - 1)
-  Eigen::Vector3i bricks = Eigen::Vector3i::Zero();  ///< bricks per axis
-  std::vector<std::vector<std::uint32_t>> prefix;    ///< per level, (bricks + 1)^3 prefix sums
+  static constexpr int kReachStep = 4;
+  std::vector<float> levels;                          ///< ascending
+  std::vector<Eigen::Vector3f> lo, hi;                ///< box k in index space (empty: lo > hi)
+  Eigen::Vector3i cells = Eigen::Vector3i::Zero();    ///< cells per axis (dims - 1)
+  Eigen::Vector3i bricks = Eigen::Vector3i::Zero();   ///< bricks per axis
+  std::vector<std::vector<std::uint32_t>> prefix;     ///< per level, (bricks + 1)^3 prefix sums
+  Eigen::Vector3i lattice = Eigen::Vector3i::Zero();  ///< reach nodes per axis
+  std::vector<std::uint8_t> reach;                    ///< level 0, x fastest
   SurfaceBoxes() = default;
   explicit SurfaceBoxes(const SdfGrid& grid);
   /// The smallest level >= t (its box decides "> t"), or levels.size() if none.
@@ -130,6 +139,9 @@ struct SurfaceBoxes {
   /// True iff the sphere's bounding box (clamped to the grid) touches no brick occupied at level
   /// k; false for levels without bricks and for non-finite centres.
   bool misses_bricks(int k, const Eigen::Vector3f& u, float radius) const;
+  /// True iff the reach field shows that the sphere touches no cell of level 0 (so every value
+  /// on it is > 0); false for non-finite centres.
+  bool misses_reach(const Eigen::Vector3f& u, float radius) const;
   /// Largest level whose box the sphere misses (every value on it is greater), or -inf. The
   /// boxes are nested, so "misses" is monotone in the level: binary search.
   float lower_bound(const Eigen::Vector3f& u, float radius) const {
@@ -146,6 +158,20 @@ struct SurfaceBoxes {
   /// The radius with the float slack of a transformed centre (index units).
   static float slack_radius(float radius) { return radius * (1.0f + 1e-5f) + 1e-3f; }
 };
+
+inline bool SurfaceBoxes::misses_reach(const Eigen::Vector3f& u, float radius) const {
+  if (reach.empty() || !u.allFinite()) return false;
+  // Outside the grid a point reads its clamped point plus a distance, and clamping does not
+  // lengthen distances: the clamped sphere lies in the sphere of the same radius at clamp(u).
+  const Eigen::Vector3f c = u.cwiseMax(0.0f).cwiseMin(cells.cast<float>());
+  int a[3];
+  for (int d = 0; d < 3; ++d)
+    a[d] = std::min(static_cast<int>(c[d] * (1.0f / kReachStep) + 0.5f), lattice[d] - 1);
+  const float off = (c - kReachStep * Eigen::Vector3f(a[0], a[1], a[2])).norm() * (1.0f + 1e-5f);
+  const std::uint8_t r =
+      reach[(static_cast<std::size_t>(a[2]) * lattice[1] + a[1]) * lattice[0] + a[0]];
+  return off + slack_radius(radius) < static_cast<float>(r);
+}
 
 inline bool SurfaceBoxes::misses_bricks(int k, const Eigen::Vector3f& u, float radius) const {
   if (k >= static_cast<int>(prefix.size()) || !u.allFinite()) return false;

@@ -8,19 +8,29 @@
 #include <limits>
 
 #include "planner/oracle_kernels.h"
+#include "planner/sdf_internal.h"
 
 namespace cmg {
 
 namespace {
 
-// Spreads the low 10 bits of v so that two zero bits separate each (for 30-bit Morton codes).
-std::uint32_t spread_bits(std::uint32_t v) {
-  v &= 0x3ff;
-  v = (v | (v << 16)) & 0x030000ff;
-  v = (v | (v << 8)) & 0x0300f00f;
-  v = (v | (v << 4)) & 0x030c30c3;
-  v = (v | (v << 2)) & 0x09249249;
-  return v;
+// Splits [begin, end) along its bounding box's longest axis at a multiple of `leaf` points
+// (about the middle), recursively, until every part holds at most `leaf` points. Consecutive
+// runs of `leaf` points are then compact: on the datasets' parts their spheres have about half
+// the radius of runs of the same length along a Morton curve (cluster radius 0.05 vs 0.09-0.11).
+void median_split(Eigen::Vector3f* begin, Eigen::Vector3f* end, std::ptrdiff_t leaf) {
+  const std::ptrdiff_t n = end - begin;
+  if (n <= leaf) return;
+  Eigen::AlignedBox3f box;
+  for (auto* p = begin; p != end; ++p) box.extend(*p);
+  int axis = 0;
+  box.sizes().maxCoeff(&axis);
+  Eigen::Vector3f* mid = begin + leaf * (((n + leaf - 1) / leaf) / 2);
+  std::nth_element(begin, mid, end, [axis](const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+    return a[axis] < b[axis];
+  });
+  median_split(begin, mid, leaf);
+  median_split(mid, end, leaf);
 }
 
 SampleHierarchy::Sphere bounding_sphere(const Eigen::Vector3f* begin, const Eigen::Vector3f* end) {
@@ -125,19 +135,14 @@ CoarseGrid::CoarseGrid(const SdfGrid& fine) {
 
 SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
   if (input.empty()) return;
-  Eigen::AlignedBox3f box;
-  for (const auto& p : input) box.extend(p);
-  const Eigen::Vector3f extent = box.sizes().cwiseMax(1e-12f);
-  std::vector<std::pair<std::uint32_t, int>> keyed(input.size());
-  for (std::size_t n = 0; n < input.size(); ++n) {
-    const Eigen::Vector3f u = ((input[n] - box.min()).cwiseQuotient(extent) * 1023.0f);
-    const auto q = [](float x) { return static_cast<std::uint32_t>(std::clamp(x, 0.0f, 1023.0f)); };
-    keyed[n] = {spread_bits(q(u.x())) | (spread_bits(q(u.y())) << 1) | (spread_bits(q(u.z())) << 2),
-                static_cast<int>(n)};
-  }
-  std::stable_sort(keyed.begin(), keyed.end());
-  points_.reserve(input.size());
-  for (const auto& [code, n] : keyed) points_.push_back(input[n]);
+  // Groups are runs of kGroupSize clusters and clusters runs of kClusterSize points: split for
+  // groups first, then inside each group for its clusters.
+  points_ = input;
+  constexpr std::ptrdiff_t kGroupPoints = std::ptrdiff_t{kClusterSize} * kGroupSize;
+  Eigen::Vector3f* all = points_.data();
+  median_split(all, all + points_.size(), kGroupPoints);
+  for (std::size_t b = 0; b < points_.size(); b += kGroupPoints)
+    median_split(all + b, all + std::min(points_.size(), b + kGroupPoints), kClusterSize);
 
   const int n = static_cast<int>(points_.size());
   for (int b = 0; b < n; b += kClusterSize) {
@@ -205,6 +210,93 @@ std::vector<float> brick_minima(const SdfGrid& grid, const Eigen::Vector3i& cell
       }
   }
   return out;
+}
+
+// SurfaceBoxes::reach: floor of the distance from every kReachStep-th node to the nearest cell
+// with a corner value <= tau_0 + slack. The closest point of a unit cell to an integer point is
+// one of its corners, so that is the distance to the nearest node of such a cell (the 3^3
+// dilation of the low nodes): an exact separable squared distance transform, sampled per pass.
+std::vector<std::uint8_t> reach_field(const SdfGrid& grid, float level,
+                                      const Eigen::Vector3i& lat) {
+  constexpr int kStep = SurfaceBoxes::kReachStep;
+  const int nx = grid.dims()[0], ny = grid.dims()[1], nz = grid.dims()[2];
+  const std::size_t plane = static_cast<std::size_t>(nx) * ny, total = plane * nz;
+  const float* v = grid.data().data();
+  std::vector<std::uint8_t> mark(total), tmp(total);
+  // mark = low nodes, then dilated along x, y and z (tmp and mark alternate).
+#pragma omp parallel for schedule(static)
+  for (std::size_t n = 0; n < total; ++n) mark[n] = v[n] <= level ? 1 : 0;
+  const std::size_t strides[3] = {1, static_cast<std::size_t>(nx), plane};
+  const int dims[3] = {nx, ny, nz};
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t st = strides[a], outer = total / (st * dims[a]);
+#pragma omp parallel for schedule(static) collapse(2)
+    for (std::size_t o = 0; o < outer; ++o)
+      for (int i = 0; i < dims[a]; ++i) {
+        const std::size_t base = (o * dims[a] + i) * st;
+        const std::uint8_t* m = mark.data() + base;
+        std::uint8_t* t = tmp.data() + base;
+        const std::ptrdiff_t lo = i > 0 ? -static_cast<std::ptrdiff_t>(st) : 0;
+        const std::ptrdiff_t hi = i + 1 < dims[a] ? static_cast<std::ptrdiff_t>(st) : 0;
+        if (st == 1) {
+          t[0] = m[0] | m[lo] | m[hi];
+          continue;
+        }
+        for (std::size_t n = 0; n < st; ++n) t[n] = m[n] | m[n + lo] | m[n + hi];
+      }
+    mark.swap(tmp);
+  }
+  const float inf = std::numeric_limits<float>::infinity();
+  // Pass x: squared distance along the row, at lattice columns only.
+  std::vector<float> fx(static_cast<std::size_t>(lat.x()) * ny * nz);
+#pragma omp parallel
+  {
+    std::vector<int> before(nx);
+#pragma omp for schedule(static)
+    for (int row = 0; row < ny * nz; ++row) {
+      const std::uint8_t* m = mark.data() + static_cast<std::size_t>(row) * nx;
+      float* out = fx.data() + static_cast<std::size_t>(row) * lat.x();
+      int last = -1;  // nearest marked node at or before i, then at or after i
+      for (int i = 0; i < nx; ++i) before[i] = last = m[i] ? i : last;
+      last = -1;
+      for (int i = nx - 1; i >= 0; --i) {
+        last = m[i] ? i : last;
+        if (i % kStep != 0) continue;
+        float d = inf;
+        if (before[i] >= 0) d = static_cast<float>(i - before[i]);
+        if (last >= 0) d = std::min(d, static_cast<float>(last - i));
+        out[i / kStep] = d * d;
+      }
+    }
+  }
+  // Passes y and z: lower envelopes of parabolas along the column, sampled at lattice rows.
+  auto pass = [&](const std::vector<float>& in, int n, std::size_t stride, int lines,
+                  std::size_t line_step, std::vector<float>& out, int kept,
+                  std::size_t out_stride) {
+#pragma omp parallel
+    {
+      std::vector<float> line(n), root(n);
+      std::vector<int> vv(n);
+      std::vector<double> z(n + 1);
+#pragma omp for schedule(static)
+      for (int l = 0; l < lines; ++l) {
+        const std::size_t base = (l / line_step) * stride * n + l % line_step;
+        for (int q = 0; q < n; ++q) line[q] = in[base + q * stride];
+        sdf_detail::edt_line(line.data(), n, vv.data(), root.data(), z.data());
+        const std::size_t obase = (l / line_step) * out_stride * kept + l % line_step;
+        for (int b = 0; b < kept; ++b) out[obase + b * out_stride] = line[b * kStep];
+      }
+    }
+  };
+  std::vector<float> fy(static_cast<std::size_t>(lat.x()) * lat.y() * nz);
+  pass(fx, ny, lat.x(), lat.x() * nz, lat.x(), fy, lat.y(), lat.x());
+  std::vector<float> fz(static_cast<std::size_t>(lat.x()) * lat.y() * lat.z());
+  const std::size_t lplane = static_cast<std::size_t>(lat.x()) * lat.y();
+  pass(fy, nz, lplane, static_cast<int>(lplane), lplane, fz, lat.z(), lplane);
+  std::vector<std::uint8_t> reach(fz.size());
+  for (std::size_t n = 0; n < fz.size(); ++n)  // floor of an exact distance: a lower bound
+    reach[n] = static_cast<std::uint8_t>(std::min(255.0, std::floor(std::sqrt(double(fz[n])))));
+  return reach;
 }
 
 }  // namespace
@@ -296,6 +388,8 @@ SurfaceBoxes::SurfaceBoxes(const SdfGrid& grid) {
         }
     prefix.push_back(std::move(p));
   }
+  for (int a = 0; a < 3; ++a) lattice[a] = cells[a] / kReachStep + 1;
+  reach = reach_field(grid, levels[0] + kSlack, lattice);
 }
 
 }  // namespace cmg

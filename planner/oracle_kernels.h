@@ -73,12 +73,23 @@ struct GridContext {
     ++oracle_counters().box_tests;
     return boxes.misses_bricks(k, u, r * inv_h);
   }
+  // Level 0 only: the reach field (one byte read) shows the sphere touches no level-0 cell.
+  bool reach_clear(int k, const Eigen::Vector3f& u, float r) const {
+    if (k != 0) return false;
+    ++oracle_counters().box_tests;
+    return boxes.misses_reach(u, r * inv_h);
+  }
+  // The tests without a grid read that need no more than one cache line: box, then reach.
+  bool quick_clear(int k, const Eigen::Vector3f& u, float r) const {
+    return aabb_clear(k, u, r) || reach_clear(k, u, r);
+  }
   bool box_clear(int k, const Eigen::Vector3f& u, float r) const {
-    return aabb_clear(k, u, r) || bricks_clear(k, u, r);
+    return quick_clear(k, u, r) || bricks_clear(k, u, r);
   }
   float box_lower_bound(const Eigen::Vector3f& u, float r) const {
     ++oracle_counters().box_tests;
-    return boxes.lower_bound(u, r * inv_h);
+    const float b = boxes.lower_bound(u, r * inv_h);
+    return b < boxes.levels[0] && boxes.misses_reach(u, r * inv_h) ? boxes.levels[0] : b;
   }
 
   // Lower bound of G over a sphere from the coarse grid alone, or NaN when the centre is outside

@@ -277,9 +277,49 @@ std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
   return disagreements;
 }
 
-// Exact 1D squared distance transform (Felzenszwalb & Huttenlocher): lower envelope of parabolas
-// rooted at the finite samples. f is read and overwritten; v, root (size n) and z (n+1) are
-// scratch.
+// Pass 3: sq[n] = squared distance (in voxels^2) from n to the nearest band node.
+void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) {
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const std::size_t plane = static_cast<std::size_t>(nx) * ny;
+  const int longest = std::max({nx, ny, nz});
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<float> line(longest);
+    std::vector<int> v(longest);
+    std::vector<float> root(longest);
+    std::vector<double> z(longest + 1);
+#pragma omp for schedule(static)
+    for (int k = 0; k < nz; ++k) {
+      for (int j = 0; j < ny; ++j)
+        sdf_detail::edt_line(sq.data() + k * plane + j * nx, nx, v.data(), root.data(), z.data());
+      for (int i = 0; i < nx; ++i) {
+        float* base = sq.data() + k * plane + i;
+        for (int j = 0; j < ny; ++j) line[j] = base[static_cast<std::size_t>(j) * nx];
+        sdf_detail::edt_line(line.data(), ny, v.data(), root.data(), z.data());
+        for (int j = 0; j < ny; ++j) base[static_cast<std::size_t>(j) * nx] = line[j];
+      }
+    }
+#pragma omp for schedule(static)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        float* base = sq.data() + static_cast<std::size_t>(j) * nx + i;
+        for (int k = 0; k < nz; ++k) line[k] = base[k * plane];
+        sdf_detail::edt_line(line.data(), nz, v.data(), root.data(), z.data());
+        for (int k = 0; k < nz; ++k) base[k * plane] = line[k];
+      }
+  }
+}
+
+std::string describe(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+}  // namespace
+
+namespace sdf_detail {
+
 void edt_line(float* f, int n, int* v, float* root, double* z) {
   int k = -1;
   for (int q = 0; q < n; ++q) {
@@ -306,49 +346,6 @@ void edt_line(float* f, int n, int* v, float* root, double* z) {
     f[q] = static_cast<float>(d * d + root[e]);
   }
 }
-
-// Pass 3: sq[n] = squared distance (in voxels^2) from n to the nearest band node.
-void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) {
-  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
-  const std::size_t plane = static_cast<std::size_t>(nx) * ny;
-  const int longest = std::max({nx, ny, nz});
-#pragma omp parallel num_threads(threads)
-  {
-    std::vector<float> line(longest);
-    std::vector<int> v(longest);
-    std::vector<float> root(longest);
-    std::vector<double> z(longest + 1);
-#pragma omp for schedule(static)
-    for (int k = 0; k < nz; ++k) {
-      for (int j = 0; j < ny; ++j)
-        edt_line(sq.data() + k * plane + j * nx, nx, v.data(), root.data(), z.data());
-      for (int i = 0; i < nx; ++i) {
-        float* base = sq.data() + k * plane + i;
-        for (int j = 0; j < ny; ++j) line[j] = base[static_cast<std::size_t>(j) * nx];
-        edt_line(line.data(), ny, v.data(), root.data(), z.data());
-        for (int j = 0; j < ny; ++j) base[static_cast<std::size_t>(j) * nx] = line[j];
-      }
-    }
-#pragma omp for schedule(static)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        float* base = sq.data() + static_cast<std::size_t>(j) * nx + i;
-        for (int k = 0; k < nz; ++k) line[k] = base[k * plane];
-        edt_line(line.data(), nz, v.data(), root.data(), z.data());
-        for (int k = 0; k < nz; ++k) base[k * plane] = line[k];
-      }
-  }
-}
-
-std::string describe(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
-
-}  // namespace
-
-namespace sdf_detail {
 
 void validate(const Mesh& mesh, const SdfGridConfig& config) {
   if (config.resolution < 8 || config.resolution > 1024)

@@ -115,5 +115,49 @@ TEST(OracleBounds, ClearedSpheresHoldOnlyValuesAboveTheLevel) {
   EXPECT_GT(lowest, 20);
 }
 
+// The reach field (level 0): a point at or below 0 is never cleared, and points inside cleared
+// spheres (including spheres reaching outside the grid) read above 0. Each centre is tested at
+// the largest radius the field clears (found by bisection), the tightest claim it makes.
+TEST(OracleBounds, ReachClearsOnlySpheresAboveLevelZero) {
+  const BoundsFixture f;
+  ASSERT_EQ(f.boxes.reach.size(), static_cast<std::size_t>(f.boxes.lattice.prod()));
+  int low = 0;
+  for (const auto& p : f.probe_points(4000, 5)) {
+    if (f.grid.value(p) > 0.0f) continue;
+    ++low;
+    EXPECT_FALSE(f.boxes.misses_reach(f.to_index(p), 0.0f)) << p.transpose();
+  }
+  EXPECT_GT(low, 1000);
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  const float h = static_cast<float>(f.grid.spacing());
+  int cleared = 0, tight = 0, large = 0, not_by_box = 0;
+  for (const auto& c : f.probe_points(1500, 9)) {
+    const Eigen::Vector3f u = f.to_index(c);
+    if (!f.boxes.misses_reach(u, 0.0f)) continue;
+    float lo = 0.0f, hi = 4.0f;  // radii in mesh units: lo is cleared, hi is not
+    for (int it = 0; it < 30; ++it) {
+      const float mid = 0.5f * (lo + hi);
+      (f.boxes.misses_reach(u, mid / h) ? lo : hi) = mid;
+    }
+    const float r = lo;
+    ++cleared;
+    large += r > 0.2f;
+    not_by_box += !f.boxes.misses(0, u, r / h);
+    float m = std::numeric_limits<float>::infinity();
+    for (int n = 0; n < 400; ++n) {
+      Eigen::Vector3f d(unit(rng), unit(rng), unit(rng));
+      if (d.norm() > 1.0f) d.normalize();  // about half of the points on the sphere itself
+      m = std::min(m, f.grid.value(c + r * d));
+    }
+    EXPECT_GT(m, 0.0f) << "centre " << c.transpose() << " r " << r;
+    tight += m < 6 * h;  // the field rounds down and reads the nearest of every 4th node
+  }
+  EXPECT_GT(cleared, 1000);
+  EXPECT_GT(large, 100);       // the large spheres of roots and groups
+  EXPECT_GT(not_by_box, 100);  // the field decides where the level-0 box does not
+  EXPECT_GT(tight, 200);       // cleared spheres that come close to the surface
+}
+
 }  // namespace
 }  // namespace cmg
