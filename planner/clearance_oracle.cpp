@@ -48,7 +48,10 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   const auto& root = s.root();
   const Eigen::Vector3f ru = pose(root.center);
   if (g.box_clear(level, ru, root.radius)) return true;
-  if (g.sphere_bounds(ru, root.radius, threshold, level).lower > threshold) return true;
+  // At level 0 the reach field has already tested the root about as tightly as its coarse and
+  // fine centre bounds would (both lose about r + 4 cells): skip those reads.
+  if (level != 0 && g.sphere_bounds(ru, root.radius, threshold, level).lower > threshold)
+    return true;
   const auto& groups = s.groups();
   const auto& clusters = s.clusters();
   // Groups that miss the box are settled; the rest are bounded from the (cache-resident) coarse
@@ -60,10 +63,14 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const Eigen::Vector3f u = pose(groups[gi].center);
     const float r = groups[gi].radius;
-    if (g.box_clear(level, u, r)) continue;
+    // Groups: box and reach only (the bricks test a bounding box, which rarely clears what
+    // reach does not, and its 8 reads cost more than they save here).
+    if (level == 0 ? g.quick_clear(level, u, r) : g.box_clear(level, u, r)) continue;
     const float c = g.coarse_value(u);
     if (c + r + g.coarse_slack <= threshold) return false;  // wholly below: decides at once
-    const float lower = c - r - g.coarse_slack;
+    // Centres outside the coarse box are bounded from their clamped point: before, their NaN
+    // bound sorted them first, and near-contact 09301 visited far groups before the overlap.
+    const float lower = c == c ? c - r - g.coarse_slack : g.coarse_lower_bound(u, r);
     if (lower > threshold) continue;
     order[open++] = {lower == lower ? lower : -std::numeric_limits<float>::infinity(),
                      static_cast<int>(gi)};

@@ -92,10 +92,15 @@ struct GridContext {
     return b < boxes.levels[0] && boxes.misses_reach(u, r * inv_h) ? boxes.levels[0] : b;
   }
 
-  // Lower bound of G over a sphere from the coarse grid alone, or NaN when the centre is outside
-  // the coarse box: G(x) >= d(x) - eps >= d(c) - r - eps >= Gc(c) - r - eps - eps_c.
+  // Lower bound of G over a sphere from the coarse grid alone (NaN for a non-finite centre):
+  // G(x) >= d(x) - eps everywhere (outside the grid too: G adds |x - clamp(x)| >= d(x) -
+  // d(clamp(x))), d(x) >= d(c) - |x - c| and d(c) >= Gc(c) - eps_c at the centre c clamped to the
+  // coarse box, so G >= Gc(c) - (r + |u - c|) - eps - eps_c on the sphere.
   float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
-    return coarse_value(u) - r - coarse_slack;  // NaN outside: every comparison is false
+    const Eigen::Vector3f c(std::clamp(u.x(), 0.0f, coarse_max_u),
+                            std::clamp(u.y(), 0.0f, coarse_max_v),
+                            std::clamp(u.z(), 0.0f, coarse_max_w));
+    return coarse_value(c) - (r + h * (u - c).norm() * (1.0f + 1e-6f)) - coarse_slack;
   }
   float coarse_value(const Eigen::Vector3f& u) const {
     if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&

@@ -7,6 +7,7 @@
 
 #include "models/surface_sampler.h"
 #include "planner/clearance_oracle.h"
+#include "planner/oracle_kernels.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -22,6 +23,18 @@ struct BoundsFixture {
     c.padding = 0.12;
     grid = SdfGrid::build(mesh, c);
     boxes = SurfaceBoxes(grid);
+  }
+  // Smallest grid value at the centre and n - 1 random points in the sphere (about half of them
+  // on its surface).
+  float sphere_min(const Eigen::Vector3f& c, float r, int n, std::mt19937_64& rng) const {
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    float m = grid.value(c);
+    for (int k = 1; k < n; ++k) {
+      Eigen::Vector3f d(unit(rng), unit(rng), unit(rng));
+      if (d.norm() > 1.0f) d.normalize();
+      m = std::min(m, grid.value(c + r * d));
+    }
+    return m;
   }
   Eigen::Vector3f to_index(const Eigen::Vector3f& p) const {
     return (p - grid.origin()) / static_cast<float>(grid.spacing());
@@ -98,13 +111,7 @@ TEST(OracleBounds, ClearedSpheresHoldOnlyValuesAboveTheLevel) {
       by_bricks += bricks && !box;
       EXPECT_GE(f.boxes.lower_bound(f.to_index(c), r / h),
                 box ? f.boxes.levels[k] : -std::numeric_limits<float>::infinity());
-      float m = std::numeric_limits<float>::infinity();
-      for (int n = 0; n < 60; ++n) {
-        Eigen::Vector3f d(unit(rng), unit(rng), unit(rng));
-        if (d.norm() > 1.0f) d.normalize();
-        if (n == 0) d.setZero();
-        m = std::min(m, f.grid.value(c + r * d));
-      }
+      const float m = f.sphere_min(c, r, 60, rng);
       EXPECT_GT(m, f.boxes.levels[k]) << "centre " << c.transpose() << " r " << r;
       lowest += m < f.boxes.levels[k] + 2 * h;  // tight cases were exercised
       break;                                    // the lowest cleared level is the strongest claim
@@ -144,12 +151,7 @@ TEST(OracleBounds, ReachClearsOnlySpheresAboveLevelZero) {
     ++cleared;
     large += r > 0.2f;
     not_by_box += !f.boxes.misses(0, u, r / h);
-    float m = std::numeric_limits<float>::infinity();
-    for (int n = 0; n < 400; ++n) {
-      Eigen::Vector3f d(unit(rng), unit(rng), unit(rng));
-      if (d.norm() > 1.0f) d.normalize();  // about half of the points on the sphere itself
-      m = std::min(m, f.grid.value(c + r * d));
-    }
+    const float m = f.sphere_min(c, r, 400, rng);
     EXPECT_GT(m, 0.0f) << "centre " << c.transpose() << " r " << r;
     tight += m < 6 * h;  // the field rounds down and reads the nearest of every 4th node
   }
@@ -157,6 +159,37 @@ TEST(OracleBounds, ReachClearsOnlySpheresAboveLevelZero) {
   EXPECT_GT(large, 100);       // the large spheres of roots and groups
   EXPECT_GT(not_by_box, 100);  // the field decides where the level-0 box does not
   EXPECT_GT(tight, 200);       // cleared spheres that come close to the surface
+}
+
+// The coarse grid's sphere lower bound, also for centres outside the coarse box (bounded from
+// the clamped centre with the radius grown by the clamp distance): never above any value on the
+// sphere, at points inside and on spheres anywhere in and far around the grid. The closest point
+// of the sphere to the surface is sought along the gradient, so the check is tight enough to fail
+// when the bound drops its error slack.
+TEST(OracleBounds, CoarseLowerBoundHoldsInAndAroundTheGrid) {
+  const BoundsFixture f;
+  const CoarseGrid coarse(f.grid);
+  const oracle_detail::GridContext g(f.grid, coarse, f.boxes);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<float> radius(0.0f, 0.4f), unit(-1.0f, 1.0f), far(-2.0f, 2.0f);
+  int outside = 0, tight = 0;
+  std::vector<Eigen::Vector3f> centres = f.probe_points(1500, 19);
+  for (int n = 0; n < 1500; ++n) centres.emplace_back(far(rng), far(rng), far(rng));
+  for (const auto& c : centres) {
+    const float r = radius(rng);
+    const Eigen::Vector3f u = f.to_index(c);
+    outside += std::isnan(g.coarse_value(u));  // centre outside the coarse box
+    const float bound = g.coarse_lower_bound(u, r);
+    ASSERT_TRUE(std::isfinite(bound)) << c.transpose();
+    float m = f.sphere_min(c, r, 40, rng);
+    const Eigen::Vector3f down = -f.grid.gradient(c).normalized();
+    if (down.allFinite())
+      for (int k = 0; k <= 10; ++k) m = std::min(m, f.grid.value(c + (0.1f * k * r) * down));
+    EXPECT_LE(bound, m) << "centre " << c.transpose() << " r " << r;
+    tight += m - bound < 1.5f * g.coarse_slack;
+  }
+  EXPECT_GT(outside, 1000);
+  EXPECT_GT(tight, 300);
 }
 
 }  // namespace
