@@ -74,6 +74,10 @@ int run_replay(ReplayOptions o) {
   c.narrowphase = o.narrowphase == "mpr" ? sim::Narrowphase::kMpr : sim::Narrowphase::kEpa;
   const PreparedProblem prepared = prepare_problem(std::move(problem), setup);
 
+  if (sidecar.contains("parameters") && sidecar["parameters"].is_object())
+    c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
+  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+    throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
   sim::ReplayReport report = sim::replay_path(prepared, path, c);
   if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {
     const double planned = sidecar["normalization"].value("scale", 0.0);

@@ -11,6 +11,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "planner/disassembly_test.h"
 #include "sim/fcl_check.h"
 #include "sim/mujoco_scene.h"
 
@@ -97,10 +98,16 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   const Pose& last = r.poses.back().pose;
   const double end_error = (last.position - goal.position).norm();
   const double end_rotation = last.orientation.angularDistance(goal.orientation);
-  if (end_error > c.dynamic_config.goal_tolerance ||
-      end_rotation > c.dynamic_config.goal_rotation_tolerance)
+  if (c.goal_test == "disassembled") {
+    if (!DisassemblyTest(p.normalized.static_part, p.normalized.moving_part)
+             .disassembled(last.isometry()))
+      r.failures.push_back("the path ends with the parts not disassembled (convex hulls overlap "
+                           "or a bounding box holds the other)");
+  } else if (end_error > c.dynamic_config.goal_tolerance ||
+             end_rotation > c.dynamic_config.goal_rotation_tolerance) {
     r.failures.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
                          " rad) from the problem's goal");
+  }
   const Pose& start = p.normalized.start;
   if ((r.poses.front().pose.position - start.position).norm() > c.dynamic_config.goal_tolerance)
     r.warnings.push_back("the path does not begin at the problem's start");
@@ -236,7 +243,9 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     MjcfConfig dyn = c.mjcf;
     dyn.margin = c.dynamic_config.margin;
     const MjcfScene scene = make_mjcf(ds.pieces, dm.pieces, r.poses.front().pose, radius, dyn, "");
-    r.dynamic = run_dynamic(scene.xml, r.poses, p.normalized.goal, c.dynamic_config);
+    r.dynamic = run_dynamic(scene.xml, r.poses,
+                            c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
+                            c.dynamic_config);
   }
   judge(r, p, c);
   return r;

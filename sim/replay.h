@@ -39,6 +39,9 @@ struct ReplayConfig {
   double tolerance = 0.005;     ///< two checkers disagree when they differ by more than this
   double near = 0.02;           ///< values above are "clear" and compare equal (<= margin)
   int threads = 0;              ///< 0: all cores
+  /// The path's end must be the problem's goal pose ("pose") or pass Assemble-Them-All's test
+  /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end).
+  std::string goal_test = "pose";
 };
 
 /// One checked pose. sdf/fcl/mujoco are signed clearances (negative: penetration depth).

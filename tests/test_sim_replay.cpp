@@ -189,6 +189,26 @@ TEST(SimReplay, PathThatStopsShortOfTheGoalFails) {
   EXPECT_NE(r.failures[0].find("goal"), std::string::npos);
 }
 
+TEST(SimReplay, DisassembledGoalTestAcceptsAPathEndingApart) {
+  // Straight up the hole, stopping 60% of the way to the goal pose: short of the goal, but the
+  // peg is out of the block (hulls apart, no bounding box inside the other).
+  const auto& p = prepared("peg_in_hole", 64);
+  Pose end = p.problem.start;
+  end.position += 0.6 * (p.problem.goal.position - p.problem.start.position);
+  const Path path{{p.problem.start, end}};
+  sim::ReplayConfig c = config();
+  EXPECT_EQ(sim::replay_path(p, path, c).verdict, "fail");
+  c.goal_test = "disassembled";
+  const sim::ReplayReport r = sim::replay_path(p, path, c);
+  EXPECT_EQ(r.verdict, "pass") << (r.failures.empty() ? "" : r.failures[0]);
+  // A path that stays in the hole is not disassembled.
+  const Path inside{{p.problem.start, moved(p.problem.start, {0, 0, 0.01})}};
+  const sim::ReplayReport ri = sim::replay_path(p, inside, c);
+  EXPECT_EQ(ri.verdict, "fail");
+  ASSERT_FALSE(ri.failures.empty());
+  EXPECT_NE(ri.failures.back().find("not disassembled"), std::string::npos);
+}
+
 TEST(SimReplay, SetupFromSidecarJson) {
   const auto s = sim::setup_from_json({{"sdf", {{"resolution", 80}}},
                                        {"oracle", {{"delta", 0.004}, {"reverse", false}}},
