@@ -94,9 +94,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: the arc's start lies on its axis (radius 0)\n");
     return 2;
   }
+  const Eigen::Matrix3d orientation0 =
+      Eigen::AngleAxisd(a.turn0_deg * M_PI / 180.0, n).toRotationMatrix() * start.linear();
   auto pose = [&](double phi, const Offsets& v) {
     const Eigen::Matrix3d turn = Eigen::AngleAxisd(phi, n).toRotationMatrix();
-    const Eigen::Matrix3d turn0 = Eigen::AngleAxisd(a.turn0_deg * M_PI / 180.0, n).toRotationMatrix();
     const Eigen::Vector3d radial = (turn * r0).normalized();
     const Eigen::Vector3d tangent = n.cross(radial);
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
     t.linear() = (Eigen::AngleAxisd(v[2], n) * Eigen::AngleAxisd(v[3], radial) *
                   Eigen::AngleAxisd(v[4], tangent))
                      .toRotationMatrix() *
-                 turn * turn0 * start.linear();
+                 turn * orientation0;
     return t;
   };
   std::printf("# %s, delta %.4f, %s; start F %.5f\n", a.instance.c_str(), oracle.config().delta,

@@ -218,15 +218,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;
-      if (!chains[b].empty()) {
-        if (to_pose)
-          reaches_goal[b] = sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges) ? 1 : 0;
-        else
-          reaches_goal[b] = disassembly->disassembled(config_to_isometry(
-                                rotate_config(frame.transpose(), chains[b].back())))
-                                ? 1
-                                : 0;
-      }
+      if (!chains[b].empty())
+        reaches_goal[b] = to_pose ? sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges)
+                                  : disassembly->disassembled(config_to_isometry(
+                                        rotate_config(frame.transpose(), chains[b].back())));
       const OracleCounters& after = oracle_counters();
       batch_stats[b].oracle_queries = after.queries - before.queries;
       batch_stats[b].oracle_spheres = after.sphere_tests - before.sphere_tests;

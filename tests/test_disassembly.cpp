@@ -17,14 +17,6 @@
 namespace cmg {
 namespace {
 
-Mesh merged(const Mesh& a, const Mesh& b) {
-  Mesh m = a;
-  const int off = static_cast<int>(m.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (const auto& t : b.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(off));
-  return m;
-}
-
 // Exact overlap of two oriented boxes (centre, rotation, half sizes): the 15-axis SAT.
 bool boxes_overlap(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
                    const Eigen::Vector3d& cb, const Eigen::Matrix3d& rb,
@@ -82,8 +74,9 @@ TEST(Disassembly, HullsDisjointMatchesTheSeparatingAxisTestOnBoxes) {
 TEST(Disassembly, OverlappingHullsOfSeparateNonConvexPartsAreNotDisassembled) {
   // A "C" of three boxes (open towards +x) and a cube in its mouth: the meshes are apart, the
   // hulls are not. Moved out of the mouth along +x, it is disassembled.
-  const Mesh c = merged(merged(test::box_mesh({-1, -1, -0.2}, {-0.8, 1, 0.2}),
-                               test::box_mesh({-0.8, 0.8, -0.2}, {1, 1, 0.2})),
+  const Mesh c =
+      test::merged_mesh(test::merged_mesh(test::box_mesh({-1, -1, -0.2}, {-0.8, 1, 0.2}),
+                                          test::box_mesh({-0.8, 0.8, -0.2}, {1, 1, 0.2})),
                         test::box_mesh({-0.8, -1, -0.2}, {1, -0.8, 0.2}));
   const DisassemblyTest test(c, test::box_mesh({-0.1, -0.1, -0.1}, {0.1, 0.1, 0.1}));
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();

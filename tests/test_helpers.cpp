@@ -6,6 +6,14 @@
 
 namespace cmg::test {
 
+Mesh merged_mesh(const Mesh& a, const Mesh& b) {
+  Mesh m = a;
+  const int offset = static_cast<int>(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const auto& t : b.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  return m;
+}
+
 Mesh box_mesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   Mesh m;
   for (int k = 0; k < 8; ++k)

@@ -12,6 +12,8 @@ namespace cmg::test {
 Mesh box_mesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 /// UV sphere of radius r about c.
 Mesh sphere_mesh(const Eigen::Vector3d& c, double r, int slices = 24, int stacks = 12);
+/// One mesh holding both meshes' triangles (b's indices shifted), e.g. two walls of a slot.
+Mesh merged_mesh(const Mesh& a, const Mesh& b);
 /// Torus about the z axis: major radius R, minor radius r.
 Mesh torus_mesh(double R, double r, int major = 32, int minor = 16);
 

@@ -254,12 +254,8 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
 TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
   // A cube 0.1 wide in a slot 0.093 wide: centred, each side penetrates 0.0035 = 0.7 delta,
   // deeper than the default node margin (0.5 delta) allows, shallower than -delta.
-  Mesh walls = test::box_mesh({-0.8, -0.4, -0.4}, {0.8, -0.0465, 0.4});
-  const Mesh other = test::box_mesh({-0.8, 0.0465, -0.4}, {0.8, 0.4, 0.4});
-  const int offset = static_cast<int>(walls.vertices.size());
-  walls.vertices.insert(walls.vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (const auto& t : other.triangles)
-    walls.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  const Mesh walls = test::merged_mesh(test::box_mesh({-0.8, -0.4, -0.4}, {0.8, -0.0465, 0.4}),
+                                       test::box_mesh({-0.8, 0.0465, -0.4}, {0.8, 0.4, 0.4}));
   SdfGridConfig gc;
   gc.resolution = 96;
   gc.padding = 0.2;
