@@ -45,6 +45,7 @@ struct PlanOptions {
   SetupOptions setup;
   PlannerConfig planner;
   bool no_tangent_cone = false;
+  std::string retraction = "gauss-newton";
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
@@ -70,6 +71,7 @@ int run_plan(PlanOptions& o) {
   pc.keep_tree = o.tree;
   pc.threads = o.setup.config.sdf.threads;
   if (o.no_tangent_cone) pc.extend.tangent_cone = false;
+  pc.extend.retraction = parse_retraction(o.retraction);
 #ifdef CMG_HAVE_OMPL
   const bool use_ompl = is_ompl_planner(pc.planner);
 #else
@@ -322,6 +324,17 @@ Runner register_plan(CLI::App& root) {
                   "delta (tunnels tighter than the margin); 0 = off, else in [node margin, 1)")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option(
+         "--retraction", o->retraction,
+         "gauss-newton: least squares on the penetrating samples | projection: least-norm "
+         "correction meeting every contact's linearized constraint (holds tighter tunnels)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--step-halvings", c.extend.step_halvings,
+                  "retry a step whose retraction or edge fails at half the length, up to this many "
+                  "times")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_flag("--no-tangent-cone", o->no_tangent_cone,
                 "project onto all contact constraints (TR-RRT) instead of the tangent cone")
       ->group("Planner");
@@ -350,6 +363,11 @@ Runner register_plan(CLI::App& root) {
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--goal-bias", c.goal_bias, "probability that a sample is the goal")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--refine-scale", c.refine_scale,
+                  "cmg: keep a box iff |F(centre)| < scale * D/2 (1 = the paper; < 1 prunes "
+                  "harder, concentrating samples near contact)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--uniform-fraction", c.uniform_fraction,

@@ -1,5 +1,7 @@
 #include "planner/contact_extender.h"
 
+#include "models/error.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <algorithm>
@@ -7,6 +9,16 @@
 #include <limits>
 
 namespace cmg {
+
+const char* to_string(ExtendConfig::Retraction r) {
+  return r == ExtendConfig::Retraction::kProjection ? "projection" : "gauss-newton";
+}
+
+ExtendConfig::Retraction parse_retraction(const std::string& name) {
+  if (name == "gauss-newton") return ExtendConfig::Retraction::kGaussNewton;
+  if (name == "projection") return ExtendConfig::Retraction::kProjection;
+  throw InputError("--retraction must be gauss-newton or projection, got \"" + name + "\"");
+}
 
 void ExtendStats::add(const ExtendStats& o) {
   extensions += o.extensions;
@@ -58,6 +70,69 @@ Config project_out(const Config& v, const std::vector<const ConstraintRow*>& row
   return v - n.transpose() * lambda;
 }
 
+// Damped Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm. Zero when no
+// forward sample penetrates.
+Config gauss_newton_step(const std::vector<Contact>& contacts, double target) {
+  Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+  Config jtr = Config::Zero();
+  int penetrating = 0;
+  for (const auto& c : contacts) {
+    if (!(c.distance < 0.0f)) continue;
+    ++penetrating;
+    jtj += c.row * c.row.transpose();
+    jtr += c.row * (target - c.distance);
+  }
+  if (penetrating == 0) return Config::Zero();
+  return jtj.ldlt().solve(jtr);
+}
+
+// The least-norm dq with d_i + J_i dq >= target for every contact (a QP in 6 unknowns), by
+// Hildreth's method: coordinate ascent on the dual, dq = sum lambda_i J_i, lambda >= 0. Rows of
+// samples already above the target only become active if the correction would push them in.
+// Sets `feasible` when the sweeps converged. On an infeasible system the result is capped at
+// 4x the deepest violation, so a failed retraction cannot throw q far away.
+Config hildreth(const std::vector<Contact>& contacts, double target, bool& feasible) {
+  constexpr int kSweeps = 40;
+  const std::size_t n = contacts.size();
+  feasible = true;
+  double deepest = 0.0;
+  for (const auto& c : contacts) deepest = std::max(deepest, target - c.distance);
+  if (deepest <= 0.0) return Config::Zero();
+  // Thread-local scratch: retractions run inside the parallel extension loop.
+  thread_local std::vector<double> lambda, norm2;
+  lambda.assign(n, 0.0);
+  norm2.resize(n);
+  for (std::size_t i = 0; i < n; ++i) norm2[i] = std::max(1e-12, contacts[i].row.squaredNorm());
+  Config dq = Config::Zero();
+  feasible = false;
+  for (int sweep = 0; sweep < kSweeps && !feasible; ++sweep) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const ConstraintRow& row = contacts[i].row;
+      const double violation = target - contacts[i].distance - row.dot(dq);  // > 0: violated
+      const double next = std::max(0.0, lambda[i] + violation / norm2[i]);
+      if (next != lambda[i]) {
+        dq += (next - lambda[i]) * row;
+        lambda[i] = next;
+      }
+      worst = std::max(worst, violation);
+    }
+    feasible = worst < 1e-7;
+  }
+  const double cap = 4.0 * deepest, len = dq.norm();
+  if (len > cap) dq *= cap / len;
+  return dq;
+}
+
+// Projection retraction: aim halfway between contact and the acceptance threshold; a tunnel
+// too tight for that gets a target just inside the threshold instead.
+Config projection_step(const std::vector<Contact>& contacts, double accept) {
+  bool feasible = false;
+  const Config dq = hildreth(contacts, 0.5 * accept, feasible);
+  if (feasible) return dq;
+  return hildreth(contacts, 0.95 * accept, feasible);
+}
+
 }  // namespace
 
 Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
@@ -107,21 +182,11 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   };
   if (accepted()) return true;
   ++stats.retractions;
+  const bool projection = config_.retraction == ExtendConfig::Retraction::kProjection;
   for (int it = 0; it < config_.retract_iterations; ++it) {
-    // Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm, damped.
-    Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
-    Config jtr = Config::Zero();
-    const double target = 0.25 * delta;  // aim a little outside so the margin test passes
-    int penetrating = 0;
-    for (const auto& c : ws.contacts) {
-      if (!(c.distance < 0.0f)) continue;
-      ++penetrating;
-      jtj += c.row * c.row.transpose();
-      jtr += c.row * (target - c.distance);
-    }
-    if (penetrating == 0) break;  // only the reverse direction fails: nothing to pull on
-    const Config dq = jtj.ldlt().solve(jtr);
-    if (!dq.allFinite()) break;
+    const Config dq = projection ? projection_step(ws.contacts, accept)
+                                 : gauss_newton_step(ws.contacts, 0.25 * delta);
+    if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
     q = canonical(q + dq);
     if (accepted()) return true;
   }
@@ -140,34 +205,42 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
   const std::size_t first = chain.size();
   // Contacts at q; after each accepted step retract() leaves those of the new q.
   if (config_.contact_aware) validity_.oracle_samples_below(q, validity_.delta(), ws.contacts);
+  double previous_len = 0.0;
   for (int step = 0; step < config_.max_steps; ++step) {
     Config dir = chart_difference(q, target);
     const double dist = dir.norm();
     if (dist < 1e-9) break;
     dir /= dist;
-    const double len = std::min(config_.eta, dist);
-    Config next;
+    double len = std::min(config_.eta, dist);
+    Config d = dir;
     if (config_.contact_aware) {
-      const bool in_contact = !ws.contacts.empty();
-      Config d = project(dir, ws);
-      if (in_contact) ++stats.contact_steps;
+      if (!ws.contacts.empty()) ++stats.contact_steps;
+      d = project(dir, ws);
       const double norm = d.norm();
       if (norm < config_.min_progress) break;  // blocked by the contacts
-      next = canonical(q + len * d / norm);
-      if (!retract(next, ws, stats)) break;
-    } else {
-      next = canonical(q + len * dir);
+      d /= norm;
     }
-    ++stats.steps;
-    if (!validity_.edge_valid(q, next, &stats.edges)) {
-      ++stats.edge_failures;
-      break;
+    // The step, then up to step_halvings retries at half the length from the same q.
+    Config next;
+    bool ok = false;
+    for (int attempt = 0; attempt <= config_.step_halvings && !ok; ++attempt, len *= 0.5) {
+      next = canonical(q + len * d);
+      if (config_.contact_aware && !retract(next, ws, stats)) continue;
+      ++stats.steps;
+      ok = validity_.edge_valid(q, next, &stats.edges);
+      if (!ok) ++stats.edge_failures;
     }
+    if (!ok) break;
+    len *= 2.0;  // the length actually taken (the loop halved it once more on exit)
     chain.push_back(next);
     q = next;
     const std::size_t n = chain.size() - first;
-    // No progress: the retraction undid the step.
-    if (n >= 3 && config_distance(chain.back(), chain[chain.size() - 3]) < 0.5 * config_.eta) break;
+    // No progress: the retraction undid the step (net travel over two steps under a quarter of
+    // their commanded length).
+    if (n >= 3 &&
+        config_distance(chain.back(), chain[chain.size() - 3]) < 0.25 * (len + previous_len))
+      break;
+    previous_len = len;
     if (len >= dist) break;  // reached the target
   }
 }

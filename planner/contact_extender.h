@@ -5,6 +5,7 @@
 // penetrating samples. Every accepted step is a certified edge.
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "planner/state_validity.h"
@@ -25,8 +26,23 @@ struct ExtendConfig {
   /// 0 = off (only node_margin counts). Must be 0 or in [node_margin, 1).
   double deep_margin = 0.0;
   int retract_iterations = 6;
+  /// How a step is pulled back into F > -node_margin * delta:
+  ///   kGaussNewton - damped least squares on the penetrating samples, aiming at +delta/4;
+  ///   kProjection  - the least-norm correction meeting every contact's linearized constraint
+  ///                  d + J dq >= target just inside the margin (a small QP solved by Hildreth's
+  ///                  dual ascent): it maximizes the worst sample, not the sum, so it can hold a
+  ///                  tunnel narrower than the least-squares compromise.
+  enum class Retraction { kGaussNewton, kProjection };
+  Retraction retraction = Retraction::kGaussNewton;
+  /// A step whose retraction or edge fails is retried at half the length up to this many times
+  /// (curved tunnels: the linearization error of a step grows with its square).
+  int step_halvings = 0;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
+
+const char* to_string(ExtendConfig::Retraction r);
+/// "gauss-newton" | "projection"; anything else is an InputError naming the value.
+ExtendConfig::Retraction parse_retraction(const std::string& name);
 
 struct ExtendStats {
   std::uint64_t extensions = 0;

@@ -12,6 +12,8 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"node_margin", c.node_margin},
           {"deep_margin", c.deep_margin},
           {"retract_iterations", c.retract_iterations},
+          {"retraction", to_string(c.retraction)},
+          {"step_halvings", c.step_halvings},
           {"min_progress", c.min_progress}};
 }
 
@@ -25,6 +27,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"extend", to_json(c.extend)},
           {"initial_refines", c.initial_refines},
           {"refine_factor", c.refine_factor},
+          {"refine_scale", c.refine_scale},
           {"rotation_interval", c.rotation_interval},
           {"workspace", c.workspace},
           {"goal_bias", c.goal_bias},
@@ -51,6 +54,8 @@ nlohmann::json to_json(const PlanStats& s) {
           {"boxes", s.boxes},
           {"refine_level", s.refine_level},
           {"refine_seconds", s.refine_seconds},
+          {"refine_work", s.refine_work},
+          {"expand_work", s.expand_work},
           {"search_seconds", s.search_seconds},
           {"best_goal_distance", s.best_goal_distance},
           {"extensions", s.extend.extensions},

@@ -11,6 +11,14 @@
 
 namespace cmg {
 
+std::uint64_t oracle_work(std::uint64_t queries, std::uint64_t sphere_tests, std::uint64_t points) {
+  // Weights in sample evaluations, from the search's measured costs (about 14 ns per point with
+  // ~4,000 points per contact scan) and the refine's (~1.7 us per early-exit query of a few
+  // points): a query's set-up costs ~100 points, a sphere bound ~5. Counting points alone made
+  // the refine, which is mostly set-up, take a third of the time under a 1/10 budget.
+  return points + 5 * sphere_tests + 100 * queries;
+}
+
 const char* to_string(PlanStatus s) {
   switch (s) {
     case PlanStatus::kUnknown:
@@ -43,11 +51,14 @@ void validate(const PlannerConfig& c) {
   positive(c.time_limit, "--time-limit");
   positive(c.extend.eta, "--eta");
   positive(c.refine_factor, "--refine-factor");
+  positive(c.refine_scale, "--refine-scale");
   positive(c.workspace, "--workspace");
   positive(c.path_resolution, "path resolution");
   if (!(c.goal_bias >= 0 && c.uniform_fraction >= 0 && c.goal_bias + c.uniform_fraction <= 1))
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
+  if (c.extend.step_halvings < 0 || c.extend.step_halvings > 10)
+    throw InputError("--step-halvings must be in [0, 10]");
   if (c.batch < 1 || c.batch > 4096) throw InputError("--batch must be in [1, 4096]");
   if (c.threads < 0) throw InputError("--threads must be >= 0");
   if (c.initial_refines < 0 || c.initial_refines > 60)
@@ -121,23 +132,29 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   bounds.lo = Eigen::Vector3d::Constant(-config.workspace);
   bounds.hi = Eigen::Vector3d::Constant(config.workspace);
   SubdivisionSampler sampler(bounds);
-  // Work is counted in sample evaluations (deterministic, and proportional to time), so the
+  // Work is counted from the oracle's counters (deterministic, and proportional to time), so the
   // refine schedule T_refine * factor < T_expand does not depend on the machine or threads.
-  std::atomic<std::uint64_t> refine_points{0};
+  std::atomic<std::uint64_t> refine_counted{0};
   std::uint64_t refine_work = 0, expand_work = 0;
-  auto box_clearance = [&oracle, &refine_points](const Config& q, double r) {
+  auto box_clearance = [&oracle, &refine_counted, &config](const Config& q, double half_diagonal) {
     // |F_{M2->M1}(q)| < r (paper: forward direction, oracle frame).
-    const std::uint64_t before = oracle_counters().points;
+    const double r = config.refine_scale * half_diagonal;
+    const OracleCounters before = oracle_counters();
     const Eigen::Isometry3d pose = config_to_isometry(q);
     const bool keep = !oracle.is_above_forward(pose, r) && oracle.is_above_forward(pose, -r);
-    refine_points.fetch_add(oracle_counters().points - before, std::memory_order_relaxed);
+    const OracleCounters& after = oracle_counters();
+    refine_counted.fetch_add(
+        oracle_work(after.queries - before.queries, after.sphere_tests - before.sphere_tests,
+                    after.points - before.points),
+        std::memory_order_relaxed);
     return keep;
   };
   auto do_refine = [&] {
     const auto r0 = clock::now();
     if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
-    refine_work = refine_points.load();
+    refine_work = refine_counted.load();
+    st.refine_work = refine_work;
   };
   if (use_boxes)
     for (int i = 0; i < config.initial_refines && !(interrupt && *interrupt); ++i) do_refine();
@@ -229,7 +246,9 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     }
     for (int b = 0; b < config.batch; ++b) {
       st.extend.add(batch_stats[b]);
-      expand_work += batch_stats[b].oracle_points;
+      expand_work += oracle_work(batch_stats[b].oracle_queries, batch_stats[b].oracle_spheres,
+                                 batch_stats[b].oracle_points);
+      st.expand_work = expand_work;
       if (!chains[b].empty()) ++st.goal_attempts;
       int p = near_index[b];
       for (const auto& q : chains[b]) {

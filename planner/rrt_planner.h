@@ -38,12 +38,15 @@ struct PlannerConfig {
   int threads = 0;  ///< 0 = all cores
   int batch = 8;    ///< extensions per parallel round
   ExtendConfig extend;
-  int initial_refines = 12;            ///< Refine calls before the search (cmg)
-  double refine_factor = 10.0;         ///< refine when refine work * factor < expansion work
-  int rotation_interval = 100;         ///< N_rot: extensions between random rotations; 0 = off
-  double workspace = 1.0;              ///< translation box half-width (normalized units)
-  double goal_bias = 0.0;              ///< probability that a sample is the goal itself
-  double uniform_fraction = 0.0;       ///< cmg: probability of a uniform instead of a box sample
+  int initial_refines = 12;     ///< Refine calls before the search (cmg)
+  double refine_factor = 10.0;  ///< refine when refine work * factor < expansion work
+  /// cmg: keep a child box iff |F(centre)| < refine_scale * D/2 (1 = the paper's rule; smaller
+  /// prunes harder than the Lipschitz-safe bound, concentrating samples near contact).
+  double refine_scale = 1.0;
+  int rotation_interval = 100;    ///< N_rot: extensions between random rotations; 0 = off
+  double workspace = 1.0;         ///< translation box half-width (normalized units)
+  double goal_bias = 0.0;         ///< probability that a sample is the goal itself
+  double uniform_fraction = 0.0;  ///< cmg: probability of a uniform instead of a box sample
   /// cmg: "chart" (the paper: uniform in the chart coordinates of a box) or "haar" (boxes and
   /// points uniform under translation x Haar rotation, like trrrt's samples).
   std::string box_measure = "chart";
@@ -63,11 +66,17 @@ struct PlanStats {
   std::size_t boxes = 0;
   int refine_level = 0;
   double refine_seconds = 0.0;
+  std::uint64_t refine_work = 0;  ///< oracle work of all Refine calls (oracle_work units)
+  std::uint64_t expand_work = 0;  ///< oracle work of the extensions and goal edges
   double search_seconds = 0.0;
   double best_goal_distance = 0.0;  ///< closest approach of the tree to the goal (d_C)
   ExtendStats extend;
   std::vector<SubdivisionLevelStats> levels;
 };
+
+/// The deterministic cost measure of the refine schedule, in sample evaluations: a weighted sum
+/// of the oracle's counters.
+std::uint64_t oracle_work(std::uint64_t queries, std::uint64_t sphere_tests, std::uint64_t points);
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kUnknown;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <random>
+#include <string>
 
 #include "models/surface_sampler.h"
 #include "planner/contact_extender.h"
@@ -145,7 +146,8 @@ double ks_uniform(std::vector<double> v) {
   double d = 0;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const double cdf = 0.5 * (v[i] + 1.0);
-    d = std::max({d, std::abs(cdf - double(i) / v.size()), std::abs(cdf - double(i + 1) / v.size())});
+    d = std::max(
+        {d, std::abs(cdf - double(i) / v.size()), std::abs(cdf - double(i + 1) / v.size())});
   }
   return d;
 }
@@ -193,47 +195,63 @@ struct SlabFixture {
   }
 };
 
+// The extension variants every sliding test runs: (retraction, step halvings).
+std::vector<ExtendConfig> extension_variants() {
+  std::vector<ExtendConfig> v(3);
+  v[1].retraction = ExtendConfig::Retraction::kProjection;
+  v[2].retraction = ExtendConfig::Retraction::kProjection;
+  v[2].step_halvings = 3;
+  return v;
+}
+
+std::string describe(const ExtendConfig& ec) {
+  return std::string(to_string(ec.retraction)) + " halvings " + std::to_string(ec.step_halvings);
+}
+
+// One extension from `from` to `target` on the slab, steps of 0.01.
+std::vector<Config> slide(const StateValidity& sv, ExtendConfig ec, int max_steps,
+                          const Config& from, const Config& target, ExtendStats& stats) {
+  ec.eta = 0.01;
+  ec.max_steps = max_steps;
+  std::vector<Config> chain;
+  ExtendWorkspace ws;
+  ContactExtender(sv, ec).extend(from, target, chain, ws, stats);
+  return chain;
+}
+
 TEST(ContactExtender, SlidesAlongAPlaneWithoutPenetrating) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
-  ExtendConfig ec;
-  ec.eta = 0.01;
-  ec.max_steps = 60;
-  const ContactExtender ext(sv, ec);
   // Resting on the slab (bottom face at z = 0), aiming down-and-sideways into the slab.
   Config from = Config::Zero();
   from[2] = 0.05;
   Config target = from;
   target[0] = 0.4;
   target[2] = -0.3;
-  std::vector<Config> chain;
-  ExtendWorkspace ws;
-  ExtendStats stats;
-  ext.extend(from, target, chain, ws, stats);
-  ASSERT_GT(chain.size(), 10u);
-  EXPECT_GT(stats.contact_steps, 5u);
-  // It slid sideways, stayed in contact and never penetrated beyond delta.
-  EXPECT_GT(chain.back()[0], 0.2);
-  for (const auto& q : chain) {
-    const double c = sv.clearance(q);
-    EXPECT_GT(c, -sv.delta()) << q.transpose();
-    EXPECT_LT(c, 0.02) << "lost contact at " << q.transpose();
+  for (const ExtendConfig& ec : extension_variants()) {
+    SCOPED_TRACE(describe(ec));
+    ExtendStats stats;
+    const std::vector<Config> chain = slide(sv, ec, 60, from, target, stats);
+    ASSERT_GT(chain.size(), 10u);
+    EXPECT_GT(stats.contact_steps, 5u);
+    // It slid sideways, stayed in contact and never penetrated beyond delta.
+    EXPECT_GT(chain.back()[0], 0.2);
+    for (const auto& q : chain) {
+      const double c = sv.clearance(q);
+      EXPECT_GT(c, -sv.delta()) << q.transpose();
+      EXPECT_LT(c, 0.02) << "lost contact at " << q.transpose();
+    }
+    // A plain straight extension stops at the plane instead.
+    ExtendConfig straight = ec;
+    straight.contact_aware = false;
+    const std::vector<Config> chain2 = slide(sv, straight, 60, from, target, stats);
+    EXPECT_LT(chain2.empty() ? 0.0 : chain2.back()[0], 0.05);
   }
-  // A plain straight extension stops at the plane instead.
-  ExtendConfig straight = ec;
-  straight.contact_aware = false;
-  std::vector<Config> chain2;
-  ContactExtender(sv, straight).extend(from, target, chain2, ws, stats);
-  EXPECT_LT(chain2.empty() ? 0.0 : chain2.back()[0], 0.05);
 }
 
 TEST(ContactExtender, SlidesAroundAnEdge) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
-  ExtendConfig ec;
-  ec.eta = 0.01;
-  ec.max_steps = 200;
-  const ContactExtender ext(sv, ec);
   // Along the top face toward and over the edge at x = 0.8, target below the slab's side.
   Config from = Config::Zero();
   from[0] = 0.6;
@@ -241,14 +259,45 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
   Config target = from;
   target[0] = 0.9;
   target[2] = -0.3;
-  std::vector<Config> chain;
+  for (const ExtendConfig& ec : extension_variants()) {
+    SCOPED_TRACE(describe(ec));
+    ExtendStats stats;
+    const std::vector<Config> chain = slide(sv, ec, 200, from, target, stats);
+    ASSERT_FALSE(chain.empty());
+    for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -sv.delta());
+    EXPECT_GT(chain.back()[0], 0.84);   // went past the edge
+    EXPECT_LT(chain.back()[2], -0.05);  // and down the side
+  }
+}
+
+TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
+  // A cube 0.1 wide between a wall (its whole -y face touches) and a rib 0.03 wide (under a
+  // third of the +y face touches): centred, each side penetrates 0.0035. From 0.002 off centre
+  // toward the rib, least squares weighs the ~3x more wall samples and settles deep in the rib; the
+  // projection satisfies every linearized contact and lands inside the 0.98 delta margin.
+  const Mesh walls = test::merged_mesh(test::box_mesh({-0.3, -0.3, -0.3}, {0.3, -0.0465, 0.3}),
+                                       test::box_mesh({-0.015, 0.0465, -0.3}, {0.015, 0.3, 0.3}));
+  SdfGridConfig gc;
+  gc.resolution = 128;
+  gc.padding = 0.2;
+  const auto grid = std::make_shared<const SdfGrid>(SdfGrid::build(walls, gc));
+  const Mesh cube = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
+  const ClearanceOracle oracle(grid, sample_surface(cube, 2000, 5).points);
+  const StateValidity sv(oracle);
+  Config off = Config::Zero();
+  off[1] = 0.002;
+  ASSERT_LT(sv.clearance(off), -0.98 * sv.delta());
+  ExtendConfig ec;
+  ec.node_margin = 0.98;
   ExtendWorkspace ws;
   ExtendStats stats;
-  ext.extend(from, target, chain, ws, stats);
-  ASSERT_FALSE(chain.empty());
-  for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -sv.delta());
-  EXPECT_GT(chain.back()[0], 0.84);   // went past the edge
-  EXPECT_LT(chain.back()[2], -0.05);  // and down the side
+  Config q = off;
+  EXPECT_FALSE(ContactExtender(sv, ec).retract(q, ws, stats)) << q.transpose();
+  ec.retraction = ExtendConfig::Retraction::kProjection;
+  q = off;
+  ASSERT_TRUE(ContactExtender(sv, ec).retract(q, ws, stats));
+  EXPECT_GT(sv.clearance(q), -0.98 * sv.delta()) << q.transpose();
+  EXPECT_LT((q - off).norm(), 0.01);  // a small correction, not a jump
 }
 
 TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
