@@ -213,18 +213,18 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     dir /= dist;
     double len = std::min(config_.eta, dist);
     Config d = dir;
+    double norm = 1.0;  // d is divided at the step (same rounding as a unit direction times len)
     if (config_.contact_aware) {
       if (!ws.contacts.empty()) ++stats.contact_steps;
       d = project(dir, ws);
-      const double norm = d.norm();
+      norm = d.norm();
       if (norm < config_.min_progress) break;  // blocked by the contacts
-      d /= norm;
     }
     // The step, then up to step_halvings retries at half the length from the same q.
     Config next;
     bool ok = false;
     for (int attempt = 0; attempt <= config_.step_halvings && !ok; ++attempt, len *= 0.5) {
-      next = canonical(q + len * d);
+      next = canonical(q + len * d / norm);
       if (config_.contact_aware && !retract(next, ws, stats)) continue;
       ++stats.steps;
       ok = validity_.edge_valid(q, next, &stats.edges);
