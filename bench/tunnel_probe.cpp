@@ -19,6 +19,7 @@
 #include <string>
 
 #include "models/problem.h"
+#include "planner/contact_extender.h"
 #include "planner/problem_setup.h"
 
 namespace {
@@ -32,10 +33,48 @@ struct ProbeArgs {
   double turn0_deg = 0;  ///< orientation at phi = 0: Rot(normal, turn0) * R_start
   int restarts = 6;
   bool paper_samples = false;  ///< 10,000 area samples of the moving part only (the paper's set)
+  // --extend-test: can the planner's extender follow the tunnel with perfect guidance?
+  bool extend_test = false;
+  double node_margin = 0.98;
+  std::string retraction = "gauss-newton";
+  int step_halvings = 0;
+  double eta = 0.01;
 };
 
 // Offsets: radial, along the normal, rotation about the normal, the radial and the tangent.
 using Offsets = std::array<double, 5>;
+
+// From each section's best pose, one extension toward the next section's: the fraction of the
+// gap it closes (1 = reached). Separates "the extender cannot follow the tunnel" from "the
+// search never proposes the right target".
+void run_extend_test(const ProbeArgs& a, const ClearanceOracle& oracle,
+                     const std::vector<Config>& sections) {
+  const StateValidity sv(oracle);
+  ExtendConfig ec;
+  ec.node_margin = a.node_margin;
+  ec.retraction = parse_retraction(a.retraction);
+  ec.step_halvings = a.step_halvings;
+  ec.eta = a.eta;
+  ec.max_steps = 200;
+  const ContactExtender extender(sv, ec);
+  std::printf("# extend test: node margin %.3f, %s, %d halvings, eta %.4f\n", a.node_margin,
+              a.retraction.c_str(), a.step_halvings, a.eta);
+  std::printf("# section closed_fraction nodes F_end retraction_failures\n");
+  int reached = 0;
+  for (std::size_t i = 0; i + 1 < sections.size(); ++i) {
+    std::vector<Config> chain;
+    ExtendWorkspace ws;
+    ExtendStats st;
+    extender.extend(sections[i], sections[i + 1], chain, ws, st);
+    const double gap = config_distance(sections[i], sections[i + 1]);
+    const Config end = chain.empty() ? sections[i] : chain.back();
+    const double closed = 1.0 - config_distance(end, sections[i + 1]) / gap;
+    reached += closed > 0.99;
+    std::printf("%4zu %+.3f %4zu %+.5f %llu\n", i, closed, chain.size(), sv.clearance(end),
+                static_cast<unsigned long long>(st.retraction_failures));
+  }
+  std::printf("# %d of %zu section gaps closed\n", reached, sections.size() - 1);
+}
 
 }  // namespace
 
@@ -63,6 +102,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--paper-samples", a.paper_samples,
                "the paper's sample set: 10,000 area samples, moving part in the static grid only");
+  app.add_flag("--extend-test", a.extend_test,
+               "after the sweep, extend (the planner's ContactExtender) from each section's best "
+               "pose toward the next one and report how far it gets");
+  app.add_option("--node-margin", a.node_margin, "extend test: node margin")->capture_default_str();
+  app.add_option("--retraction", a.retraction, "extend test: gauss-newton | projection")
+      ->capture_default_str();
+  app.add_option("--step-halvings", a.step_halvings, "extend test: step halvings")
+      ->capture_default_str();
+  app.add_option("--eta", a.eta, "extend test: step length")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   SetupConfig sc;
@@ -113,6 +161,7 @@ int main(int argc, char** argv) {
                               : "default samples (area + features, both directions)",
               oracle.combined_clearance(start));
   std::printf("# phi_deg F* radial normal rot_n rot_radial rot_tangent\n");
+  std::vector<Config> section_best;
   std::mt19937_64 rng(1);
   std::normal_distribution<double> gauss(0.0, 1.0);
   Offsets v{};
@@ -152,15 +201,17 @@ int main(int argc, char** argv) {
       }
     }
     v = best_v;
+    section_best.push_back(isometry_to_config(pose(phi, v)));
     if (best < worst) {
       worst = best;
       worst_phi = phi * 180.0 / M_PI;
     }
-    std::printf("%7.2f %+.5f %+.4f %+.4f %+.3f %+.3f %+.3f\n", phi * 180.0 / M_PI, best, v[0],
-                v[1], v[2], v[3], v[4]);
+    std::printf("%7.2f %+.5f %+.4f %+.4f %+.3f %+.3f %+.3f\n", phi * 180.0 / M_PI, best, v[0], v[1],
+                v[2], v[3], v[4]);
   }
   std::printf("# worst F* %.5f at phi %.2f deg: %s\n", worst, worst_phi,
               worst > -oracle.config().delta ? "passage found (F* > -delta everywhere)"
                                              : "no delta-free passage found along this arc");
+  if (a.extend_test) run_extend_test(a, oracle, section_best);
   return 0;
 }
