@@ -327,7 +327,8 @@ Runner register_plan(CLI::App& root) {
   sub->add_option(
          "--retraction", o->retraction,
          "gauss-newton: least squares on the penetrating samples | projection: least-norm "
-         "correction meeting every contact's linearized constraint (holds tighter tunnels)")
+         "correction meeting every contact's linearized constraint (holds tighter tunnels) | "
+         "adam: TR-RRT's 50 Adam steps on the squared contact distances")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--step-halvings", c.extend.step_halvings,

@@ -11,13 +11,21 @@
 namespace cmg {
 
 const char* to_string(ExtendConfig::Retraction r) {
-  return r == ExtendConfig::Retraction::kProjection ? "projection" : "gauss-newton";
+  switch (r) {
+    case ExtendConfig::Retraction::kProjection:
+      return "projection";
+    case ExtendConfig::Retraction::kAdam:
+      return "adam";
+    default:
+      return "gauss-newton";
+  }
 }
 
 ExtendConfig::Retraction parse_retraction(const std::string& name) {
   if (name == "gauss-newton") return ExtendConfig::Retraction::kGaussNewton;
   if (name == "projection") return ExtendConfig::Retraction::kProjection;
-  throw InputError("--retraction must be gauss-newton or projection, got \"" + name + "\"");
+  if (name == "adam") return ExtendConfig::Retraction::kAdam;
+  throw InputError("--retraction must be gauss-newton, projection or adam, got \"" + name + "\"");
 }
 
 void ExtendStats::add(const ExtendStats& o) {
@@ -133,6 +141,27 @@ Config projection_step(const std::vector<Contact>& contacts, double accept) {
   return hildreth(contacts, 0.95 * accept, feasible);
 }
 
+// TR-RRT's retraction (tr-rrt-notes.md 2.4): Adam on L(q) = sum over the contacts of d^2, which
+// pulls every contact sample onto the surface from either side, learning rate = the allowed
+// penetration, at most 50 steps. Kept as the baseline the Gauss-Newton step is measured against.
+constexpr int kAdamSteps = 50;
+struct AdamState {
+  Config m = Config::Zero(), v = Config::Zero();
+  int t = 0;
+};
+Config adam_step(const std::vector<Contact>& contacts, double lr, AdamState& s) {
+  constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEpsilon = 1e-8;
+  Config g = Config::Zero();
+  for (const auto& c : contacts) g += 2.0 * c.distance * c.row;
+  if (g.isZero(0.0)) return Config::Zero();
+  ++s.t;
+  s.m = kBeta1 * s.m + (1 - kBeta1) * g;
+  s.v = kBeta2 * s.v + (1 - kBeta2) * g.cwiseAbs2();
+  const Config m_hat = s.m / (1 - std::pow(kBeta1, s.t));
+  const Config v_hat = s.v / (1 - std::pow(kBeta2, s.t));
+  return -lr * m_hat.cwiseQuotient((v_hat.cwiseSqrt().array() + kEpsilon).matrix());
+}
+
 }  // namespace
 
 Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
@@ -182,10 +211,22 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   };
   if (accepted()) return true;
   ++stats.retractions;
-  const bool projection = config_.retraction == ExtendConfig::Retraction::kProjection;
-  for (int it = 0; it < config_.retract_iterations; ++it) {
-    const Config dq = projection ? projection_step(ws.contacts, accept)
-                                 : gauss_newton_step(ws.contacts, 0.25 * delta);
+  using R = ExtendConfig::Retraction;
+  AdamState adam;
+  const int iterations = config_.retraction == R::kAdam ? kAdamSteps : config_.retract_iterations;
+  for (int it = 0; it < iterations; ++it) {
+    Config dq;
+    switch (config_.retraction) {
+      case R::kGaussNewton:
+        dq = gauss_newton_step(ws.contacts, 0.25 * delta);
+        break;
+      case R::kProjection:
+        dq = projection_step(ws.contacts, accept);
+        break;
+      case R::kAdam:
+        dq = adam_step(ws.contacts, delta, adam);
+        break;
+    }
     if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
     q = canonical(q + dq);
     if (accepted()) return true;

@@ -31,8 +31,9 @@ struct ExtendConfig {
   ///   kProjection  - the least-norm correction meeting every contact's linearized constraint
   ///                  d + J dq >= target just inside the margin (a small QP solved by Hildreth's
   ///                  dual ascent): it maximizes the worst sample, not the sum, so it can hold a
-  ///                  tunnel narrower than the least-squares compromise.
-  enum class Retraction { kGaussNewton, kProjection };
+  ///                  tunnel narrower than the least-squares compromise;
+  ///   kAdam        - TR-RRT's: 50 Adam steps on the sum of squared contact distances (baseline).
+  enum class Retraction { kGaussNewton, kProjection, kAdam };
   Retraction retraction = Retraction::kGaussNewton;
   /// A step whose retraction or edge fails is retried at half the length up to this many times
   /// (curved tunnels: the linearization error of a step grows with its square).
@@ -41,7 +42,7 @@ struct ExtendConfig {
 };
 
 const char* to_string(ExtendConfig::Retraction r);
-/// "gauss-newton" | "projection"; anything else is an InputError naming the value.
+/// "gauss-newton" | "projection" | "adam"; anything else is an InputError naming the value.
 ExtendConfig::Retraction parse_retraction(const std::string& name);
 
 struct ExtendStats {

@@ -197,10 +197,11 @@ struct SlabFixture {
 
 // The extension variants every sliding test runs: (retraction, step halvings).
 std::vector<ExtendConfig> extension_variants() {
-  std::vector<ExtendConfig> v(3);
+  std::vector<ExtendConfig> v(4);
   v[1].retraction = ExtendConfig::Retraction::kProjection;
   v[2].retraction = ExtendConfig::Retraction::kProjection;
   v[2].step_halvings = 3;
+  v[3].retraction = ExtendConfig::Retraction::kAdam;
   return v;
 }
 
