@@ -70,7 +70,7 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
     if (c + r + g.coarse_slack <= threshold) return false;  // wholly below: decides at once
     // Centres outside the coarse box are bounded from their clamped point: before, their NaN
     // bound sorted them first, and near-contact 09301 visited far groups before the overlap.
-    const float lower = c == c ? c - r - g.coarse_slack : g.coarse_lower_bound(u, r);
+    const float lower = c == c ? c - r - g.coarse_slack : g.coarse_lower_bound_outside(u, r, false);
     if (lower > threshold) continue;
     order[open++] = {lower == lower ? lower : -std::numeric_limits<float>::infinity(),
                      static_cast<int>(gi)};
@@ -107,12 +107,15 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
 }
 
 // A lower bound of G over a sphere that is >= `enough` whenever the surface box of the level
-// for `enough`, the coarse grid or the fine grid (tried in that order) shows it.
+// for `enough` or the coarse grid shows it, or, for centres outside the coarse box, the bricks or
+// the fine grid (tried in that order). Inside the coarse box the coarse bound (with the cell's
+// deviation) loses at most that deviation (median 0.12 h) against the fine centre's bound, so
+// the fine grid is not read there: that read was most of the cost of the clusters' bounds.
 float sphere_lower_bound(const GridContext& g, const Eigen::Vector3f& u, float r, float enough) {
   const int level = g.boxes.level_for(enough);
   if (g.quick_clear(level, u, r)) return g.boxes.levels[level];
   const float c = g.coarse_lower_bound(u, r);
-  if (c >= enough) return c;
+  if (c >= enough || g.in_coarse_box(u)) return c;
   if (g.bricks_clear(level, u, r)) return g.boxes.levels[level];
   const float f = g.lower_bound(g.value_index(u), u, r);
   return c > f ? c : f;  // NaN (outside the coarse box) yields f

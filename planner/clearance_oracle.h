@@ -94,6 +94,17 @@ struct CoarseGrid {
   std::vector<float> data;
   int nx = 0, ny = 0, nz = 0;
   float error = 0.0f;  ///< coarse interpolation error + fine node error
+  /// Per coarse cell (x fastest, (nx-1)(ny-1)(nz-1) bytes): max |G - Gc| over the cell (G the
+  /// fine interpolant, Gc the coarse one), rounded up to a multiple of deviation_unit. On each
+  /// fine cell G - Gc is trilinear, so the maximum is at one of the cell's fine nodes.
+  std::vector<std::uint8_t> cell_deviation;
+  float deviation_unit = 0.0f;  ///< (max deviation over all cells) / 255
+  /// |G - Gc| <= this on coarse cell (i, j, k) (with float slack for evaluating both).
+  float deviation_at(int i, int j, int k) const {
+    return cell_deviation[(static_cast<std::size_t>(k) * (ny - 1) + j) * (nx - 1) + i] *
+               deviation_unit +
+           1e-5f;
+  }
   CoarseGrid() = default;
   explicit CoarseGrid(const SdfGrid& fine);
 };

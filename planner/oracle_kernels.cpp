@@ -131,6 +131,35 @@ CoarseGrid::CoarseGrid(const SdfGrid& fine) {
   // fine nodes carry at most the fine grid's far-field error.
   const double big_h = kFactor * fine.spacing();
   error = static_cast<float>(0.5 * std::sqrt(3.0) * big_h + fine.far_error_bound()) + 1e-6f;
+  // Per coarse cell, the largest |fine node - coarse interpolant| over its (kFactor + 1)^3 fine
+  // nodes (those that exist), in double.
+  const std::size_t sy = nx, sz = static_cast<std::size_t>(nx) * ny;
+  const int cx = nx - 1, cy = ny - 1, cz = nz - 1;
+  std::vector<double> cell_max(static_cast<std::size_t>(cx) * cy * cz, 0.0);
+  double dev = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : dev)
+  for (int ck = 0; ck < cz; ++ck)
+    for (int cj = 0; cj < cy; ++cj)
+      for (int ci = 0; ci < cx; ++ci) {
+        double m = 0.0;
+        const float* cell = data.data() + (ck * sz + cj * sy + ci);
+        for (int c = 0; c <= kFactor; ++c)
+          for (int b = 0; b <= kFactor; ++b)
+            for (int a = 0; a <= kFactor; ++a) {
+              const int i = kFactor * ci + a, j = kFactor * cj + b, k = kFactor * ck + c;
+              if (i >= n[0] || j >= n[1] || k >= n[2]) continue;
+              const float g = trilinear_cell(cell, sy, sz, a * (1.0f / kFactor),
+                                             b * (1.0f / kFactor), c * (1.0f / kFactor));
+              m = std::max(m, std::abs(double(fine.node(i, j, k)) - double(g)));
+            }
+        cell_max[(static_cast<std::size_t>(ck) * cy + cj) * cx + ci] = m;
+        dev = std::max(dev, m);
+      }
+  deviation_unit = static_cast<float>(dev / 255.0 * (1.0 + 1e-6)) + 1e-9f;
+  cell_deviation.resize(cell_max.size());
+  for (std::size_t c = 0; c < cell_max.size(); ++c)
+    cell_deviation[c] =
+        static_cast<std::uint8_t>(std::min(255.0, std::ceil(cell_max[c] / deviation_unit)));
 }
 
 SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {

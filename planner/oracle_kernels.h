@@ -92,20 +92,50 @@ struct GridContext {
     return b < boxes.levels[0] && boxes.misses_reach(u, r * inv_h) ? boxes.levels[0] : b;
   }
 
-  // Lower bound of G over a sphere from the coarse grid alone (NaN for a non-finite centre):
-  // G(x) >= d(x) - eps everywhere (outside the grid too: G adds |x - clamp(x)| >= d(x) -
-  // d(clamp(x))), d(x) >= d(c) - |x - c| and d(c) >= Gc(c) - eps_c at the centre c clamped to the
-  // coarse box, so G >= Gc(c) - (r + |u - c|) - eps - eps_c on the sphere.
-  float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
-    const Eigen::Vector3f c(std::clamp(u.x(), 0.0f, coarse_max_u),
-                            std::clamp(u.y(), 0.0f, coarse_max_v),
-                            std::clamp(u.z(), 0.0f, coarse_max_w));
-    return coarse_value(c) - (r + h * (u - c).norm() * (1.0f + 1e-6f)) - coarse_slack;
+  // What a sphere of radius r (mesh units) can lose against its centre's value G(c), centre in
+  // the grid: min(L r, r + 2 eps) (docs/oracle.md).
+  float centre_loss(float r) const { return std::min(lipschitz * r, r + two_eps); }
+  // Lower bound of G over a sphere from a coarse value v at its centre c (in the coarse box) and
+  // the deviation bound dev of c's coarse cell: G(x) >= d(x) - eps >= d(c) - r - eps >= Gc(c) -
+  // eps_c - r - eps (the old form, for cells whose deviation is large), and G(x) >= G(c) -
+  // centre_loss(r) >= Gc(c) - dev - centre_loss(r).
+  float coarse_sphere_lower(float v, float dev, float r) const {
+    return std::max(v - r - coarse_slack, v - dev - centre_loss(r));
   }
-  float coarse_value(const Eigen::Vector3f& u) const {
-    if (!(u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
-          u.y() <= coarse_max_v && u.z() <= coarse_max_w))
-      return std::numeric_limits<float>::quiet_NaN();
+  // Lower bound of G over a sphere from the coarse grid alone (NaN for a non-finite centre).
+  // Centres outside the fine grid: G(x) = G(clamp x) + h |x - clamp x|, clamping is 1-Lipschitz
+  // (clamp x lies in the sphere of radius r about f = clamp u) and the distance to the box is
+  // 1-Lipschitz (h |x - clamp x| >= D - r with D = h |u - f|), so the bound over the sphere about f
+  // plus max(0, D - r) holds. f outside the coarse box (a strip of < kFactor cells at the grid's
+  // upper faces): d(y) >= d(c) - |y - c| with c = f clamped to the coarse box, so the sphere about
+  // c grown by |f - c| is used with the old form.
+  float coarse_lower_bound(const Eigen::Vector3f& u, float r) const {
+    float dev;
+    const float v = coarse_value(u, &dev);
+    return v == v ? coarse_sphere_lower(v, dev, r) : coarse_lower_bound_outside(u, r, true);
+  }
+  // The same for a centre outside the coarse box. Without `deviation` the deviation bytes are
+  // not read (the old form at f only): validity, whose sub-microsecond queries would pay for an
+  // extra cold byte more than the tighter bound saves.
+  float coarse_lower_bound_outside(const Eigen::Vector3f& u, float r, bool deviation) const {
+    const Eigen::Vector3f f(std::clamp(u.x(), 0.0f, max_u), std::clamp(u.y(), 0.0f, max_v),
+                            std::clamp(u.z(), 0.0f, max_w));
+    const float out = std::max(0.0f, h * (u - f).norm() * (1.0f - 1e-6f) - r);
+    float dev = std::numeric_limits<float>::infinity();
+    const float vf = coarse_value(f, deviation ? &dev : nullptr);
+    if (vf == vf) return out + coarse_sphere_lower(vf, dev, r);
+    const Eigen::Vector3f c(std::min(f.x(), coarse_max_u), std::min(f.y(), coarse_max_v),
+                            std::min(f.z(), coarse_max_w));
+    return out + coarse_value(c) - (r + h * (f - c).norm() * (1.0f + 1e-6f)) - coarse_slack;
+  }
+  bool in_coarse_box(const Eigen::Vector3f& u) const {
+    return u.x() >= 0.0f && u.y() >= 0.0f && u.z() >= 0.0f && u.x() <= coarse_max_u &&
+           u.y() <= coarse_max_v && u.z() <= coarse_max_w;
+  }
+  // Coarse interpolant Gc at u, NaN outside the coarse box; with `dev`, also the deviation
+  // bound of u's coarse cell (|G - Gc| <= *dev on that cell).
+  float coarse_value(const Eigen::Vector3f& u, float* dev = nullptr) const {
+    if (!in_coarse_box(u)) return std::numeric_limits<float>::quiet_NaN();
     ++oracle_counters().sphere_tests;
     constexpr float kInv = 1.0f / CoarseGrid::kFactor;
     const float cu = u.x() * kInv, cv = u.y() * kInv, cw = u.z() * kInv;
@@ -114,6 +144,7 @@ struct GridContext {
     const int k = std::min(static_cast<int>(cw), coarse.nz - 2);
     const float fu = cu - i, fv = cv - j, fw = cw - k;
     const std::size_t sy = coarse.nx, sz = static_cast<std::size_t>(coarse.nx) * coarse.ny;
+    if (dev) *dev = coarse.deviation_at(i, j, k);
     return trilinear_cell(coarse.data.data() + (k * sz + j * sy + i), sy, sz, fu, fv, fw);
   }
   // Bounds of G over a sphere with the coarse value read once: `upper` from the coarse grid

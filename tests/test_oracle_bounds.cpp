@@ -3,6 +3,8 @@
 // test_oracle.cpp (UniformConfigurationsAndPositiveThresholds...).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "models/surface_sampler.h"
@@ -161,11 +163,12 @@ TEST(OracleBounds, ReachClearsOnlySpheresAboveLevelZero) {
   EXPECT_GT(tight, 200);       // cleared spheres that come close to the surface
 }
 
-// The coarse grid's sphere lower bound, also for centres outside the coarse box (bounded from
-// the clamped centre with the radius grown by the clamp distance): never above any value on the
-// sphere, at points inside and on spheres anywhere in and far around the grid. The closest point
-// of the sphere to the surface is sought along the gradient, so the check is tight enough to fail
-// when the bound drops its error slack.
+// The coarse grid's sphere lower bound (with and without the cell deviations), also for centres
+// outside the grid (the bound at the clamped centre plus the distance to the grid minus r) and in
+// the strip outside the coarse box (radius grown by the clamp distance): never above any value on
+// the sphere, at points inside and on spheres anywhere in and far around the grid. The closest
+// point of the sphere to the surface is sought along the gradient, so the check is tight enough to
+// fail when the bound drops its error slack.
 TEST(OracleBounds, CoarseLowerBoundHoldsInAndAroundTheGrid) {
   const BoundsFixture f;
   const CoarseGrid coarse(f.grid);
@@ -186,10 +189,66 @@ TEST(OracleBounds, CoarseLowerBoundHoldsInAndAroundTheGrid) {
     if (down.allFinite())
       for (int k = 0; k <= 10; ++k) m = std::min(m, f.grid.value(c + (0.1f * k * r) * down));
     EXPECT_LE(bound, m) << "centre " << c.transpose() << " r " << r;
+    if (std::isnan(g.coarse_value(u))) {
+      EXPECT_LE(g.coarse_lower_bound_outside(u, r, false), m) << "without deviation, r " << r;
+    }
     tight += m - bound < 1.5f * g.coarse_slack;
   }
   EXPECT_GT(outside, 1000);
   EXPECT_GT(tight, 300);
+}
+
+// The per-cell deviation of the coarse grid bounds |G - Gc| on its cell: checked at every fine
+// node of the coarse box (where G - Gc, trilinear on each fine cell, takes its extremes; this
+// fails when the maximum is rounded down or skips the cells' upper faces) and at random points
+// inside cells. The bound is also tight: some node comes within one unit of it.
+TEST(OracleBounds, CoarseCellDeviationBoundsTheFineGrid) {
+  const BoundsFixture f;
+  const CoarseGrid coarse(f.grid);
+  const oracle_detail::GridContext g(f.grid, coarse, f.boxes);
+  const int k = CoarseGrid::kFactor;
+  const float h = static_cast<float>(f.grid.spacing());
+  float worst_slack = std::numeric_limits<float>::infinity();
+  int checked = 0;
+  auto check = [&](const Eigen::Vector3f& u) {
+    float dev = 0.0f;
+    const float c = g.coarse_value(u, &dev);
+    ASSERT_TRUE(std::isfinite(c)) << u.transpose();
+    const float fine = f.grid.value(f.grid.origin() + h * u);
+    EXPECT_LE(std::abs(fine - c), dev) << "at index " << u.transpose();
+    worst_slack = std::min(worst_slack, dev - std::abs(fine - c));
+    ++checked;
+  };
+  for (int z = 0; z <= k * (coarse.nz - 1); ++z)
+    for (int y = 0; y <= k * (coarse.ny - 1); ++y)
+      for (int x = 0; x <= k * (coarse.nx - 1); ++x) check(Eigen::Vector3f(x, y, z));
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<float> ux(0.0f, k * (coarse.nx - 1.0f)),
+      uy(0.0f, k * (coarse.ny - 1.0f)), uz(0.0f, k * (coarse.nz - 1.0f));
+  for (int n = 0; n < 20000; ++n) check(Eigen::Vector3f(ux(rng), uy(rng), uz(rng)));
+  EXPECT_GT(checked, 20000);
+  EXPECT_LT(worst_slack, coarse.deviation_unit + 2e-5f);  // the largest deviation is attained
+  EXPECT_LT(255 * coarse.deviation_unit, 3.0f * h);       // and far below the a-priori error
+}
+
+// Zero-radius spheres: the coarse bound at a point is then Gc - deviation (no Lipschitz loss),
+// so it must stay <= G at points anywhere in and around the grid (fails without the deviation).
+TEST(OracleBounds, CoarseLowerBoundAtPointsIsBelowTheValue) {
+  const BoundsFixture f;
+  const CoarseGrid coarse(f.grid);
+  const oracle_detail::GridContext g(f.grid, coarse, f.boxes);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<float> far(-2.0f, 2.0f);
+  std::vector<Eigen::Vector3f> points = f.probe_points(5000, 31);
+  for (int n = 0; n < 2000; ++n) points.emplace_back(far(rng), far(rng), far(rng));
+  int tight = 0;
+  for (const auto& p : points) {
+    const float bound = g.coarse_lower_bound(f.to_index(p), 0.0f);
+    const float v = f.grid.value(p);
+    EXPECT_LE(bound, v) << p.transpose();
+    tight += v - bound < 0.5f * static_cast<float>(f.grid.spacing());
+  }
+  EXPECT_GT(tight, 3000);
 }
 
 }  // namespace
