@@ -264,15 +264,16 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     // The step, then up to step_halvings retries at half the length from the same q.
     Config next;
     bool ok = false;
-    for (int attempt = 0; attempt <= config_.step_halvings && !ok; ++attempt, len *= 0.5) {
+    for (int attempt = 0;; ++attempt, len *= 0.5) {
       next = canonical(q + len * d / norm);
-      if (config_.contact_aware && !retract(next, ws, stats)) continue;
-      ++stats.steps;
-      ok = validity_.edge_valid(q, next, &stats.edges);
-      if (!ok) ++stats.edge_failures;
+      if (!config_.contact_aware || retract(next, ws, stats)) {
+        ++stats.steps;
+        ok = validity_.edge_valid(q, next, &stats.edges);
+        if (!ok) ++stats.edge_failures;
+      }
+      if (ok || attempt == config_.step_halvings) break;
     }
     if (!ok) break;
-    len *= 2.0;  // the length actually taken (the loop halved it once more on exit)
     chain.push_back(next);
     q = next;
     const std::size_t n = chain.size() - first;

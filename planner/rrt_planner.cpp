@@ -135,7 +135,6 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   // Work is counted from the oracle's counters (deterministic, and proportional to time), so the
   // refine schedule T_refine * factor < T_expand does not depend on the machine or threads.
   std::atomic<std::uint64_t> refine_counted{0};
-  std::uint64_t refine_work = 0, expand_work = 0;
   auto box_clearance = [&oracle, &refine_counted, &config](const Config& q, double half_diagonal) {
     // |F_{M2->M1}(q)| < r (paper: forward direction, oracle frame).
     const double r = config.refine_scale * half_diagonal;
@@ -153,8 +152,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     const auto r0 = clock::now();
     if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
-    refine_work = refine_counted.load();
-    st.refine_work = refine_work;
+    st.refine_work = refine_counted.load();
   };
   if (use_boxes)
     for (int i = 0; i < config.initial_refines && !(interrupt && *interrupt); ++i) do_refine();
@@ -195,8 +193,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       result.message = now >= config.time_limit ? "time limit reached" : "iteration limit reached";
       break;
     }
-    if (use_boxes &&
-        static_cast<double>(refine_work) * config.refine_factor < static_cast<double>(expand_work))
+    if (use_boxes && static_cast<double>(st.refine_work) * config.refine_factor <
+                         static_cast<double>(st.expand_work))
       do_refine();
     if (next_rotation && config.planner != "rrt" && st.iterations >= next_rotation) {
       // Re-express everything in a uniformly random frame; the SDF stays as built.
@@ -246,9 +244,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     }
     for (int b = 0; b < config.batch; ++b) {
       st.extend.add(batch_stats[b]);
-      expand_work += oracle_work(batch_stats[b].oracle_queries, batch_stats[b].oracle_spheres,
-                                 batch_stats[b].oracle_points);
-      st.expand_work = expand_work;
+      st.expand_work += oracle_work(batch_stats[b].oracle_queries, batch_stats[b].oracle_spheres,
+                                    batch_stats[b].oracle_points);
       if (!chains[b].empty()) ++st.goal_attempts;
       int p = near_index[b];
       for (const auto& q : chains[b]) {

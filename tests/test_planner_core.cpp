@@ -180,19 +180,24 @@ TEST(SubdivisionSampler, HaarMeasureSamplesRotationsUniformly) {
   }
 }
 
-struct SlabFixture {
-  // A large static slab with its top face at z = 0; the moving part is a small box.
+// A static mesh (96^3 or the given resolution, padding 0.2) and a moving cube 0.1 wide with
+// 2000 surface samples.
+struct CubeFixture {
   std::shared_ptr<const SdfGrid> grid;
   std::unique_ptr<ClearanceOracle> oracle;
-  SlabFixture() {
+  explicit CubeFixture(const Mesh& obstacles, int resolution = 96) {
     SdfGridConfig c;
-    c.resolution = 96;
+    c.resolution = resolution;
     c.padding = 0.2;
-    grid = std::make_shared<const SdfGrid>(
-        SdfGrid::build(test::box_mesh({-0.8, -0.8, -0.4}, {0.8, 0.8, 0.0}), c));
+    grid = std::make_shared<const SdfGrid>(SdfGrid::build(obstacles, c));
     const Mesh part = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
     oracle = std::make_unique<ClearanceOracle>(grid, sample_surface(part, 2000, 5).points);
   }
+};
+
+// A large static slab with its top face at z = 0.
+struct SlabFixture : CubeFixture {
+  SlabFixture() : CubeFixture(test::box_mesh({-0.8, -0.8, -0.4}, {0.8, 0.8, 0.0})) {}
 };
 
 // The extension variants every sliding test runs: (retraction, step halvings).
@@ -278,13 +283,8 @@ TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
   // projection satisfies every linearized contact and lands inside the 0.98 delta margin.
   const Mesh walls = test::merged_mesh(test::box_mesh({-0.3, -0.3, -0.3}, {0.3, -0.0465, 0.3}),
                                        test::box_mesh({-0.015, 0.0465, -0.3}, {0.015, 0.3, 0.3}));
-  SdfGridConfig gc;
-  gc.resolution = 128;
-  gc.padding = 0.2;
-  const auto grid = std::make_shared<const SdfGrid>(SdfGrid::build(walls, gc));
-  const Mesh cube = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
-  const ClearanceOracle oracle(grid, sample_surface(cube, 2000, 5).points);
-  const StateValidity sv(oracle);
+  const CubeFixture f(walls, 128);
+  const StateValidity sv(*f.oracle);
   Config off = Config::Zero();
   off[1] = 0.002;
   ASSERT_LT(sv.clearance(off), -0.98 * sv.delta());
@@ -306,13 +306,8 @@ TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
   // deeper than the default node margin (0.5 delta) allows, shallower than -delta.
   const Mesh walls = test::merged_mesh(test::box_mesh({-0.8, -0.4, -0.4}, {0.8, -0.0465, 0.4}),
                                        test::box_mesh({-0.8, 0.0465, -0.4}, {0.8, 0.4, 0.4}));
-  SdfGridConfig gc;
-  gc.resolution = 96;
-  gc.padding = 0.2;
-  const auto grid = std::make_shared<const SdfGrid>(SdfGrid::build(walls, gc));
-  const Mesh cube = test::box_mesh({-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05});
-  const ClearanceOracle oracle(grid, sample_surface(cube, 2000, 5).points);
-  const StateValidity sv(oracle);
+  const CubeFixture f(walls);
+  const StateValidity sv(*f.oracle);
   const Config from = Config::Zero();
   ASSERT_NEAR(sv.clearance(from), -0.0035, 3e-4);
   Config target = from;
