@@ -31,10 +31,14 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-double median(std::vector<double> v) {
+double quantile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
+  const auto k = static_cast<std::ptrdiff_t>(p * (v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+double median(std::vector<double> v) {
+  return quantile(std::move(v), 0.5);
 }
 
 struct Args {
@@ -222,6 +226,13 @@ void bench_queries(const Args& a, const std::string& instance) {
     std::printf("  validity median us by verdict: valid %.2f (%zu), invalid %.2f (%zu)\n",
                 median(t_valid_yes) * 1e6, t_valid_yes.size(), median(t_valid_no) * 1e6,
                 t_valid_no.size());
+    std::printf(
+        "  quantiles us (10/25/50/75/90%%): validity %.2f/%.2f/%.2f/%.2f/%.2f  FCL "
+        "%.2f/%.2f/%.2f/%.2f/%.2f\n",
+        quantile(t_valid, 0.1) * 1e6, quantile(t_valid, 0.25) * 1e6, quantile(t_valid, 0.5) * 1e6,
+        quantile(t_valid, 0.75) * 1e6, quantile(t_valid, 0.9) * 1e6, quantile(t_fcl, 0.1) * 1e6,
+        quantile(t_fcl, 0.25) * 1e6, quantile(t_fcl, 0.5) * 1e6, quantile(t_fcl, 0.75) * 1e6,
+        quantile(t_fcl, 0.9) * 1e6);
     std::printf("  with feature samples (%zu + %zu points): median us: valid %.2f  exact F %.2f\n",
                 samples.points.size(), features.points.size(), median(t_valid_features) * 1e6,
                 median(t_exact_features) * 1e6);

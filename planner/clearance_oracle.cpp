@@ -47,7 +47,11 @@ bool all_above(const SampleHierarchy& s, const GridContext& g, const IndexPose& 
   const int level = g.boxes.level_for(threshold);
   const auto& root = s.root();
   const Eigen::Vector3f ru = pose(root.center);
-  if (g.box_clear(level, ru, root.radius)) return true;
+  // Cheapest first: the root sphere against the box, then the oriented box (flops only), then
+  // the reach byte and the bricks (memory reads, often cache misses after other work).
+  if (g.aabb_clear(level, ru, root.radius) || g.oriented_clear(level, s.box(), pose) ||
+      g.reach_clear(level, ru, root.radius) || g.bricks_clear(level, ru, root.radius))
+    return true;
   // At level 0 the reach field has already tested the root about as tightly as its coarse and
   // fine centre bounds would (both lose about r + 4 cells): skip those reads.
   if (level != 0 && g.sphere_bounds(ru, root.radius, threshold, level).lower > threshold)

@@ -69,12 +69,22 @@ class SampleHierarchy {
   const std::vector<Sphere>& groups() const { return groups_; }
   const Sphere& root() const { return root_; }
 
+  /// Oriented bounding box of all points (principal axes): tighter than the root sphere for
+  /// elongated or flat parts, so it separates more poses before any group is looked at.
+  struct Box {
+    Eigen::Vector3f center = Eigen::Vector3f::Zero();
+    Eigen::Matrix3f axes = Eigen::Matrix3f::Identity();  ///< orthonormal columns
+    Eigen::Vector3f half = Eigen::Vector3f::Zero();      ///< half extents along the columns
+  };
+  const Box& box() const { return box_; }
+
  private:
   std::vector<Eigen::Vector3f> points_;
   std::vector<float> xs_, ys_, zs_;
   std::vector<Sphere> clusters_;
   std::vector<Sphere> groups_;
   Sphere root_{};
+  Box box_;
 };
 
 /// Per-thread work counters of the oracle (cheap, always on): how many queries, sphere tests and
@@ -153,6 +163,12 @@ struct SurfaceBoxes {
   /// True iff the reach field shows that the sphere touches no cell of level 0 (so every value
   /// on it is > 0); false for non-finite centres.
   bool misses_reach(const Eigen::Vector3f& u, float radius) const;
+  /// True iff the oriented box (index-space centre u, unit axes `axes`, half extents `half` in
+  /// index units) misses box k: a separating axis among the six face normals (a subset of the
+  /// full test, so "true" is always right). Axes of the oriented box are skipped while box k has
+  /// an infinite face.
+  bool misses_oriented(int k, const Eigen::Vector3f& u, const Eigen::Matrix3f& axes,
+                       const Eigen::Vector3f& half) const;
   /// Largest level whose box the sphere misses (every value on it is greater), or -inf. The
   /// boxes are nested, so "misses" is monotone in the level: binary search.
   float lower_bound(const Eigen::Vector3f& u, float radius) const {
@@ -169,6 +185,24 @@ struct SurfaceBoxes {
   /// The radius with the float slack of a transformed centre (index units).
   static float slack_radius(float radius) { return radius * (1.0f + 1e-5f) + 1e-3f; }
 };
+
+inline bool SurfaceBoxes::misses_oriented(int k, const Eigen::Vector3f& u,
+                                          const Eigen::Matrix3f& axes,
+                                          const Eigen::Vector3f& half) const {
+  // Projection radius of the oriented box on world axis j: sum_i half_i |axes(j, i)|.
+  const Eigen::Vector3f reach_world = axes.cwiseAbs() * half;
+  for (int j = 0; j < 3; ++j) {
+    const float r = slack_radius(reach_world[j]);
+    if (u[j] - r > hi[k][j] || u[j] + r < lo[k][j]) return true;
+  }
+  if (!(lo[k].allFinite() && hi[k].allFinite())) return false;
+  const Eigen::Vector3f c = 0.5f * (lo[k] + hi[k]), e = 0.5f * (hi[k] - lo[k]);
+  const Eigen::Vector3f gap = (axes.transpose() * (u - c)).cwiseAbs();
+  const Eigen::Vector3f box_reach = axes.transpose().cwiseAbs() * e;
+  for (int i = 0; i < 3; ++i)
+    if (gap[i] > slack_radius(box_reach[i] + half[i])) return true;
+  return false;
+}
 
 inline bool SurfaceBoxes::misses_reach(const Eigen::Vector3f& u, float radius) const {
   if (reach.empty() || !u.allFinite()) return false;

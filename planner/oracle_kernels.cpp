@@ -2,6 +2,7 @@
 // vectorized per-cluster kernel; the queries are in clearance_oracle.cpp.
 #include <omp.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -204,6 +205,32 @@ SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
     }
   root_.begin = 0;
   root_.end = static_cast<int>(groups_.size());
+  // Principal axes of the points; the extents are the exact projections (plus float slack), so
+  // the box contains every point whatever the axes' quality.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& q : points_) mean += q.cast<double>();
+  mean /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& q : points_) {
+    const Eigen::Vector3d d = q.cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Matrix3d axes = eig.eigenvectors();
+  if (eig.info() != Eigen::Success || !axes.allFinite()) axes.setIdentity();
+  axes.col(2) = axes.col(0).cross(axes.col(1)).normalized();  // exactly orthonormal, right-handed
+  axes.col(1) = axes.col(2).cross(axes.col(0)).normalized();
+  axes.col(0).normalize();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (const auto& q : points_) {
+    const Eigen::Vector3d t = axes.transpose() * q.cast<double>();
+    lo = lo.cwiseMin(t);
+    hi = hi.cwiseMax(t);
+  }
+  box_.axes = axes.cast<float>();
+  box_.center = (axes * (0.5 * (lo + hi))).cast<float>();
+  box_.half = (0.5 * (hi - lo) * (1.0 + 1e-6)).cast<float>() + Eigen::Vector3f::Constant(1e-6f);
 }
 
 namespace {

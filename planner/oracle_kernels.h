@@ -86,6 +86,13 @@ struct GridContext {
   bool box_clear(int k, const Eigen::Vector3f& u, float r) const {
     return quick_clear(k, u, r) || bricks_clear(k, u, r);
   }
+  // The oriented box of a sample set against box k (no grid read).
+  bool oriented_clear(int k, const SampleHierarchy::Box& b, const IndexPose& pose) const {
+    if (k >= static_cast<int>(boxes.levels.size())) return false;
+    ++oracle_counters().box_tests;
+    // pose.a = R / h: its columns have norm 1 / h, so h pose.a is the rotation.
+    return boxes.misses_oriented(k, pose(b.center), (h * pose.a) * b.axes, b.half * inv_h);
+  }
   float box_lower_bound(const Eigen::Vector3f& u, float r) const {
     ++oracle_counters().box_tests;
     const float b = boxes.lower_bound(u, r * inv_h);

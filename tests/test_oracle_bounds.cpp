@@ -251,5 +251,74 @@ TEST(OracleBounds, CoarseLowerBoundAtPointsIsBelowTheValue) {
   EXPECT_GT(tight, 3000);
 }
 
+// An oriented box reported to miss level box k holds only values above tau_k: random boxes
+// (random orientation, flat to cubic) about centres near and far from the surface, checked at
+// their corners and random points inside, and none of those points lies in box k itself (that
+// catches a separating-axis test that is too optimistic where box k is loose). The test must also
+// decide poses the bounding sphere does not (else the oracle's root test gains nothing).
+TEST(OracleBounds, ClearedOrientedBoxesHoldOnlyValuesAboveTheLevel) {
+  const BoundsFixture f;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<float> extent(0.0f, 0.4f), unit(-1.0f, 1.0f);
+  const float h = static_cast<float>(f.grid.spacing());
+  int cleared = 0, not_by_sphere = 0, by_own_axes = 0, tight = 0;
+  for (const auto& c : f.probe_points(8000, 19)) {
+    const Eigen::Matrix3f axes =
+        Eigen::Quaternionf(unit(rng), unit(rng), unit(rng), unit(rng)).normalized().matrix();
+    const Eigen::Vector3f half(extent(rng), 0.3f * extent(rng), 0.1f * extent(rng));
+    for (int k = 0; k < static_cast<int>(f.boxes.levels.size()); ++k) {
+      if (!f.boxes.misses_oriented(k, f.to_index(c), axes, half / h)) continue;
+      ++cleared;
+      not_by_sphere += !f.boxes.misses(k, f.to_index(c), half.norm() / h);
+      const Eigen::Vector3f u = f.to_index(c), r = axes.cwiseAbs() * half / h;
+      by_own_axes += !((u - r).array() > f.boxes.hi[k].array()).any() &&
+                     !((u + r).array() < f.boxes.lo[k].array()).any();
+      float m = std::numeric_limits<float>::infinity();
+      for (int corner = 0; corner < 8; ++corner) {
+        const Eigen::Vector3f s(corner & 1 ? 1.0f : -1.0f, corner & 2 ? 1.0f : -1.0f,
+                                corner & 4 ? 1.0f : -1.0f);
+        m = std::min(m, f.grid.value(c + axes * half.cwiseProduct(s)));
+      }
+      for (int n = 0; n < 200; ++n) {
+        const Eigen::Vector3f s(unit(rng), unit(rng), unit(rng));
+        const Eigen::Vector3f p = c + axes * half.cwiseProduct(s);
+        m = std::min(m, f.grid.value(p));
+        // The geometric claim itself: no point of the oriented box lies in box k.
+        const Eigen::Vector3f q = f.to_index(p);
+        EXPECT_TRUE((q.array() < f.boxes.lo[k].array()).any() ||
+                    (q.array() > f.boxes.hi[k].array()).any())
+            << "centre " << c.transpose() << " level " << k;
+      }
+      EXPECT_GT(m, f.boxes.levels[k]) << "centre " << c.transpose() << " level " << k;
+      tight += m < f.boxes.levels[k] + 3 * h;
+      break;  // the lowest cleared level is the strongest claim
+    }
+  }
+  EXPECT_GT(cleared, 1000);
+  EXPECT_GT(not_by_sphere, 100);
+  EXPECT_GT(by_own_axes, 20);  // separated only along an axis of the oriented box
+  EXPECT_GT(tight, 25);
+}
+
+// The sample set's oriented box contains every sample (its extents are the exact projections).
+TEST(OracleBounds, SampleBoxContainsEverySample) {
+  std::mt19937_64 rng(23);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  std::vector<Eigen::Vector3f> points;
+  const Eigen::Matrix3f stretch =
+      Eigen::Vector3f(3.0f, 0.5f, 0.05f).asDiagonal() *
+      Eigen::AngleAxisf(0.7f, Eigen::Vector3f(1, 2, 3).normalized()).matrix();
+  for (int i = 0; i < 5000; ++i)
+    points.push_back(stretch * Eigen::Vector3f(n(rng), n(rng), n(rng)));
+  const SampleHierarchy s(points);
+  const auto& b = s.box();
+  EXPECT_LT((b.axes.transpose() * b.axes - Eigen::Matrix3f::Identity()).norm(), 1e-5f);
+  for (const auto& p : s.points())
+    EXPECT_TRUE(((b.axes.transpose() * (p - b.center)).cwiseAbs().array() <= b.half.array()).all())
+        << p.transpose();
+  // The principal axes fit the stretched cloud: the box is much thinner than the root sphere.
+  EXPECT_LT(b.half.minCoeff(), 0.1f * s.root().radius);
+}
+
 }  // namespace
 }  // namespace cmg
