@@ -184,6 +184,14 @@ struct PendingPoint {
   float rho;     // radius of its rotational travel
 };
 
+// Lower bound of a function on a segment from its values (or lower bounds) a, b at the ends and
+// its Lipschitz constant k over the whole segment (k = L x travel): f(t) >= max(a - k t,
+// b - k (1 - t)) >= (a + b - k) / 2. Tighter than min(a, b) - k / 2 whenever a != b: one end
+// deep in free space then settles more of the segment without bisecting it.
+inline float segment_lower(float a, float b, float k) {
+  return 0.5f * (a + b - k);
+}
+
 // Bisection over the samples that the Lipschitz bound could not settle.
 bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, double t0, double t1,
                     const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
@@ -195,7 +203,7 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
     float rho_max = 0;
     for (const auto& p : points) {
       const float travel = static_cast<float>(scale * (dt + p.rho * dtheta));
-      if (std::min(p.v0, p.v1) - 0.5f * lipschitz * travel > -delta) continue;
+      if (segment_lower(p.v0, p.v1, lipschitz * travel) > -delta) continue;
       open.push_back(p);
       rho_max = std::max(rho_max, p.rho);
     }
@@ -248,7 +256,7 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
     if (g.box_clear(level, ua, cl.radius + fdt + rho * fdth)) continue;
     const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
     const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
-    if (std::min(lba, lbb) - 0.5f * g.lipschitz * (fdt + rho * fdth) > -delta) continue;
+    if (segment_lower(lba, lbb, g.lipschitz * (fdt + rho * fdth)) > -delta) continue;
     float values_a[SampleHierarchy::kClusterSize], values_b[SampleHierarchy::kClusterSize];
     cluster_values(s, cl, ua, ia, g, values_a);
     cluster_values(s, cl, ub, ib, g, values_b);
@@ -256,7 +264,7 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
       const float va = values_a[p - cl.begin], vb = values_b[p - cl.begin];
       if (!(va > -delta) || !(vb > -delta)) return false;
       const float rp = side.reverse ? (pts[p] - origin_a).norm() + fdt : pts[p].norm();
-      if (std::min(va, vb) - 0.5f * g.lipschitz * (fdt + rp * fdth) > -delta) continue;
+      if (segment_lower(va, vb, g.lipschitz * (fdt + rp * fdth)) > -delta) continue;
       pending.push_back({p, va, vb, rp});
     }
   }

@@ -284,9 +284,10 @@ class ClearanceOracle {
   /// Certifies a motion: true iff every sample (both directions when enabled) stays above
   /// -delta for every t in [0, 1] of pose_at(t), a motion along which any moving-frame point p
   /// travels at most dt + |p| * dtheta (a chart segment: dt = |translation change|,
-  /// dtheta = sum of |angle changes|). Clusters and then single samples whose end values already
-  /// clear -delta by the Lipschitz bound over their own travel are settled at once; only the
-  /// rest are bisected, down to a travel of `resolution` (then the motion is rejected).
+  /// dtheta = rotation_travel_bound of the angle changes). Clusters and then single samples whose
+  /// end values already clear -delta by the Lipschitz bound over their own travel are settled at
+  /// once; only the rest are bisected, down to a travel of `resolution` (then the motion is
+  /// rejected).
   bool certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
                       double dtheta, double resolution) const;
 

@@ -10,7 +10,9 @@ Config chart_difference(const Config& a, const Config& b) {
   return d;
 }
 
-double config_distance(const Config& a, const Config& b) { return chart_difference(a, b).norm(); }
+double config_distance(const Config& a, const Config& b) {
+  return chart_difference(a, b).norm();
+}
 
 Config interpolate(const Config& a, const Config& b, double t) {
   Config q = a + t * chart_difference(a, b);
@@ -35,9 +37,13 @@ Config canonical(const Config& q) {
   return c;
 }
 
+double rotation_travel_bound(double droll, double dpitch, double dyaw) {
+  return std::hypot(std::abs(droll) + std::abs(dyaw), dpitch);
+}
+
 double displacement_bound(const Config& a, const Config& b, double radius) {
   const Config d = chart_difference(a, b);
-  return d.head<3>().norm() + radius * (std::abs(d[3]) + std::abs(d[4]) + std::abs(d[5]));
+  return d.head<3>().norm() + radius * rotation_travel_bound(d[3], d[4], d[5]);
 }
 
 Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {

@@ -22,9 +22,15 @@ Config interpolate(const Config& a, const Config& b, double t);
 /// keeps the same rotation).
 Config canonical(const Config& q);
 
+/// Upper bound of the rotation angle swept along a chart segment with angle changes (droll,
+/// dpitch, dyaw), i.e. of the integral of |omega|. For R = Rz(yaw) Ry(pitch) Rx(roll),
+/// |omega|^2 = roll'^2 + pitch'^2 + yaw'^2 - 2 roll' yaw' sin(pitch) (the pitch axis is
+/// orthogonal to the other two), so |omega| <= sqrt((|roll'| + |yaw'|)^2 + pitch'^2), attained
+/// at pitch = -+90 deg; up to sqrt(2) below the sum of the three angles.
+double rotation_travel_bound(double droll, double dpitch, double dyaw);
+
 /// Upper bound of how far any point within `radius` of the moving frame's origin moves along the
-/// chart segment a -> b: |dt| + radius * (|droll| + |dpitch| + |dyaw|) (each elementary rotation
-/// moves a point by at most its angle times the radius).
+/// chart segment a -> b: |dt| + radius * rotation_travel_bound(droll, dpitch, dyaw).
 double displacement_bound(const Config& a, const Config& b, double radius);
 
 /// Axis-aligned sampling bounds of the chart.
@@ -43,6 +49,8 @@ Eigen::Matrix3d random_rotation(std::mt19937_64& rng);
 Config rotate_config(const Eigen::Matrix3d& frame, const Config& q);
 
 /// Uniform double in [0, 1) from 53 random bits (identical across standard libraries).
-inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+inline double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
 
 }  // namespace cmg

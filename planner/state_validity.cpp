@@ -52,7 +52,7 @@ bool StateValidity::edge_valid(const Config& a, const Config& b, EdgeCheckStats*
   if (stats) ++stats->edges;
   const Config d = chart_difference(a, b);
   const double dt = d.head<3>().norm();
-  const double dtheta = std::abs(d[3]) + std::abs(d[4]) + std::abs(d[5]);
+  const double dtheta = rotation_travel_bound(d[3], d[4], d[5]);
   auto pose_at = [&](double t) { return oracle_pose(interpolate(a, b, t)); };
   const std::uint64_t before = oracle_counters().queries;
   const bool ok = oracle_.certify_motion(pose_at, dt, dtheta, resolution);

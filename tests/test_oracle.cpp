@@ -6,6 +6,7 @@
 
 #include "models/surface_sampler.h"
 #include "planner/clearance_oracle.h"
+#include "planner/state_validity.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -174,6 +175,42 @@ TEST(Oracle, FarAndDeepConfigurations) {
   deep << 0.5, 0, 0, 0, 0, 0;
   EXPECT_FALSE(f.oracle->is_valid(deep));
   EXPECT_LT(f.oracle->clearance(deep), -0.05);
+}
+
+// Certified edges (both directions) against a dense check of the same grids: short edges near
+// the torus, some of them reaching free space, so that both ends' values (and their difference)
+// vary. Any accepted edge must stay above -delta at 400 points; enough accepted edges come close
+// to -delta that an optimistic bound fails it (the end-value bound with a fifth of its Lipschitz
+// term, or none, does; with half of it, it does not: L = 1.95 against a gradient norm near 1).
+TEST(Oracle, CertifiedEdgesStayValidWhenCheckedDensely) {
+  const Fixture f;
+  const StateValidity sv(*f.oracle);
+  std::mt19937_64 rng(41);
+  std::normal_distribution<double> step(0.0, 1.0);
+  int accepted = 0, rejected = 0, tight = 0, uneven = 0;
+  for (int n = 0; n < 1500; ++n) {
+    const Config a = f.near_contact(rng);
+    if (!sv.valid(a)) continue;
+    Config b = a;
+    const double len = n % 3 == 0 ? 0.15 : n % 3 == 1 ? 0.03 : 0.4;
+    for (int i = 0; i < 6; ++i) b[i] += len * step(rng) * (i < 3 ? 1.0 : 2.0);
+    if (!sv.valid(b)) continue;
+    if (!sv.edge_valid(a, b)) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int s = 0; s <= 400; ++s)
+      lowest = std::min(lowest, sv.clearance(interpolate(a, b, s / 400.0)));
+    EXPECT_GT(lowest, -sv.delta()) << a.transpose() << " -> " << b.transpose();
+    tight += lowest < 0.02;
+    uneven += std::abs(sv.clearance(a) - sv.clearance(b)) > 0.05;
+  }
+  EXPECT_GT(accepted, 200);
+  EXPECT_GT(rejected, 30);
+  EXPECT_GT(tight, 50);
+  EXPECT_GT(uneven, 50);
 }
 
 }  // namespace

@@ -53,6 +53,47 @@ TEST(Metric, DisplacementBoundHolds) {
   }
 }
 
+// The swept rotation angle (sum of the geodesic angles between 2,000 consecutive rotations of
+// the chart segment) never exceeds rotation_travel_bound, including segments through and along
+// pitch = +-90 deg; along pitch = -90 deg with roll and yaw turning the same way it is attained
+// (so a bound without the cross term, sqrt(droll^2 + dpitch^2 + dyaw^2), fails here).
+TEST(Metric, RotationTravelBoundHoldsAndIsTight) {
+  auto swept = [](const Config& a, const Config& b) {
+    double angle = 0;
+    Eigen::Matrix3d prev = config_to_isometry(a).linear();
+    for (int s = 1; s <= 2000; ++s) {
+      const Eigen::Matrix3d r = config_to_isometry(interpolate(a, b, s / 2000.0)).linear();
+      angle += Eigen::AngleAxisd(prev.transpose() * r).angle();
+      prev = r;
+    }
+    return angle;
+  };
+  std::mt19937_64 rng(4);
+  double ratio_sum = 0;
+  int n = 0;
+  for (; n < 300; ++n) {
+    Config a = random_chart(rng);
+    if (n % 3 == 0) a[4] = (n % 2 ? 1 : -1) * (M_PI / 2 - 0.05 * uniform01(rng));  // near a pole
+    Config b = a;
+    for (int i = 3; i < 6; ++i) b[i] += 0.6 * (uniform01(rng) - 0.5);
+    const Config d = chart_difference(a, b);
+    const double bound = rotation_travel_bound(d[3], d[4], d[5]);
+    const double angle = swept(a, b);
+    EXPECT_LE(angle, bound * (1 + 1e-9) + 1e-9) << a.transpose() << " -> " << b.transpose();
+    EXPECT_LE(bound, std::abs(d[3]) + std::abs(d[4]) + std::abs(d[5]) + 1e-12);
+    ratio_sum += angle / bound;
+  }
+  EXPECT_GT(ratio_sum / n, 0.5);  // not a uselessly loose bound either
+  Config a = Config::Zero(), b = Config::Zero();
+  a[4] = b[4] = -M_PI / 2;
+  a[3] = -0.2;
+  b[3] = 0.1;  // roll +0.3
+  a[5] = 0.4;
+  b[5] = 0.6;  // yaw +0.2
+  EXPECT_NEAR(swept(a, b), rotation_travel_bound(0.3, 0.0, 0.2), 1e-6);
+  EXPECT_NEAR(rotation_travel_bound(0.3, 0.0, 0.2), 0.5, 1e-12);
+}
+
 TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
   // Uniform points and RRT-like chains (clustered, near the angle wrap), enough of them that the
   // k-d tree holds most and a tail is scanned; queries near and across the +-pi seam.
