@@ -101,8 +101,9 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   if (c.goal_test == "disassembled") {
     if (!DisassemblyTest(p.normalized.static_part, p.normalized.moving_part)
              .disassembled(last.isometry()))
-      r.failures.push_back("the path ends with the parts not disassembled (convex hulls overlap "
-                           "or a bounding box holds the other)");
+      r.failures.push_back(
+          "the path ends with the parts not disassembled (convex hulls overlap "
+          "or a bounding box holds the other)");
   } else if (end_error > c.dynamic_config.goal_tolerance ||
              end_rotation > c.dynamic_config.goal_rotation_tolerance) {
     r.failures.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
@@ -149,6 +150,11 @@ std::vector<PoseCheck> poses_to_check(const PreparedProblem& p, const Path& path
 }
 
 ReplayReport replay_path(const PreparedProblem& p, const Path& path, const ReplayConfig& c) {
+  // Checked here, not only by the CLI: a library caller's typo must not silently judge the
+  // path's end against the goal pose.
+  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+    throw InputError("replay: unknown goal_test '" + c.goal_test +
+                     "' (expected 'pose' or 'disassembled')");
   ReplayReport r;
   r.poses = poses_to_check(p, path, c);
   r.path_poses = static_cast<int>(path.poses.size());

@@ -207,6 +207,13 @@ TEST(SimReplay, DisassembledGoalTestAcceptsAPathEndingApart) {
   EXPECT_EQ(ri.verdict, "fail");
   ASSERT_FALSE(ri.failures.empty());
   EXPECT_NE(ri.failures.back().find("not disassembled"), std::string::npos);
+  c.goal_test = "disassembly";  // a typo is an error, not the pose test
+  try {
+    sim::replay_path(p, path, c);
+    ADD_FAILURE() << "unknown goal_test accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'disassembly'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SimReplay, SetupFromSidecarJson) {
