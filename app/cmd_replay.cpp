@@ -11,6 +11,7 @@
 #include "models/error.h"
 #include "models/path.h"
 #include "models/problem.h"
+#include "planner/disassembly_test.h"
 #include "sim/replay.h"
 
 namespace cmg::app {
@@ -76,7 +77,7 @@ int run_replay(ReplayOptions o) {
 
   if (sidecar.contains("parameters") && sidecar["parameters"].is_object())
     c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
-  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+  if (!is_goal_test(c.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
   sim::ReplayReport report = sim::replay_path(prepared, path, c);
   if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {

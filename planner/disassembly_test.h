@@ -3,11 +3,18 @@
 // two parts' convex hulls do not intersect and neither part's axis-aligned bounding box (world
 // frame) contains the other's. An alternative goal for `plan --goal-test disassembled`.
 #include <Eigen/Geometry>
+#include <string>
 #include <vector>
 
 #include "models/mesh.h"
 
 namespace cmg {
+
+/// The goal tests a plan or a replay accepts: "pose" (reach the goal pose) or "disassembled"
+/// (this file's test). One list for the planner, the replay and their command lines.
+inline bool is_goal_test(const std::string& name) {
+  return name == "pose" || name == "disassembled";
+}
 
 class DisassemblyTest {
  public:
@@ -23,8 +30,8 @@ class DisassemblyTest {
   bool box_contains(const Eigen::Isometry3d& moving_pose) const;
 
  private:
-  std::vector<Eigen::Vector3d> static_vertices_;  ///< world frame
-  std::vector<Eigen::Vector3d> moving_vertices_;  ///< moving frame
+  std::vector<Eigen::Vector3d> static_vertices_;   ///< world frame
+  std::vector<Eigen::Vector3d> moving_vertices_;   ///< moving frame
   Eigen::Vector3d static_centre_, moving_centre_;  ///< bounding sphere centres
   double static_radius_ = 0, moving_radius_ = 0;
   Eigen::AlignedBox3d static_box_;

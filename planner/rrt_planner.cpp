@@ -70,7 +70,7 @@ void validate(const PlannerConfig& c) {
     throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
   if (c.box_measure != "chart" && c.box_measure != "haar")
     throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
-  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+  if (!is_goal_test(c.goal_test))
     throw InputError("--goal-test must be pose or disassembled, got \"" + c.goal_test + "\"");
 }
 

@@ -152,7 +152,7 @@ std::vector<PoseCheck> poses_to_check(const PreparedProblem& p, const Path& path
 ReplayReport replay_path(const PreparedProblem& p, const Path& path, const ReplayConfig& c) {
   // Checked here, not only by the CLI: a library caller's typo must not silently judge the
   // path's end against the goal pose.
-  if (c.goal_test != "pose" && c.goal_test != "disassembled")
+  if (!is_goal_test(c.goal_test))
     throw InputError("replay: unknown goal_test '" + c.goal_test +
                      "' (expected 'pose' or 'disassembled')");
   ReplayReport r;
