@@ -102,6 +102,59 @@ BENCHMARK(BM_NearestNeighbor)
     ->Arg(1'000'000)
     ->Unit(benchmark::kMicrosecond);
 
+// Between random rotations the planner's tree is not indexed (nearest_neighbor.h): a query
+// scans every point. The float pre-filtered scan against the plain double scan it replaced
+// (the baseline, same points and queries, same answers).
+std::vector<Config> scan_points(int64_t n) {
+  std::mt19937_64 rng(5);
+  ChartBounds bounds;
+  std::vector<Config> points;
+  for (int64_t i = 0; i < n; ++i) points.push_back(random_config(rng, bounds));
+  return points;
+}
+
+void BM_NearestNeighborScan(benchmark::State& state) {
+  const auto points = scan_points(state.range(0));
+  NearestNeighbors nn;
+  nn.rebuild(points);
+  std::mt19937_64 rng(6);
+  std::vector<Config> queries;
+  for (int i = 0; i < 256; ++i) queries.push_back(random_config(rng, ChartBounds{}));
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(nn.find(queries[i++ & 255]));
+}
+BENCHMARK(BM_NearestNeighborScan)->Arg(100'000)->Arg(600'000)->Unit(benchmark::kMicrosecond);
+
+void BM_NearestNeighborScanDoubleBaseline(benchmark::State& state) {
+  const auto points = scan_points(state.range(0));
+  std::mt19937_64 rng(6);
+  std::vector<Config> queries;
+  for (int i = 0; i < 256; ++i) queries.push_back(random_config(rng, ChartBounds{}));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Config& q = queries[i++ & 255];
+    double best = std::numeric_limits<double>::infinity();
+    int best_i = -1;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      double d = 0.0;
+      for (int a = 0; a < 6; ++a) {
+        double t = std::abs(points[p][a] - q[a]);
+        if (a >= 3) t = std::min(t, 2.0 * M_PI - t);
+        d += t * t;
+      }
+      if (d < best) {
+        best = d;
+        best_i = static_cast<int>(p);
+      }
+    }
+    benchmark::DoNotOptimize(best_i);
+  }
+}
+BENCHMARK(BM_NearestNeighborScanDoubleBaseline)
+    ->Arg(100'000)
+    ->Arg(600'000)
+    ->Unit(benchmark::kMicrosecond);
+
 // Rebuild after a random rotation (every point changes): the k-d tree over all of them.
 void BM_NearestNeighborRebuild(benchmark::State& state) {
   std::mt19937_64 rng(4);

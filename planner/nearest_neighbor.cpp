@@ -23,10 +23,34 @@ inline double axis_bound(int axis, double q, double lo, double hi) {
   return std::min(axis_term(axis, q, lo), axis_term(axis, q, hi));
 }
 
+// Float squared d_C from qf to the kScanBlock points of a block (fixed trip count, one fused
+// pass: the compiler vectorizes it).
+inline void block_distances(const std::vector<float> (&coords)[6], std::size_t b0, const float* qf,
+                            float two_pi, float* __restrict d) {
+  const float* __restrict x = coords[0].data() + b0;
+  const float* __restrict y = coords[1].data() + b0;
+  const float* __restrict z = coords[2].data() + b0;
+  const float* __restrict r = coords[3].data() + b0;
+  const float* __restrict p = coords[4].data() + b0;
+  const float* __restrict w = coords[5].data() + b0;
+  auto angle = [two_pi](float a, float b) {
+    const float t = std::fabs(a - b), u = two_pi - t;
+    const float m = u < t ? u : t;
+    return m * m;
+  };
+  for (std::size_t i = 0; i < NearestNeighbors::kScanBlock; ++i) {
+    const float dx = x[i] - qf[0], dy = y[i] - qf[1], dz = z[i] - qf[2];
+    d[i] =
+        dx * dx + dy * dy + dz * dz + angle(r[i], qf[3]) + angle(p[i], qf[4]) + angle(w[i], qf[5]);
+  }
+}
+
 }  // namespace
 
 void NearestNeighbors::clear() {
   points_.clear();
+  for (auto& c : fcoords_) c.clear();
+  max_abs_ = 0.0;
   indexed_ = 0;
   scanned_ = 0.0;
   order_.clear();
@@ -34,14 +58,33 @@ void NearestNeighbors::clear() {
   nodes_.clear();
 }
 
+void NearestNeighbors::push_float(const Config& q) {
+  // fcoords_ holds whole scan blocks; the unused end is padding far from every query.
+  const std::size_t slot = points_.size() - 1;
+  if (slot >= fcoords_[0].size())
+    for (auto& c : fcoords_) c.resize(c.size() + kScanBlock, kScanPadding);
+  for (int a = 0; a < 6; ++a) fcoords_[a][slot] = static_cast<float>(q[a]);
+  for (int a = 0; a < 6; ++a) max_abs_ = std::max(max_abs_, std::abs(q[a]));
+}
+
 void NearestNeighbors::add(const Config& q) {
   points_.push_back(q);
+  push_float(q);
   const std::size_t tail = points_.size() - indexed_;
   if (indexed_ > 0 && tail > std::max(kMinTail, indexed_ / 8)) build_tree();
 }
 
 void NearestNeighbors::rebuild(const std::vector<Config>& points) {
-  points_ = points;
+  points_.clear();
+  for (auto& c : fcoords_) {
+    c.clear();
+    c.reserve(points.size() + kScanBlock);
+  }
+  max_abs_ = 0.0;
+  for (const auto& q : points) {
+    points_.push_back(q);
+    push_float(q);
+  }
   indexed_ = 0;  // the tree is built again once queries make it worth it
   scanned_ = 0.0;
   nodes_.clear();
@@ -116,14 +159,62 @@ int NearestNeighbors::build_node(std::vector<Item>& items, int begin, int end) {
   return id;
 }
 
-int NearestNeighbors::nearest(const Config& q) {
-  if (points_.empty()) return -1;
+void NearestNeighbors::prepare(std::size_t queries) {
+  if (points_.empty()) return;
   const std::size_t tail = points_.size() - indexed_;
   if (tail > kMinTail) {
-    scanned_ += static_cast<double>(tail);
+    scanned_ += static_cast<double>(tail) * static_cast<double>(queries);
     const double n = static_cast<double>(points_.size());
     if (scanned_ > kBuildCostInScans * n * std::log2(n)) build_tree();
   }
+}
+
+void NearestNeighbors::scan_tail(const Config& q, double& best, int& best_i) const {
+  // Bound e on |float distance - d_C|, with M the largest coordinate magnitude: rounding the two
+  // coordinates and their difference moves an axis term by <= 4 M 2^-24 (the wrap 2 pi - d adds
+  // as much again on angles), <= 1.2e-6 M over six axes; the float sum of squares adds a
+  // relative 4e-7 of d <= 6 M. e = 4e-6 M covers both with room. Any point at least as near as
+  // the exact best d* has a float distance below d* + e <= (float minimum + e) + e, so a point
+  // above min(sqrt(best) + e, float minimum + 2e) is skipped without evaluating it in double.
+  double magnitude = std::max(max_abs_, 4.0);
+  for (int a = 0; a < 6; ++a) magnitude = std::max(magnitude, std::abs(q[a]));
+  const double float_error = 4e-6 * magnitude;
+  const float two_pi = static_cast<float>(kTwoPi);
+  float qf[6];
+  for (int a = 0; a < 6; ++a) qf[a] = static_cast<float>(q[a]);
+  float running = std::numeric_limits<float>::infinity();  // float minimum so far (squared)
+  // Whole blocks from the one holding indexed_ (tree points scanned again are harmless) to the
+  // padding, whose huge coordinates never qualify.
+  const std::size_t n = points_.size(), padded = fcoords_[0].size();
+  for (std::size_t b0 = indexed_ / kScanBlock * kScanBlock; b0 < padded; b0 += kScanBlock) {
+    float d[kScanBlock];
+    block_distances(fcoords_, b0, qf, two_pi, d);
+    // Eight running minima (vectorizes; a single one is a serial chain), then their minimum.
+    float lanes[8];
+    std::fill(lanes, lanes + 8, std::numeric_limits<float>::infinity());
+    for (std::size_t j = 0; j < kScanBlock; j += 8)
+      for (int l = 0; l < 8; ++l) lanes[l] = d[j + l] < lanes[l] ? d[j + l] : lanes[l];
+    const float block_min = *std::min_element(lanes, lanes + 8);
+    running = std::min(running, block_min);
+    const double limit = std::min(std::sqrt(best) + float_error,
+                                  std::sqrt(static_cast<double>(running)) + 2.0 * float_error);
+    const double limit_sq = limit * limit;
+    if (static_cast<double>(block_min) > limit_sq) continue;
+    for (std::size_t i = 0; i < kScanBlock && b0 + i < n; ++i) {
+      if (static_cast<double>(d[i]) > limit_sq) continue;
+      const std::size_t p = b0 + i;
+      double e = 0.0;
+      for (int a = 0; a < 6; ++a) e += axis_term(a, points_[p][a], q[a]);
+      if (e < best || (e == best && static_cast<int>(p) < best_i)) {
+        best = e;
+        best_i = static_cast<int>(p);
+      }
+    }
+  }
+}
+
+int NearestNeighbors::find(const Config& q) const {
+  if (points_.empty()) return -1;
   double best = std::numeric_limits<double>::infinity();
   int best_i = std::numeric_limits<int>::max();
   auto consider = [&](double d, int i) {
@@ -169,11 +260,7 @@ int NearestNeighbors::nearest(const Config& q) {
       }
     }
   }
-  for (std::size_t i = indexed_; i < points_.size(); ++i) {
-    double d = 0.0;
-    for (int a = 0; a < 6; ++a) d += axis_term(a, points_[i][a], q[a]);
-    consider(d, static_cast<int>(i));
-  }
+  scan_tail(q, best, best_i);
   return best_i;
 }
 

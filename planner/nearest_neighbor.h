@@ -5,12 +5,16 @@
 // d_C to a node's box (circular distance to an arc on the angle axes), so results equal a brute
 // force scan, ties going to the smaller index.
 // A random rotation changes every chart point: rebuild() replaces them all and drops the tree.
-// A build costs about 9-11 point-distance evaluations per point and tree level (bench_micro:
-// 0.52-0.63 s for 10^6 points, 20 levels, against ~3 ns per scanned point in the linear scan
-// it replaced), so the tree is rebuilt only once the queries since then have scanned
-// n log2 n x 13 points (rounded up: a build must pay for itself). With the planner's rotation
-// every 100 extensions a large tree is mostly scanned, cheaper than rebuilding it each time;
-// without rotations it is indexed.
+// A build costs about 34 ns per point and tree level (bench_micro: 0.67 s for 10^6 points, 20
+// levels) against 1.1-1.2 ns per point of the linear scan, so the tree is rebuilt only once the
+// queries since then have scanned n log2 n x 30 points (a build must pay for itself). With the
+// planner's rotation every 100 extensions a large tree is mostly scanned, cheaper than
+// rebuilding it each time; without rotations it is indexed. The scan runs over float copies of
+// the coordinates in fixed blocks (vectorized), and only points whose float distance is within
+// the float error of the best are evaluated in double: the result is still exactly the
+// brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
+// Queries are split so that a batch can run in parallel: prepare(k) makes the (deterministic)
+// build decision for the next k queries, then find() is const and thread-safe.
 #include <cstdint>
 #include <vector>
 
@@ -26,15 +30,25 @@ class NearestNeighbors {
   void rebuild(const std::vector<Config>& points);
   /// Indexes every point in the k-d tree now (otherwise queries decide when).
   void build() { build_tree(); }
-  /// Index of the point nearest to q under d_C; -1 when empty. Not const: it may decide to
-  /// build the tree (deterministically, from the sequence of calls). Not thread-safe.
-  int nearest(const Config& q);
+  /// Accounts for the next `queries` lookups: builds the tree now if their scanning would pay
+  /// for it (deterministic, from the sequence of calls). Not thread-safe.
+  void prepare(std::size_t queries);
+  /// Index of the point nearest to q under d_C (ties: the smaller index); -1 when empty.
+  /// Thread-safe: any number of threads may call it between modifications.
+  int find(const Config& q) const;
+  /// prepare(1), then find(q).
+  int nearest(const Config& q) {
+    prepare(1);
+    return find(q);
+  }
   std::size_t size() const { return points_.size(); }
   std::size_t indexed() const { return indexed_; }  ///< points in the k-d tree (rest: tail)
 
   static constexpr int kLeafSize = 16;
   static constexpr std::size_t kMinTail = 1024;      ///< tail scanned linearly before merging
-  static constexpr double kBuildCostInScans = 13.0;  ///< build work per point and level, in scans
+  static constexpr double kBuildCostInScans = 30.0;  ///< build work per point and level, in scans
+  static constexpr std::size_t kScanBlock = 64;      ///< points per vectorized scan block
+  static constexpr float kScanPadding = 1e18f;       ///< coordinates of unused block slots
 
  private:
   struct Node {
@@ -48,8 +62,13 @@ class NearestNeighbors {
   };
   void build_tree();
   int build_node(std::vector<Item>& items, int begin, int end);
+  void push_float(const Config& q);
+  /// Scans the tail (points_[indexed_, end)) and lowers best / best_i (squared d_C).
+  void scan_tail(const Config& q, double& best, int& best_i) const;
 
   std::vector<Config> points_;     ///< insertion order
+  std::vector<float> fcoords_[6];  ///< float copies of points_, per axis (the tail scan)
+  double max_abs_ = 0.0;           ///< largest coordinate magnitude (bounds the float error)
   std::size_t indexed_ = 0;        ///< points_[0, indexed_) are in the tree
   double scanned_ = 0.0;           ///< tail points scanned since the tree was last built/dropped
   std::vector<int> order_;         ///< tree order -> insertion index

@@ -203,14 +203,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       frame = r * frame;
       sv.set_frame(frame);
       frames.push_back(frame);
-      for (auto& q : nodes) q = rotate_config(r, q);
+#pragma omp parallel for num_threads(threads)
+      for (std::size_t i = 0; i < nodes.size(); ++i) nodes[i] = rotate_config(r, nodes[i]);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
       nn.rebuild(nodes);
       ++st.rotations;
     }
 
-    // One round: samples and nearest nodes in order, extensions in parallel.
+    // One round: samples in order; nearest nodes and extensions in parallel (exact nearest
+    // neighbours do not depend on how the queries are scheduled).
     for (int b = 0; b < config.batch; ++b) {
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
       Config s;
@@ -221,15 +223,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         s = rotate_config(frame, sampler.sample(rng, box_measure));
       else
         s = rotate_config(frame, random_config(rng, bounds));
-      near_index[b] = nn.nearest(s);
       chains[b].clear();
       batch_stats[b] = ExtendStats{};
       chains[b].push_back(s);  // the sample travels in slot 0 and is removed below
     }
+    nn.prepare(config.batch);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int b = 0; b < config.batch; ++b) {
       const Config target = chains[b][0];
       chains[b].clear();
+      near_index[b] = nn.find(target);
       const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;

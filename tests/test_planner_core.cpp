@@ -135,7 +135,7 @@ TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
   check(50);  // a tail only
   grow(2500);
   EXPECT_EQ(nn.indexed(), 0u);  // no tree until the queries' scanning pays for one
-  check(300);
+  check(500);
   ASSERT_EQ(nn.indexed(), nn.size());
   grow(3000);  // the tail grows and is merged into the tree again and again
   ASSERT_GT(nn.indexed(), 3000u);
@@ -145,8 +145,36 @@ TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
   for (auto& p : pts) p = rotate_config(r, p);
   nn.rebuild(pts);
   EXPECT_EQ(nn.indexed(), 0u);
-  check(400);
+  check(600);
   EXPECT_EQ(nn.indexed(), nn.size());
+}
+
+TEST(NearestNeighbors, FloatScanReturnsTheExactNearestAmongNearTies) {
+  // Points on a thin shell around each query, their distances within float rounding of each
+  // other (and across the angle seam): the float pre-filter of the scan may rank them wrongly,
+  // the answer must still be the brute-force one. Fails when the filter drops its error margin.
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 40; ++trial) {
+    Config q = random_chart(rng);
+    for (int a = 0; a < 3; ++a) q[a] *= 3.0;  // translations up to 3: larger float error
+    if (trial % 2) q[5] = M_PI - 1e-7;
+    const double radius = 0.05 + 0.5 * uniform01(rng);
+    std::vector<Config> pts;
+    NearestNeighbors nn;
+    for (int i = 0; i < 3000; ++i) {
+      Config dir;
+      for (int a = 0; a < 6; ++a) dir[a] = uniform01(rng) - 0.5;
+      Config p = q + dir.normalized() * radius * (1.0 + 4e-7 * (uniform01(rng) - 0.5));
+      for (int a = 3; a < 6; ++a) p[a] = wrap_angle(p[a]);
+      pts.push_back(p);
+      nn.add(p);
+    }
+    int want = 0;
+    for (int i = 1; i < static_cast<int>(pts.size()); ++i)
+      if (config_distance(pts[i], q) < config_distance(pts[want], q)) want = i;
+    ASSERT_EQ(nn.indexed(), 0u);  // the tail scan answers
+    EXPECT_EQ(nn.find(q), want) << "trial " << trial;
+  }
 }
 
 TEST(SubdivisionSampler, RefineKeepsExactlyTheBoxesTheRuleKeeps) {
