@@ -55,7 +55,21 @@ bool StateValidity::edge_valid(const Config& a, const Config& b, EdgeCheckStats*
   const double dtheta = rotation_travel_bound(d[3], d[4], d[5]);
   auto pose_at = [&](double t) { return oracle_pose(interpolate(a, b, t)); };
   const std::uint64_t before = oracle_counters().queries;
-  const bool ok = oracle_.certify_motion(pose_at, dt, dtheta, resolution);
+  bool ok = true;
+  // Long edges (most are goal connections through the other part) are probed first: single
+  // configurations in bisection order (t = 1/2, 1/4, 3/4, 1/8, ...) with the early-exit validity
+  // query, about one per probe_spacing of displacement. An invalid one makes the certificate
+  // fail as well, so the answer is the same; the certificate, which settles the edge from its
+  // start onwards, is then spent only on edges that no probe refuted.
+  const double disp = displacement(a, b);
+  if (probe_spacing > 0.0 && disp > 2.0 * probe_spacing) {
+    int denominator = 2;
+    while (denominator < disp / probe_spacing && denominator < (1 << 20)) denominator *= 2;
+    for (int level = 2; level <= denominator && ok; level *= 2)
+      for (int k = 1; k < level && ok; k += 2)
+        ok = oracle_.is_valid(pose_at(static_cast<double>(k) / level));
+  }
+  if (ok) ok = oracle_.certify_motion(pose_at, dt, dtheta, resolution);
   if (stats) stats->checks += oracle_counters().queries - before;
   return ok;
 }

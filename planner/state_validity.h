@@ -43,10 +43,11 @@ class StateValidity {
   }
 
   /// True iff every configuration on the chart segment a -> b is valid, certified by a
-  /// displacement bound: a sub-segment whose end values exceed -delta + L * disp / 2 is valid
-  /// throughout (L bounds how fast a sample's value changes as it moves). Segments are split
-  /// breadth first, each midpoint checked for plain validity first so bad edges fail fast.
-  /// Fails when a sub-segment shorter than `resolution` (displacement) is still undecided.
+  /// displacement bound (ClearanceOracle::certify_motion: a sample whose values at the ends of a
+  /// sub-segment exceed -delta + L * travel / 2 is valid throughout; the rest are bisected).
+  /// Edges longer than 2 x probe_spacing (displacement) are first probed at single
+  /// configurations in bisection order so that bad ones fail fast. Fails when a sub-segment
+  /// shorter than `resolution` (displacement) is still undecided.
   bool edge_valid(const Config& a, const Config& b, EdgeCheckStats* stats = nullptr) const;
 
   /// Bound on how far any sample point moves along a -> b (both directions considered).
@@ -54,6 +55,7 @@ class StateValidity {
 
   double lipschitz() const { return lipschitz_; }
   double resolution = 1e-5;
+  double probe_spacing = 0.1;  ///< displacement between probes of a long edge (0 = no probes)
 
  private:
   const ClearanceOracle& oracle_;

@@ -2,6 +2,7 @@
 // within the grid's error bound, validity decisions, contacts and constraint rows.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "models/surface_sampler.h"
@@ -211,6 +212,45 @@ TEST(Oracle, CertifiedEdgesStayValidWhenCheckedDensely) {
   EXPECT_GT(rejected, 30);
   EXPECT_GT(tight, 50);
   EXPECT_GT(uneven, 50);
+}
+
+TEST(Oracle, ProbedEdgesGetTheCertificatesAnswerWithLessWork) {
+  // Probing long edges at single configurations first may only save work: every edge gets the
+  // certificate's own answer, and long rejected edges cost fewer sample evaluations.
+  const Fixture f;
+  StateValidity probed(*f.oracle), plain(*f.oracle);
+  plain.probe_spacing = 0.0;
+  std::mt19937_64 rng(43);
+  std::normal_distribution<double> step(0.0, 1.0);
+  int long_rejected = 0, long_accepted = 0;
+  std::uint64_t probed_points = 0, plain_points = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Config a = f.near_contact(rng);
+    if (!plain.valid(a)) continue;
+    Config b = n % 2 ? f.near_contact(rng) : a;
+    if (n % 2 == 0)
+      for (int i = 0; i < 6; ++i) b[i] += (n % 4 ? 0.03 : 0.3) * step(rng);
+    if (!plain.valid(b)) continue;
+    const std::uint64_t p0 = oracle_counters().points;
+    const bool want = plain.edge_valid(a, b);
+    const std::uint64_t p1 = oracle_counters().points;
+    const bool got = probed.edge_valid(a, b);
+    const std::uint64_t p2 = oracle_counters().points;
+    ASSERT_EQ(got, want) << a.transpose() << " -> " << b.transpose();
+    if (plain.displacement(a, b) > 2.0 * probed.probe_spacing) {
+      (want ? long_accepted : long_rejected) += 1;
+      if (!want) {
+        plain_points += p1 - p0;
+        probed_points += p2 - p1;
+      }
+    }
+  }
+  std::printf("long edges: %d rejected, %d accepted; rejected ones cost %llu vs %llu points\n",
+              long_rejected, long_accepted, static_cast<unsigned long long>(probed_points),
+              static_cast<unsigned long long>(plain_points));
+  EXPECT_GT(long_rejected, 100);
+  EXPECT_GT(long_accepted, 10);
+  EXPECT_LT(probed_points, plain_points / 2);
 }
 
 }  // namespace
