@@ -246,31 +246,31 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
   std::vector<PendingPoint> pending;
   const float fdt = static_cast<float>(dt), fdth = static_cast<float>(dtheta);
   const int level = g.boxes.level_for(-delta);
-  // True when every point of the sphere (a group or a cluster) provably stays above -delta.
-  auto settled = [&](const SampleHierarchy::Sphere& sp, Eigen::Vector3f& ua, Eigen::Vector3f& ub,
-                     bool read) {
-    ua = ia(sp.center);
-    // Rotational travel radius: |p| for moving samples; |x - t| (+ dt along the way) for static.
-    const float rho = side.reverse ? (sp.center - origin_a).norm() + sp.radius + fdt
-                                   : sp.center.norm() + sp.radius;
-    // Every point stays within its travel of where it starts: the start sphere grown by the
-    // travel holds the whole swept sphere, and a clear surface box settles it without a read.
-    if (g.box_clear(level, ua, sp.radius + fdt + rho * fdth)) return true;
-    if (!read) return false;
-    ub = ib(sp.center);
-    const float lba = g.lower_bound(g.value_index(ua), ua, sp.radius);
-    const float lbb = g.lower_bound(g.value_index(ub), ub, sp.radius);
-    return segment_lower(lba, lbb, g.lipschitz * (fdt + rho * fdth)) > -delta;
+  // Rotational travel radius of a sphere (a group or a cluster): |p| for moving samples;
+  // |x - t| (+ dt along the way) for static ones. Its points travel at most fdt + rho * fdth.
+  auto rho = [&](const SampleHierarchy::Sphere& sp) {
+    return side.reverse ? (sp.center - origin_a).norm() + sp.radius + fdt
+                        : sp.center.norm() + sp.radius;
+  };
+  // Every point stays within its travel of where it starts: the start sphere grown by the travel
+  // holds the whole swept sphere, and a clear surface box settles it without a grid read.
+  auto swept_clear = [&](const SampleHierarchy::Sphere& sp, const Eigen::Vector3f& ua, float r) {
+    return g.box_clear(level, ua, sp.radius + fdt + r * fdth);
   };
   const auto& clusters = s.clusters();
   for (const auto& group : s.groups()) {
-    Eigen::Vector3f ua, ub;
     // A group (16 clusters) away from the other part is settled by the surface boxes alone; its
     // grid bounds rarely settle a group near contact and cost more than they save (measured).
-    if (settled(group, ua, ub, false)) continue;
+    if (swept_clear(group, ia(group.center), rho(group))) continue;
     for (int c = group.begin; c < group.end; ++c) {
       const auto& cl = clusters[c];
-      if (settled(cl, ua, ub, true)) continue;
+      const Eigen::Vector3f ua = ia(cl.center);
+      const float r = rho(cl);
+      if (swept_clear(cl, ua, r)) continue;
+      const Eigen::Vector3f ub = ib(cl.center);
+      const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
+      const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
+      if (segment_lower(lba, lbb, g.lipschitz * (fdt + r * fdth)) > -delta) continue;
       float values_a[SampleHierarchy::kClusterSize], values_b[SampleHierarchy::kClusterSize];
       cluster_values(s, cl, ua, ia, g, values_a);
       cluster_values(s, cl, ub, ib, g, values_b);

@@ -45,6 +45,15 @@ inline void block_distances(const std::vector<float> (&coords)[6], std::size_t b
   }
 }
 
+// Keeps the nearer of (best, best_i) and (d, i); equal distances go to the smaller index, as a
+// scan in index order does.
+inline void keep_nearer(double d, int i, double& best, int& best_i) {
+  if (d < best || (d == best && i < best_i)) {
+    best = d;
+    best_i = i;
+  }
+}
+
 }  // namespace
 
 void NearestNeighbors::clear() {
@@ -205,10 +214,7 @@ void NearestNeighbors::scan_tail(const Config& q, double& best, int& best_i) con
       const std::size_t p = b0 + i;
       double e = 0.0;
       for (int a = 0; a < 6; ++a) e += axis_term(a, points_[p][a], q[a]);
-      if (e < best || (e == best && static_cast<int>(p) < best_i)) {
-        best = e;
-        best_i = static_cast<int>(p);
-      }
+      keep_nearer(e, static_cast<int>(p), best, best_i);
     }
   }
 }
@@ -217,12 +223,6 @@ int NearestNeighbors::find(const Config& q) const {
   if (points_.empty()) return -1;
   double best = std::numeric_limits<double>::infinity();
   int best_i = std::numeric_limits<int>::max();
-  auto consider = [&](double d, int i) {
-    if (d < best || (d == best && i < best_i)) {
-      best = d;
-      best_i = i;
-    }
-  };
   auto bound = [&](const Node& n) {
     double b = 0.0;
     for (int a = 0; a < 6; ++a) b += axis_bound(a, q[a], n.lo[a], n.hi[a]);
@@ -246,7 +246,7 @@ int NearestNeighbors::find(const Config& q) const {
         for (int i = n.begin; i < n.end; ++i) {
           double d = 0.0;
           for (int a = 0; a < 6; ++a) d += axis_term(a, coords_[a][i], q[a]);
-          consider(d, order_[i]);
+          keep_nearer(d, order_[i], best, best_i);
         }
         continue;
       }
