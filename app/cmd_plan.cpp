@@ -46,6 +46,7 @@ struct PlanOptions {
   PlannerConfig planner;
   bool no_tangent_cone = false;
   std::string retraction = "gauss-newton";
+  std::string clustering = "greedy";
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
@@ -72,6 +73,7 @@ int run_plan(PlanOptions& o) {
   pc.threads = o.setup.config.sdf.threads;
   if (o.no_tangent_cone) pc.extend.tangent_cone = false;
   pc.extend.retraction = parse_retraction(o.retraction);
+  pc.extend.clustering = parse_contact_clustering(o.clustering);
 #ifdef CMG_HAVE_OMPL
   const bool use_ompl = is_ompl_planner(pc.planner);
 #else
@@ -334,6 +336,11 @@ Runner register_plan(CLI::App& root) {
   sub->add_option("--step-halvings", c.extend.step_halvings,
                   "retry a step whose retraction or edge fails at half the length, up to this many "
                   "times")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--clustering", o->clustering,
+                  "contact rows -> constraints: greedy (deepest first, by direction) | kmeans "
+                  "(TR-RRT: K-means, k in {2, 3} by silhouette, centres as constraints)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_flag("--no-tangent-cone", o->no_tangent_cone,

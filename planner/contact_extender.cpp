@@ -45,29 +45,6 @@ void ExtendStats::add(const ExtendStats& o) {
 
 namespace {
 
-// Greedy clustering of contact rows by direction, deepest contact first: a cheap, deterministic
-// stand-in for TR-RRT's K-means that also keeps the most penetrating constraint of each cluster.
-void cluster_rows(std::vector<Contact>& contacts, const ExtendConfig& c,
-                  std::vector<ConstraintRow>& clusters) {
-  clusters.clear();
-  std::sort(contacts.begin(), contacts.end(),
-            [](const Contact& a, const Contact& b) { return a.distance < b.distance; });
-  for (const auto& contact : contacts) {
-    const double n = contact.row.norm();
-    if (n < 1e-9) continue;
-    const ConstraintRow r = contact.row / n;
-    bool merged = false;
-    for (const auto& k : clusters)
-      if (k.dot(r) / k.norm() > c.cluster_cosine) {
-        merged = true;
-        break;
-      }
-    if (merged) continue;
-    clusters.push_back(contact.row);
-    if (static_cast<int>(clusters.size()) >= c.max_clusters) break;
-  }
-}
-
 // Projection of v onto the null space of the given rows (least squares).
 Config project_out(const Config& v, const std::vector<const ConstraintRow*>& rows) {
   if (rows.empty()) return v;
@@ -166,7 +143,10 @@ Config adam_step(const std::vector<Contact>& contacts, double lr, AdamState& s) 
 
 Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
   if (ws.contacts.empty()) return direction;
-  cluster_rows(ws.contacts, config_, ws.clusters);
+  if (config_.clustering == ContactClustering::kKMeans)
+    cluster_kmeans(ws.contacts, ws.clusters);
+  else
+    cluster_greedy(ws.contacts, config_.max_clusters, config_.cluster_cosine, ws.clusters);
   if (!config_.tangent_cone) {
     std::vector<const ConstraintRow*> all;
     for (const auto& r : ws.clusters) all.push_back(&r);

@@ -8,18 +8,22 @@
 #include <string>
 #include <vector>
 
+#include "planner/contact_clustering.h"
 #include "planner/state_validity.h"
 
 namespace cmg {
 
 struct ExtendConfig {
-  double eta = 0.01;            ///< step length in the chart metric (normalized units / radians)
-  int max_steps = 50;           ///< steps per extension
-  bool contact_aware = true;    ///< false: plain straight steps (rrt)
-  bool tangent_cone = true;     ///< constrain only contacts the step would push in (false: TR-RRT's
-                                ///< equality projection onto all contact clusters)
-  int max_clusters = 4;         ///< clusters of contact rows (greedy on direction)
-  double cluster_cosine = 0.9;  ///< rows within this cosine share a cluster
+  double eta = 0.01;          ///< step length in the chart metric (normalized units / radians)
+  int max_steps = 50;         ///< steps per extension
+  bool contact_aware = true;  ///< false: plain straight steps (rrt)
+  bool tangent_cone = true;   ///< constrain only contacts the step would push in (false: TR-RRT's
+                              ///< equality projection onto all contact clusters)
+  /// How contact rows become constraints (planner/contact_clustering.h): greedy (ours) or
+  /// TR-RRT's K-means with silhouette-chosen k.
+  ContactClustering clustering = ContactClustering::kGreedy;
+  int max_clusters = 4;         ///< greedy: at most this many clusters
+  double cluster_cosine = 0.9;  ///< greedy: rows within this cosine share a cluster
   double node_margin = 0.5;     ///< accepted nodes satisfy F > -node_margin * delta
   /// When the retraction cannot reach -node_margin * delta, its last iterate is still accepted
   /// if F > -deep_margin * delta (tunnels narrower than the margin, e.g. 08862's elbows);

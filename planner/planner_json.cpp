@@ -7,6 +7,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"max_steps", c.max_steps},
           {"contact_aware", c.contact_aware},
           {"tangent_cone", c.tangent_cone},
+          {"clustering", to_string(c.clustering)},
           {"max_clusters", c.max_clusters},
           {"cluster_cosine", c.cluster_cosine},
           {"node_margin", c.node_margin},

@@ -132,6 +132,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --time-limit -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --eta 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --retraction adamw"), 2);
+  EXPECT_EQ(run("plan " + problem + " --clustering k-means"), 2);
   EXPECT_EQ(run("plan " + problem + " --step-halvings 11"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);

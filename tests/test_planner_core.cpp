@@ -271,16 +271,22 @@ struct SlabFixture : CubeFixture {
 
 // The extension variants every sliding test runs: (retraction, step halvings).
 std::vector<ExtendConfig> extension_variants() {
-  std::vector<ExtendConfig> v(4);
+  std::vector<ExtendConfig> v(5);
   v[1].retraction = ExtendConfig::Retraction::kProjection;
   v[2].retraction = ExtendConfig::Retraction::kProjection;
   v[2].step_halvings = 3;
   v[3].retraction = ExtendConfig::Retraction::kAdam;
+  // TR-RRT's K-means clusters and Adam retraction with our tangent cone. (With TR-RRT's
+  // equality projection as well it slides along the plane but stops at the edge: see
+  // SlidesAroundAnEdge.)
+  v[4].retraction = ExtendConfig::Retraction::kAdam;
+  v[4].clustering = ContactClustering::kKMeans;
   return v;
 }
 
 std::string describe(const ExtendConfig& ec) {
-  return std::string(to_string(ec.retraction)) + " halvings " + std::to_string(ec.step_halvings);
+  return std::string(to_string(ec.retraction)) + " halvings " + std::to_string(ec.step_halvings) +
+         " " + to_string(ec.clustering) + (ec.tangent_cone ? " cone" : " equality");
 }
 
 // One extension from `from` to `target` on the slab, steps of 0.01.
@@ -342,6 +348,22 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
     for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -sv.delta());
     EXPECT_GT(chain.back()[0], 0.84);   // went past the edge
     EXPECT_LT(chain.back()[2], -0.05);  // and down the side
+  }
+  // The tangent cone is what takes it round: TR-RRT's equality projection (either clustering)
+  // keeps the step on the tangent space of the top face's contacts and stops at the edge.
+  for (const ContactClustering clustering :
+       {ContactClustering::kGreedy, ContactClustering::kKMeans}) {
+    ExtendConfig ec;
+    ec.retraction = ExtendConfig::Retraction::kAdam;
+    ec.clustering = clustering;
+    ec.tangent_cone = false;
+    SCOPED_TRACE(describe(ec));
+    ExtendStats stats;
+    const std::vector<Config> chain = slide(sv, ec, 200, from, target, stats);
+    ASSERT_FALSE(chain.empty());
+    for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -sv.delta());
+    EXPECT_LT(chain.back()[0], 0.8);
+    EXPECT_GT(chain.back()[2], 0.0);
   }
 }
 
