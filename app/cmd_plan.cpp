@@ -333,6 +333,11 @@ Runner register_plan(CLI::App& root) {
          "adam: TR-RRT's 50 Adam steps on the squared contact distances")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--retract-target", c.extend.retract_target,
+                  "gauss-newton aims the penetrating samples at this x delta (> 0: off the "
+                  "surface, 0: on it); in (-node_margin, 1)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--step-halvings", c.extend.step_halvings,
                   "retry a step whose retraction or edge fails at half the length, up to this many "
                   "times")

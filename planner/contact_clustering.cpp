@@ -49,7 +49,9 @@ std::vector<int> kmeans(const std::vector<ConstraintRow>& points, int k,
                         std::vector<ConstraintRow>& centres) {
   constexpr int kMaxIterations = 100;
   const std::size_t n = points.size();
-  centres.assign(1, points[0]);
+  centres.clear();
+  if (n == 0 || k < 1) return {};
+  centres.push_back(points[0]);
   std::vector<double> nearest(n, std::numeric_limits<double>::infinity());
   while (static_cast<int>(centres.size()) < k) {
     std::size_t far = 0;
@@ -83,6 +85,7 @@ std::vector<int> kmeans(const std::vector<ConstraintRow>& points, int k,
 
 double silhouette(const std::vector<ConstraintRow>& points, const std::vector<int>& label, int k) {
   const std::size_t n = points.size();
+  if (n == 0) return 0.0;
   std::vector<int> count(k, 0);
   for (int l : label) ++count[l];
   std::vector<double> to(k);

@@ -198,7 +198,7 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     Config dq;
     switch (config_.retraction) {
       case R::kGaussNewton:
-        dq = gauss_newton_step(ws.contacts, 0.25 * delta);
+        dq = gauss_newton_step(ws.contacts, config_.retract_target * delta);
         break;
       case R::kProjection:
         dq = projection_step(ws.contacts, accept);

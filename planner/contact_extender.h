@@ -30,6 +30,9 @@ struct ExtendConfig {
   /// 0 = off (only node_margin counts). Must be 0 or in [node_margin, 1).
   double deep_margin = 0.0;
   int retract_iterations = 6;
+  /// Gauss-Newton aims the penetrating samples at retract_target * delta: > 0 lifts the part
+  /// off the surface, 0 puts it on the surface (as TR-RRT's Adam does). In (-node_margin, 1).
+  double retract_target = 0.25;
   /// How a step is pulled back into F > -node_margin * delta:
   ///   kGaussNewton - damped least squares on the penetrating samples, aiming at +delta/4;
   ///   kProjection  - the least-norm correction meeting every contact's linearized constraint

@@ -13,6 +13,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"node_margin", c.node_margin},
           {"deep_margin", c.deep_margin},
           {"retract_iterations", c.retract_iterations},
+          {"retract_target", c.retract_target},
           {"retraction", to_string(c.retraction)},
           {"step_halvings", c.step_halvings},
           {"min_progress", c.min_progress}};

@@ -68,6 +68,8 @@ void validate(const PlannerConfig& c) {
   if (!(c.extend.deep_margin == 0 ||
         (c.extend.deep_margin >= c.extend.node_margin && c.extend.deep_margin < 1)))
     throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
+  if (!(c.extend.retract_target > -c.extend.node_margin && c.extend.retract_target < 1))
+    throw InputError("--retract-target must be in (-node_margin, 1)");
   if (c.box_measure != "chart" && c.box_measure != "haar")
     throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
   if (!is_goal_test(c.goal_test))

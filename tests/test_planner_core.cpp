@@ -349,8 +349,10 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
     EXPECT_GT(chain.back()[0], 0.84);   // went past the edge
     EXPECT_LT(chain.back()[2], -0.05);  // and down the side
   }
-  // The tangent cone is what takes it round: TR-RRT's equality projection (either clustering)
-  // keeps the step on the tangent space of the top face's contacts and stops at the edge.
+  // The tangent cone is what takes it round. With TR-RRT's equality projection (either
+  // clustering) the slide stops where the cube's front reaches the edge (x ~ 0.75): the edge's
+  // contact rows lean forward, and projecting onto the tangent space of every contact removes
+  // the forward motion as well; the cone keeps it, since moving on does not push into them.
   for (const ContactClustering clustering :
        {ContactClustering::kGreedy, ContactClustering::kKMeans}) {
     ExtendConfig ec;
