@@ -330,6 +330,30 @@ TEST(ContactExtender, SlidesAlongAPlaneWithoutPenetrating) {
   }
 }
 
+// Gauss-Newton aims the penetrating samples at retract_target x delta. Against the flat slab the
+// distance is linear in the translation, so one step lifts the cube's bottom face to about that
+// clearance: slightly short (measured 0.06 delta), because the side-face samples just above the
+// bottom edge penetrate less and share the least-squares fit. The targets are 0.25 delta apart.
+TEST(ContactExtender, RetractionLandsAtTheTarget) {
+  const SlabFixture f;
+  const StateValidity sv(*f.oracle);
+  for (const double aim : {0.25, 0.0, 0.6}) {
+    SCOPED_TRACE(aim);
+    ExtendConfig ec;
+    ec.retract_target = aim;
+    const ContactExtender extender(sv, ec);
+    Config q = Config::Zero();
+    q[0] = 0.1;
+    q[2] = 0.05 - 0.8 * sv.delta();  // bottom face 0.8 delta into the slab
+    ASSERT_LT(sv.clearance(q), -0.7 * sv.delta());
+    ExtendWorkspace ws;
+    ExtendStats stats;
+    ASSERT_TRUE(extender.retract(q, ws, stats));
+    EXPECT_EQ(stats.retractions, 1u);
+    EXPECT_NEAR(sv.clearance(q), aim * sv.delta(), 0.1 * sv.delta());
+  }
+}
+
 TEST(ContactExtender, SlidesAroundAnEdge) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
