@@ -1,11 +1,16 @@
 // End-to-end: `cmg plan` on the built-in puzzles, the written path re-validated independently.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
+#include <chrono>
+#include <csignal>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "models/path.h"
 #include "models/problem.h"
@@ -124,6 +129,45 @@ TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "invalid start");
   EXPECT_TRUE(report["path_file"].is_null());
+}
+
+// Ctrl-C during the search: exit 130, the report says "interrupted" with the statistics so far,
+// and the output folder holds only complete files (no path, no temporary files).
+TEST(PlanE2E, InterruptStillWritesTheReport) {
+  const auto dir = test::scratch_dir("plan_interrupt");
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/twisted_slots.json";
+  const auto log = dir / "log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 2);
+    ::execl(CMG_EXE, CMG_EXE, "plan", problem.c_str(), "--sdf-resolution", "128", "--no-cache",
+            "--threads", "1", "--time-limit", "300", "--out", dir.c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // The first progress line means the search is running (not a fixed time: the machine may be
+  // loaded).
+  for (int i = 0; i < 1200 && slurp(log).find(" iter ") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_NE(slurp(log).find(" iter "), std::string::npos) << slurp(log);
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(log);
+  const auto report = nlohmann::json::parse(slurp(dir / "twisted_slots.path.json"));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  EXPECT_EQ(report["status"], "interrupted");
+  EXPECT_TRUE(report["path_file"].is_null());
+  EXPECT_GT(report["counts"]["iterations"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(report["counts"]["nodes"].get<std::uint64_t>(), 1u);
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "log" || name == "config.json" || name == "twisted_slots.path.json")
+        << name;
+  }
 }
 
 TEST(PlanE2E, BadParametersAreRejected) {
