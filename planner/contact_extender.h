@@ -34,7 +34,8 @@ struct ExtendConfig {
   /// off the surface, 0 puts it on the surface (as TR-RRT's Adam does). In (-node_margin, 1).
   double retract_target = 0.25;
   /// How a step is pulled back into F > -node_margin * delta:
-  ///   kGaussNewton - damped least squares on the penetrating samples, aiming at +delta/4;
+  ///   kGaussNewton - damped least squares on the penetrating samples, aiming at
+  ///                  retract_target * delta;
   ///   kProjection  - the least-norm correction meeting every contact's linearized constraint
   ///                  d + J dq >= target just inside the margin (a small QP solved by Hildreth's
   ///                  dual ascent): it maximizes the worst sample, not the sum, so it can hold a
