@@ -269,7 +269,7 @@ struct SlabFixture : CubeFixture {
   SlabFixture() : CubeFixture(test::box_mesh({-0.8, -0.8, -0.4}, {0.8, 0.8, 0.0})) {}
 };
 
-// The extension variants every sliding test runs: (retraction, step halvings).
+// The extension variants every sliding test runs: (retraction, step halvings, clustering).
 std::vector<ExtendConfig> extension_variants() {
   std::vector<ExtendConfig> v(5);
   v[1].retraction = ExtendConfig::Retraction::kProjection;
@@ -332,8 +332,9 @@ TEST(ContactExtender, SlidesAlongAPlaneWithoutPenetrating) {
 
 // Gauss-Newton aims the penetrating samples at retract_target x delta. Against the flat slab the
 // distance is linear in the translation, so one step lifts the cube's bottom face to about that
-// clearance: slightly short (measured 0.06 delta), because the side-face samples just above the
-// bottom edge penetrate less and share the least-squares fit. The targets are 0.25 delta apart.
+// clearance: slightly short (measured 0.06 delta at every target), most likely because the
+// side-face samples just above the bottom edge penetrate less and share the least-squares fit.
+// The targets are at least 0.25 delta apart.
 TEST(ContactExtender, RetractionLandsAtTheTarget) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
@@ -374,9 +375,9 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
     EXPECT_LT(chain.back()[2], -0.05);  // and down the side
   }
   // The tangent cone is what takes it round. With TR-RRT's equality projection (either
-  // clustering) the slide stops where the cube's front reaches the edge (x ~ 0.75): the edge's
-  // contact rows lean forward, and projecting onto the tangent space of every contact removes
-  // the forward motion as well; the cone keeps it, since moving on does not push into them.
+  // clustering) the slide stops where the cube's front reaches the edge (measured x = 0.74-0.75).
+  // Our reading: the edge's contact rows lean forward, so projecting onto the tangent space of
+  // every contact removes the forward motion too; the cone keeps it (moving on does not push in).
   for (const ContactClustering clustering :
        {ContactClustering::kGreedy, ContactClustering::kKMeans}) {
     ExtendConfig ec;
