@@ -18,3 +18,8 @@ target_compile_definitions(bench_micro PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_
 # Best clearance over the cross-sections of an arc: is there a delta-free passage (docs/planner.md)?
 add_executable(bench_tunnel_probe tunnel_probe.cpp)
 target_link_libraries(bench_tunnel_probe PRIVATE cmg_planner)
+if(TARGET cmg_sim)
+  # Planner clearance vs exact point depth along a path (docs/replay.md).
+  add_executable(bench_path_depth path_depth.cpp)
+  target_link_libraries(bench_path_depth PRIVATE cmg_sim)
+endif()

@@ -18,8 +18,11 @@
 #include <random>
 #include <string>
 
+#include "models/atomic_file.h"
+#include "models/path.h"
 #include "models/problem.h"
 #include "planner/contact_extender.h"
+#include "planner/exact_depth.h"
 #include "planner/problem_setup.h"
 
 namespace {
@@ -33,8 +36,11 @@ struct ProbeArgs {
   double turn0_deg = 0;  ///< orientation at phi = 0: Rot(normal, turn0) * R_start
   int restarts = 6;
   bool paper_samples = false;  ///< 10,000 area samples of the moving part only (the paper's set)
+  int resolution = SdfGridConfig{}.resolution;  ///< grid nodes along the longest axis
   // --extend-test: can the planner's extender follow the tunnel with perfect guidance?
   bool extend_test = false;
+  std::string write_path;  ///< the sections' best poses as a path file, for `cmg replay`
+  int exact_samples = 0;   ///< > 0: exact point depth at every section's best pose
   double node_margin = 0.98;
   std::string retraction = "gauss-newton";
   int step_halvings = 0;
@@ -102,9 +108,20 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--paper-samples", a.paper_samples,
                "the paper's sample set: 10,000 area samples, moving part in the static grid only");
+  app.add_option("--resolution", a.resolution, "SDF grid nodes along the longest axis")
+      ->check(CLI::Range(16, 1024))
+      ->capture_default_str();
   app.add_flag("--extend-test", a.extend_test,
                "after the sweep, extend (the planner's ContactExtender) from each section's best "
                "pose toward the next one and report how far it gets");
+  app.add_option("--write-path", a.write_path,
+                 "write the sections' best poses as a path file (input units, with a sidecar) so "
+                 "that `cmg replay` checks them with MuJoCo and FCL on the real meshes");
+  app.add_option(
+         "--exact", a.exact_samples,
+         "also the exact depth at each section's best pose: this many area samples per part "
+         "plus every vertex, brute-force distance and winding-number sign")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--node-margin", a.node_margin, "extend test: node margin")->capture_default_str();
   app.add_option("--retraction", a.retraction, "extend test: gauss-newton | projection")
       ->capture_default_str();
@@ -115,6 +132,7 @@ int main(int argc, char** argv) {
 
   SetupConfig sc;
   sc.cache_dir = default_cache_dir();
+  sc.sdf.resolution = a.resolution;
   if (a.paper_samples) {
     sc.feature_samples = false;
     sc.oracle.reverse = false;
@@ -156,7 +174,8 @@ int main(int argc, char** argv) {
                  turn * orientation0;
     return t;
   };
-  std::printf("# %s, delta %.4f, %s; start F %.5f\n", a.instance.c_str(), oracle.config().delta,
+  std::printf("# %s, delta %.4f, grid %d (spacing %.5f), %s; start F %.5f\n", a.instance.c_str(),
+              oracle.config().delta, a.resolution, pp.static_sdf->spacing(),
               a.paper_samples ? "paper samples (area only, forward only)"
                               : "default samples (area + features, both directions)",
               oracle.combined_clearance(start));
@@ -212,6 +231,37 @@ int main(int argc, char** argv) {
   std::printf("# worst F* %.5f at phi %.2f deg: %s\n", worst, worst_phi,
               worst > -oracle.config().delta ? "passage found (F* > -delta everywhere)"
                                              : "no delta-free passage found along this arc");
+  if (a.exact_samples > 0) {
+    const DensePoints dense = dense_points(pp, a.exact_samples);
+    std::printf(
+        "# exact depth, %d area samples per part + vertices\n"
+        "# section F_grid F_exact deepest_point (part, area|vertex, index, position at q)\n",
+        a.exact_samples);
+    double worst_exact = INFINITY;
+    for (std::size_t i = 0; i < section_best.size(); ++i) {
+      const ExactDepth e = exact_depth(pp, dense, section_best[i]);
+      worst_exact = std::min(worst_exact, e.depth);
+      const bool vertex = e.vertex(dense);
+      const Eigen::Vector3d at = e.world;
+      std::printf("%4zu %+.5f %+.5f %s %s %zu (%+.4f %+.4f %+.4f)\n", i,
+                  oracle.combined_clearance(config_to_isometry(section_best[i])), e.depth,
+                  e.moving_point ? "moving" : "static", vertex ? "vertex" : "area",
+                  vertex ? e.index - dense.area_samples : e.index, at.x(), at.y(), at.z());
+    }
+    std::printf("# worst exact %.5f\n", worst_exact);
+  }
+  if (!a.write_path.empty()) {
+    Path path;
+    for (const Config& q : section_best)
+      path.poses.push_back(pp.normalized.normalization.to_world(config_to_pose(q)));
+    write_path(path, a.write_path);
+    const nlohmann::json sidecar = {
+        {"format", "cmg-path-1"},
+        {"planner", "tunnel-probe"},
+        {"problem_file", std::filesystem::absolute(a.instance).string()},
+        {"setup", to_json(sc)}};
+    write_file_atomic(sidecar_file(a.write_path), sidecar.dump(2) + "\n");
+  }
   if (a.extend_test) run_extend_test(a, oracle, section_best);
   return 0;
 }
