@@ -15,6 +15,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/path.h"
+#include "planner/exact_depth.h"
 #include "planner/path_tools.h"
 #include "planner/planner_json.h"
 #include "planner/problem_setup.h"
@@ -50,6 +51,7 @@ struct PlanOptions {
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
+  ExactPathConfig exact;  ///< exact point depth of the written path's deep poses
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
@@ -85,6 +87,11 @@ int run_plan(PlanOptions& o) {
                      ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
   if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
     throw InputError("--output-resolution and --validation-resolution must be positive");
+  if (o.exact.area_samples < 0)
+    throw InputError("--exact-samples must be >= 0 (0 = no exact check), got " +
+                     std::to_string(o.exact.area_samples));
+  if (!(o.exact.check_below >= 0 && o.exact.check_below < 1))
+    throw InputError("--exact-below must be in [0, 1), got " + std::to_string(o.exact.check_below));
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -118,6 +125,8 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["shortcut_attempts"] = o.shortcut_attempts;
   report["parameters"]["output_resolution"] = o.output_resolution;
   report["parameters"]["validation_resolution"] = o.validation_resolution;
+  report["parameters"]["exact_samples"] = o.exact.area_samples;
+  report["parameters"]["exact_below"] = o.exact.check_below;
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -162,7 +171,7 @@ int run_plan(PlanOptions& o) {
   const auto t_post = clock::now();
   StateValidity sv(*p.oracle);
   bool solved = false;
-  json path_json = nullptr, reval_json = nullptr;
+  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr;
   double max_penetration = 0;
   if (result.status == PlanStatus::kExactSolution) {
     std::vector<Config> path = result.path;
@@ -181,6 +190,18 @@ int run_plan(PlanOptions& o) {
                   {"worst_pose", rv.worst_pose},
                   {"checks", rv.checks},
                   {"resolution_normalized", rv.resolution}};
+    if (o.exact.area_samples > 0) {
+      const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
+      const bool any = ec.poses_checked > 0;
+      exact_json = {
+          {"max_penetration", any ? json(std::max(0.0, -ec.min_depth) / norm.scale) : json(0.0)},
+          {"within_delta", !any || ec.min_depth > -p.oracle->config().delta},
+          {"worst_pose", any ? json(ec.worst_pose) : json(nullptr)},
+          {"poses_checked", ec.poses_checked},
+          {"max_grid_excess", ec.max_grid_excess / norm.scale},
+          {"area_samples", o.exact.area_samples},
+          {"seconds", ec.seconds}};
+    }
     Path out;
     for (const auto& q : normalized) out.poses.push_back(norm.to_world(q));
     double translation = 0;
@@ -226,6 +247,7 @@ int run_plan(PlanOptions& o) {
       result.status == PlanStatus::kExactSolution ? json(max_penetration) : json(nullptr);
   report["path"] = path_json;
   report["revalidation"] = reval_json;
+  report["exact_check"] = exact_json;
   report["times"] = {{"load_s", load_s},
                      {"setup_s", setup_s},
                      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
@@ -273,6 +295,12 @@ int run_plan(PlanOptions& o) {
     std::printf("  path %s: %zu poses, max penetration %.3g (input units), re-validation %s\n",
                 path_file.string().c_str(), path_json["poses"].get<std::size_t>(), max_penetration,
                 solved ? "passed" : "FAILED");
+  if (!exact_json.is_null())
+    std::printf(
+        "  exact point depth: max penetration %.3g (input units) over %zu deep poses, %s "
+        "delta\n",
+        exact_json["max_penetration"].get<double>(), exact_json["poses_checked"].get<std::size_t>(),
+        exact_json["within_delta"].get<bool>() ? "within" : "BEYOND");
   std::printf("  report %s\n", report_file.string().c_str());
   if (result.status == PlanStatus::kInvalidStart || result.status == PlanStatus::kInvalidGoal) {
     std::cerr << "error: " << result.message << "\n";
@@ -396,6 +424,15 @@ Runner register_plan(CLI::App& root) {
       ->group("Output");
   sub->add_option("--validation-resolution", o->validation_resolution,
                   "max sample displacement between re-validation checks (normalized)")
+      ->capture_default_str()
+      ->group("Output");
+  sub->add_option("--exact-samples", o->exact.area_samples,
+                  "exact check of the written path: area samples per part (plus every vertex) "
+                  "whose exact depth is computed at the deep poses; 0 = off")
+      ->capture_default_str()
+      ->group("Output");
+  sub->add_option("--exact-below", o->exact.check_below,
+                  "exact check: only poses with F below -this x delta (in [0, 1))")
       ->capture_default_str()
       ->group("Output");
   add_setup_options(*sub, o->setup);

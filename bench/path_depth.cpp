@@ -21,8 +21,8 @@ int main(int argc, char** argv) {
   using namespace cmg;
   std::string path_file;
   std::vector<int> poses;
-  int worst = 10, samples = 200000;
-  double window = 0.0025;
+  int worst = 10, samples = 200000, resolution = 0;
+  double window = 0.0025, below = INFINITY;
   CLI::App app{"Planner clearance vs exact point depth along a path"};
   app.add_option("path", path_file, "path file with its sidecar")
       ->required()
@@ -30,6 +30,11 @@ int main(int argc, char** argv) {
   app.add_option("--poses", poses, "path pose indices to check (default: the --worst ones)");
   app.add_option("--worst", worst, "check the K poses with the lowest planner clearance")
       ->capture_default_str();
+  app.add_option("--below", below,
+                 "with --worst: only poses whose planner clearance is below this (deep contact)");
+  app.add_option("--sdf-resolution", resolution,
+                 "grid nodes along the longest axis (0: the sidecar's)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--samples", samples, "area samples per part (plus every vertex)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -45,6 +50,7 @@ int main(int argc, char** argv) {
       problem_file = sidecar_file(path_file).parent_path() / problem_file;
     SetupConfig setup = sim::setup_from_json(sidecar.value("setup", nlohmann::json()));
     setup.cache_dir = default_cache_dir();
+    if (resolution > 0) setup.sdf.resolution = resolution;
     const PreparedProblem pp = prepare_problem(load_problem(problem_file), setup);
     const Normalization& norm = pp.normalized.normalization;
     std::vector<Config> qs;
@@ -58,6 +64,9 @@ int main(int argc, char** argv) {
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(), [&](int a, int b) { return f[a] < f[b]; });
       order.resize(std::min<std::size_t>(order.size(), static_cast<std::size_t>(worst)));
+      order.erase(
+          std::remove_if(order.begin(), order.end(), [&](int i) { return !(f[i] < below); }),
+          order.end());
       std::sort(order.begin(), order.end());
       poses = order;
     }

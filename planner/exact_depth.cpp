@@ -1,6 +1,9 @@
 #include "planner/exact_depth.h"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "models/surface_sampler.h"
@@ -107,6 +110,39 @@ ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Co
   side(pp.normalized.static_part, d.moving, gm, t, Eigen::Isometry3d::Identity(), true);
   if (pp.moving_sdf) side(pp.normalized.moving_part, d.fixed, gf, inv, t, false);
   return best;
+}
+
+ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pose>& poses,
+                                const ExactPathConfig& config, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExactPathCheck r;
+  if (config.area_samples <= 0 || poses.empty()) return r;
+  const double threshold = -config.check_below * pp.oracle->config().delta;
+  std::vector<std::size_t> todo;
+  std::vector<double> f(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    f[i] = pp.oracle->combined_clearance(poses[i].isometry());
+    if (f[i] < threshold) todo.push_back(i);
+  }
+  if (!todo.empty()) {
+    const DensePoints dense = dense_points(pp, config.area_samples);
+    std::vector<double> depth(todo.size());
+    const int n = static_cast<int>(todo.size());
+#pragma omp parallel for schedule(dynamic) \
+    num_threads(threads > 0 ? threads : omp_get_max_threads())
+    for (int k = 0; k < n; ++k)
+      depth[k] = exact_depth(pp, dense, pose_to_config(poses[todo[k]])).depth;
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      if (depth[k] < r.min_depth) {
+        r.min_depth = depth[k];
+        r.worst_pose = todo[k];
+      }
+      r.max_grid_excess = std::max(r.max_grid_excess, f[todo[k]] - depth[k]);
+    }
+  }
+  r.poses_checked = todo.size();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
 }
 
 }  // namespace cmg

@@ -5,7 +5,10 @@
 // reference for analysis tools (slow: only the points the grid puts near the deepest one are
 // evaluated exactly), not used by the planner.
 #include <Eigen/Geometry>
+#include <cmath>
 #include <vector>
+
+#include "models/pose.h"
 
 #include "planner/configuration.h"
 #include "planner/problem_setup.h"
@@ -35,5 +38,25 @@ struct ExactDepth {
 /// points, positive: a penetration shallower than the grid's error there is not looked for.
 ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Config& q,
                        double window = 0.0025);
+
+/// The exact check of a planned path (`cmg plan`, report key "exact_check").
+struct ExactPathConfig {
+  int area_samples = 100000;  ///< per part, plus every vertex; 0 = no check
+  /// Only poses whose planner clearance F is below -check_below x delta are checked: exceeding
+  /// delta elsewhere would take a grid error above (1 - check_below) x delta, several times the
+  /// largest measured (docs/oracle.md, "Grid error against exact depth").
+  double check_below = 0.3;
+};
+struct ExactPathCheck {
+  double min_depth = INFINITY;  ///< normalized; INFINITY when no pose needed a check
+  std::size_t worst_pose = 0;   ///< index into the poses
+  std::size_t poses_checked = 0;
+  double max_grid_excess = 0.0;  ///< largest F(q) - exact over the checked poses
+  double seconds = 0.0;
+};
+/// `poses` in the normalized frame (moving centroid). Parallel over poses (OpenMP, `threads`;
+/// 0 = all cores); the result does not depend on the thread count.
+ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pose>& poses,
+                                const ExactPathConfig& config, int threads = 0);
 
 }  // namespace cmg

@@ -64,6 +64,18 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   EXPECT_TRUE(rv.valid) << "min clearance " << rv.min_clearance;
   EXPECT_NEAR(report["max_penetration"].get<double>(),
               std::max(0.0, -rv.min_clearance) / norm.scale, 2e-3 / norm.scale);
+
+  // The exact check of the deep poses (planner/exact_depth.h; its kernel has its own tests).
+  const auto& ec = report["exact_check"];
+  ASSERT_TRUE(ec.is_object());
+  EXPECT_EQ(ec["area_samples"].get<int>(), 100000);
+  EXPECT_LE(ec["poses_checked"].get<std::size_t>(), path.poses.size());
+  const double exact = ec["max_penetration"].get<double>();
+  EXPECT_GE(exact, 0.0);
+  EXPECT_EQ(ec["within_delta"].get<bool>(), exact * norm.scale < p.oracle->config().delta);
+  if (ec["poses_checked"].get<std::size_t>() > 0) {
+    EXPECT_LT(ec["worst_pose"].get<std::size_t>(), path.poses.size());
+  }
 }
 
 TEST(PlanE2E, PegInHoleSeveralSeeds) {
@@ -181,6 +193,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.6"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-samples -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-below 1"), 2);
 }
 
 }  // namespace

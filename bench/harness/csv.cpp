@@ -32,20 +32,21 @@ std::string csv_report(const SweepData& d) {
   o << "run_id,index,instance,label,planner,seed,outcome,exit_code,signal,solved,status,"
        "status_code,time_s,wall_s,cpu_s,load_s,sdf_s,refine_s,search_s,postprocess_s,total_s,"
        "iterations,nodes,boxes,oracle_queries,path_length,path_length_translation,"
-       "max_penetration,revalidation_valid,replay_verdict,max_rss_mb,host,started_at,message\n";
+       "max_penetration,exact_max_penetration,revalidation_valid,replay_verdict,max_rss_mb,host,"
+       "started_at,message\n";
   for (const auto& r : d.results) {
     o << field(r.run_id) << ',' << r.index << ',' << field(r.instance_name) << ',' << field(r.label)
       << ',' << field(r.planner) << ',' << r.seed << ',' << r.outcome << ',' << r.exit_code << ','
       << r.signal << ',' << (r.solved ? "true" : "false") << ',' << field(r.status) << ','
       << r.status_code << ',' << field(r.time_s) << ',' << nlohmann::json(r.wall_s).dump() << ','
-      << field(r.cpu_s) << ',' << field(r.load_s) << ',' << field(r.sdf_s) << ',' << field(r.refine_s) << ','
-      << field(r.search_s) << ',' << field(r.postprocess_s) << ',' << field(r.total_s) << ','
-      << field(r.iterations) << ',' << field(r.nodes) << ',' << field(r.boxes) << ','
-      << field(r.oracle_queries) << ',' << field(r.path_length) << ','
+      << field(r.cpu_s) << ',' << field(r.load_s) << ',' << field(r.sdf_s) << ','
+      << field(r.refine_s) << ',' << field(r.search_s) << ',' << field(r.postprocess_s) << ','
+      << field(r.total_s) << ',' << field(r.iterations) << ',' << field(r.nodes) << ','
+      << field(r.boxes) << ',' << field(r.oracle_queries) << ',' << field(r.path_length) << ','
       << field(r.path_length_translation) << ',' << field(r.max_penetration) << ','
-      << field(r.revalidation_valid) << ',' << field(r.replay_verdict) << ','
-      << nlohmann::json(r.max_rss_mb).dump() << ',' << field(r.host) << ',' << field(r.started_at)
-      << ',' << field(r.message) << '\n';
+      << field(r.exact_max_penetration) << ',' << field(r.revalidation_valid) << ','
+      << field(r.replay_verdict) << ',' << nlohmann::json(r.max_rss_mb).dump() << ','
+      << field(r.host) << ',' << field(r.started_at) << ',' << field(r.message) << '\n';
   }
   return o.str();
 }

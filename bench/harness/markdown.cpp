@@ -33,7 +33,7 @@ std::string fmt(const std::optional<double>& v, const char* f = "%.3g") {
 
 struct Group {
   std::size_t runs = 0, solved = 0;
-  std::vector<double> times, lengths, penetrations;
+  std::vector<double> times, lengths, penetrations, exact_penetrations;
   std::vector<double> cpu_shares;  ///< every run's cpu_s / (wall_s x threads)
   std::map<std::string, std::size_t> outcomes;
   void add(const RunResult& r, int threads) {
@@ -46,6 +46,7 @@ struct Group {
     if (r.time_s) times.push_back(*r.time_s + r.sdf_s.value_or(0.0));
     if (r.path_length) lengths.push_back(*r.path_length);
     if (r.max_penetration) penetrations.push_back(*r.max_penetration);
+    if (r.exact_max_penetration) exact_penetrations.push_back(*r.exact_max_penetration);
   }
   std::string outcome_text() const {
     std::string s;
@@ -101,24 +102,28 @@ std::string markdown_report(const SweepData& d) {
   o << "\n## Per instance\n\n";
   o << "Solved / runs, median success time (s, as AST) and median path length (chart metric, "
        "normalized) "
-       "of the solved runs, deepest re-validated penetration (input units) over them.\n";
+       "of the solved runs, deepest re-validated penetration (input units) over them, and the "
+       "deepest exact point depth of their written paths (`exact_check` of the plan report; - "
+       "when not reported).\n";
   for (const auto& inst : instance_names(d)) {
     std::map<std::string, Group> groups;
     for (const auto& r : d.results)
       if (r.instance_name == inst) groups[r.label].add(r, s.threads);
     o << "\n### " << inst << "\n\n";
-    o << "| planner | solved | median time (s) | median path length | max penetration | CPU "
-         "share | crashes, timeouts, ... |\n";
-    o << "|---|---|---|---|---|---|---|\n";
+    o << "| planner | solved | median time (s) | median path length | max penetration | max "
+         "exact depth | CPU share | crashes, timeouts, ... |\n";
+    o << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : s.planners) {
       const Group& g = groups[p.label];
-      std::optional<double> pen;
-      if (!g.penetrations.empty())
-        pen = *std::max_element(g.penetrations.begin(), g.penetrations.end());
+      auto deepest = [](const std::vector<double>& v) {
+        return v.empty() ? std::optional<double>() : *std::max_element(v.begin(), v.end());
+      };
+      const std::optional<double> pen = deepest(g.penetrations),
+                                  exact = deepest(g.exact_penetrations);
       o << "| " << p.label << " | " << g.solved << "/" << g.runs << " | "
         << fmt(median(g.times), "%.2f") << " | " << fmt(median(g.lengths), "%.3f") << " | "
-        << fmt(pen, "%.2g") << " | " << fmt(median(g.cpu_shares), "%.2f") << " | "
-        << g.outcome_text() << " |\n";
+        << fmt(pen, "%.2g") << " | " << fmt(exact, "%.2g") << " | "
+        << fmt(median(g.cpu_shares), "%.2f") << " | " << g.outcome_text() << " |\n";
     }
   }
   return o.str();

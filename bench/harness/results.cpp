@@ -87,6 +87,8 @@ void fill_from_report(RunResult& r, const json& rep) {
   r.message = rep.value("message", std::string());
   read_opt(rep, "planning_time_s", r.time_s);
   read_opt(rep, "max_penetration", r.max_penetration);
+  if (rep.contains("exact_check") && rep["exact_check"].is_object())
+    read_opt(rep["exact_check"], "max_penetration", r.exact_max_penetration);
   read_times_and_counts(rep, r);
   if (rep.contains("path") && rep["path"].is_object()) {
     read_opt(rep["path"], "length_chart_normalized", r.path_length);
@@ -140,6 +142,7 @@ json to_json(const RunResult& r) {
           {"path_length", opt(r.path_length)},
           {"path_length_translation", opt(r.path_length_translation)},
           {"max_penetration", opt(r.max_penetration)},
+          {"exact_max_penetration", opt(r.exact_max_penetration)},
           {"revalidation_valid", opt(r.revalidation_valid)},
           {"replay_verdict", opt(r.replay_verdict)},
           {"started_at", r.started_at},
@@ -172,6 +175,7 @@ RunResult result_from_json(const json& j) {
   read_opt(j, "path_length", r.path_length);
   read_opt(j, "path_length_translation", r.path_length_translation);
   read_opt(j, "max_penetration", r.max_penetration);
+  read_opt(j, "exact_max_penetration", r.exact_max_penetration);
   read_opt(j, "revalidation_valid", r.revalidation_valid);
   read_opt(j, "replay_verdict", r.replay_verdict);
   r.started_at = j.value("started_at", std::string());

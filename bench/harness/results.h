@@ -46,6 +46,7 @@ struct RunResult {
   std::optional<double> load_s, sdf_s, refine_s, search_s, postprocess_s, total_s;
   std::optional<std::uint64_t> iterations, nodes, boxes, oracle_queries;
   std::optional<double> path_length, path_length_translation, max_penetration;
+  std::optional<double> exact_max_penetration;  ///< plan report's exact_check (input units)
   std::optional<bool> revalidation_valid;
   std::optional<std::string> replay_verdict;  ///< when replay was requested and ran
   std::string started_at, finished_at;
