@@ -11,6 +11,8 @@
 // Usage: bench_tunnel_probe INSTANCE --centre X Y Z [--normal X Y Z] [--from X Y Z] --sweep DEG
 //   positions in the normalized frame of `cmg inspect`; phi = 0 at --from (default: the start)
 //   with the start's orientation turned by --turn0 about the normal
+//   --exact N: each section's optimum re-measured by exact point depth (planner/exact_depth.h),
+//   --write-path FILE: the optima as a path for `cmg replay`, --resolution: the grid's nodes
 #include <CLI/CLI.hpp>
 #include <array>
 #include <cmath>
