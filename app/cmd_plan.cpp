@@ -292,15 +292,16 @@ int run_plan(PlanOptions& o) {
               static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
   std::printf("  %s\n", result.message.c_str());
   if (!path_json.is_null())
-    std::printf("  path %s: %zu poses, max penetration %.3g (input units), re-validation %s\n",
+    std::printf("  path %s: %zu poses, max penetration %.4g (input units), re-validation %s\n",
                 path_file.string().c_str(), path_json["poses"].get<std::size_t>(), max_penetration,
                 solved ? "passed" : "FAILED");
   if (!exact_json.is_null())
     std::printf(
-        "  exact point depth: max penetration %.3g (input units) over %zu deep poses, %s "
-        "delta\n",
+        "  exact point depth: max penetration %.4g (input units) over %zu deep poses, %s "
+        "delta (%.4g input units)\n",
         exact_json["max_penetration"].get<double>(), exact_json["poses_checked"].get<std::size_t>(),
-        exact_json["within_delta"].get<bool>() ? "within" : "BEYOND");
+        exact_json["within_delta"].get<bool>() ? "within" : "BEYOND",
+        p.oracle->config().delta / norm.scale);
   std::printf("  report %s\n", report_file.string().c_str());
   if (result.status == PlanStatus::kInvalidStart || result.status == PlanStatus::kInvalidGoal) {
     std::cerr << "error: " << result.message << "\n";
