@@ -43,8 +43,9 @@ ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Co
 struct ExactPathConfig {
   int area_samples = 100000;  ///< per part, plus every vertex; 0 = no check
   /// Only poses whose planner clearance F is below -check_below x delta are checked: exceeding
-  /// delta elsewhere would take a grid error above (1 - check_below) x delta, several times the
-  /// largest measured (docs/oracle.md, "Grid error against exact depth").
+  /// delta elsewhere would take a grid error above (1 - check_below) x delta = 0.0035 at the
+  /// default delta, 1.6x the largest measured, 0.0021 (docs/oracle.md, "Grid error against exact
+  /// depth").
   double check_below = 0.3;
 };
 struct ExactPathCheck {
