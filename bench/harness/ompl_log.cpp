@@ -34,6 +34,7 @@ std::vector<Property> run_properties(const RunResult& r, bool replay) {
   std::vector<Property> p = {
       {"approximate solution BOOLEAN", r.status_code == 5 ? "1" : "0"},
       {"correct solution BOOLEAN", boolean(r.revalidation_valid)},
+      {"exact max penetration REAL", num(r.exact_max_penetration)},
       {"graph states INTEGER", num(r.nodes)},
       {"iterations INTEGER", num(r.iterations)},
       {"load time REAL", num(r.load_s)},
