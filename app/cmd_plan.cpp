@@ -87,11 +87,7 @@ int run_plan(PlanOptions& o) {
                      ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
   if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
     throw InputError("--output-resolution and --validation-resolution must be positive");
-  if (o.exact.area_samples < 0)
-    throw InputError("--exact-samples must be >= 0 (0 = no exact check), got " +
-                     std::to_string(o.exact.area_samples));
-  if (!(o.exact.check_below >= 0 && o.exact.check_below < 1))
-    throw InputError("--exact-below must be in [0, 1), got " + std::to_string(o.exact.check_below));
+  validate(o.exact);
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -190,18 +186,9 @@ int run_plan(PlanOptions& o) {
                   {"worst_pose", rv.worst_pose},
                   {"checks", rv.checks},
                   {"resolution_normalized", rv.resolution}};
-    if (o.exact.area_samples > 0) {
-      const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
-      const bool any = ec.poses_checked > 0;
-      exact_json = {
-          {"max_penetration", any ? json(std::max(0.0, -ec.min_depth) / norm.scale) : json(0.0)},
-          {"within_delta", !any || ec.min_depth > -p.oracle->config().delta},
-          {"worst_pose", any ? json(ec.worst_pose) : json(nullptr)},
-          {"poses_checked", ec.poses_checked},
-          {"max_grid_excess", ec.max_grid_excess / norm.scale},
-          {"area_samples", o.exact.area_samples},
-          {"seconds", ec.seconds}};
-    }
+    if (o.exact.area_samples > 0)
+      exact_json = to_json(exact_path_check(p, normalized, o.exact, pc.threads), o.exact,
+                           p.oracle->config().delta, norm.scale);
     Path out;
     for (const auto& q : normalized) out.poses.push_back(norm.to_world(q));
     double translation = 0;
@@ -427,15 +414,7 @@ Runner register_plan(CLI::App& root) {
                   "max sample displacement between re-validation checks (normalized)")
       ->capture_default_str()
       ->group("Output");
-  sub->add_option("--exact-samples", o->exact.area_samples,
-                  "exact check of the written path: area samples per part (plus every vertex) "
-                  "whose exact depth is computed at the deep poses; 0 = off")
-      ->capture_default_str()
-      ->group("Output");
-  sub->add_option("--exact-below", o->exact.check_below,
-                  "exact check: only poses with F below -this x delta (in [0, 1))")
-      ->capture_default_str()
-      ->group("Output");
+  add_exact_check_options(*sub, o->exact);
   add_setup_options(*sub, o->setup);
   return [o]() { return run_plan(*o); };
 }

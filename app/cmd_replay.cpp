@@ -2,6 +2,7 @@
 // every pose with the SDF oracle, MuJoCo (convex pieces) and FCL (original meshes), optionally
 // drags the part along it in a dynamic MuJoCo run, and reports. Exit 0 pass, 1 fail, 2 bad input.
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +13,7 @@
 #include "models/path.h"
 #include "models/problem.h"
 #include "planner/disassembly_test.h"
+#include "planner/planner_json.h"
 #include "sim/replay.h"
 
 namespace cmg::app {
@@ -29,6 +31,7 @@ struct ReplayOptions {
   int sdf_resolution = 0;
   std::string narrowphase = "epa";
   sim::ReplayConfig config;
+  ExactPathConfig exact;  ///< exact point depth at the path's deep poses
 };
 
 void check(bool ok, const std::string& what) {
@@ -53,6 +56,7 @@ void validate(const sim::ReplayConfig& c) {
 int run_replay(ReplayOptions o) {
   auto& c = o.config;
   validate(c);
+  app::validate(o.exact);
   const Path path = read_path(o.path_file);
   const json sidecar = read_sidecar(o.path_file);
   if (!sidecar.is_object() || !sidecar.contains("problem_file") ||
@@ -88,6 +92,17 @@ int run_replay(ReplayOptions o) {
                                 ")");
   }
   json j = sim::to_json(report);
+  // Not part of the verdict (that is the checkers' with their allowances): the exact depth of the
+  // path's own poses, next to them (docs/oracle.md, "Grid error against exact depth").
+  json exact = nullptr;
+  if (o.exact.area_samples > 0) {
+    const Normalization& norm = prepared.normalized.normalization;
+    std::vector<Pose> normalized;
+    for (const Pose& pose : path.poses) normalized.push_back(norm.to_normalized(pose));
+    exact = to_json(exact_path_check(prepared, normalized, o.exact, c.threads), o.exact,
+                    prepared.oracle->config().delta, norm.scale);
+  }
+  j["exact_check"] = exact;
   j["path_file"] = std::filesystem::absolute(o.path_file).string();
   j["setup"] = to_json(setup);
   j["replay_config"] = {{"max_step", c.max_step},
@@ -102,8 +117,16 @@ int run_replay(ReplayOptions o) {
   if (!o.report_file.empty()) write_file_atomic(o.report_file, j.dump(2) + "\n");
   if (o.json_output)
     std::cout << j.dump(2) << "\n";
-  else
+  else {
     std::cout << sim::summary(report);
+    if (!exact.is_null())
+      std::printf(
+          "  exact point depth (path poses with F < -%.2g delta): max %.4g normalized over %zu "
+          "poses, %s delta\n",
+          o.exact.check_below, exact["max_penetration_normalized"].get<double>(),
+          exact["poses_checked"].get<std::size_t>(),
+          exact["within_delta"].get<bool>() ? "within" : "BEYOND");
+  }
   return report.verdict == "pass" ? kOk : kFailed;
 }
 
@@ -170,6 +193,7 @@ Runner register_replay(CLI::App& root) {
                   "SDF grid resolution (0: the sidecar's set-up)")
       ->capture_default_str();
   sub->add_option("--threads", c.threads, "worker threads (0 = all cores)")->capture_default_str();
+  add_exact_check_options(*sub, o->exact);
   sub->add_option("--cache-dir", o->cache_dir,
                   "SDF and convex-piece cache (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or "
                   "~/.cache/cmg)");

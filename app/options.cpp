@@ -73,4 +73,24 @@ SetupConfig resolve(const SetupOptions& o) {
   return c;
 }
 
+void add_exact_check_options(CLI::App& app, ExactPathConfig& c) {
+  app.add_option("--exact-samples", c.area_samples,
+                 "exact check of the path: area samples per part (plus every vertex) whose exact "
+                 "depth is computed at the deep poses; 0 = off")
+      ->capture_default_str()
+      ->group("Exact check");
+  app.add_option("--exact-below", c.check_below,
+                 "exact check: only poses with F below -this x delta (in [0, 1))")
+      ->capture_default_str()
+      ->group("Exact check");
+}
+
+void validate(const ExactPathConfig& c) {
+  if (c.area_samples < 0)
+    throw InputError("--exact-samples must be >= 0 (0 = no exact check), got " +
+                     std::to_string(c.area_samples));
+  if (!(c.check_below >= 0 && c.check_below < 1))
+    throw InputError("--exact-below must be in [0, 1), got " + std::to_string(c.check_below));
+}
+
 }  // namespace cmg::app

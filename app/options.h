@@ -3,6 +3,7 @@
 // each struct). Every option shows its default in --help.
 #include <CLI/CLI.hpp>
 
+#include "planner/exact_depth.h"
 #include "planner/problem_setup.h"
 
 namespace cmg::app {
@@ -10,8 +11,8 @@ namespace cmg::app {
 /// Exit codes shared by every subcommand.
 enum ExitCode : int {
   kOk = 0,
-  kFailed = 1,       ///< ran, but the outcome is negative (no path, verification failed)
-  kInputError = 2,   ///< bad input, parameters or usage
+  kFailed = 1,      ///< ran, but the outcome is negative (no path, verification failed)
+  kInputError = 2,  ///< bad input, parameters or usage
   kInterrupted = 130,
 };
 
@@ -25,5 +26,10 @@ struct SetupOptions {
 void add_setup_options(CLI::App& app, SetupOptions& options);
 /// Resolves SetupOptions into a SetupConfig (cache folder default, validation).
 SetupConfig resolve(const SetupOptions& options);
+
+/// Adds --exact-samples and --exact-below (the exact check of a path, planner/exact_depth.h).
+void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
+/// InputError for values outside their ranges.
+void validate(const ExactPathConfig& config);
 
 }  // namespace cmg::app

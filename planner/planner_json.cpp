@@ -1,5 +1,7 @@
 #include "planner/planner_json.h"
 
+#include <algorithm>
+
 namespace cmg {
 
 nlohmann::json to_json(const ExtendConfig& c) {
@@ -73,6 +75,21 @@ nlohmann::json to_json(const PlanStats& s) {
           {"oracle_sphere_tests", s.extend.oracle_spheres},
           {"oracle_points", s.extend.oracle_points},
           {"levels", levels}};
+}
+
+nlohmann::json to_json(const ExactPathCheck& c, const ExactPathConfig& config, double delta,
+                       double scale) {
+  const bool any = c.poses_checked > 0;
+  const double depth = any ? std::max(0.0, -c.min_depth) : 0.0;
+  return {{"max_penetration", depth / scale},
+          {"max_penetration_normalized", depth},
+          {"within_delta", !any || c.min_depth > -delta},
+          {"worst_pose", any ? nlohmann::json(c.worst_pose) : nlohmann::json(nullptr)},
+          {"poses_checked", c.poses_checked},
+          {"max_grid_excess", c.max_grid_excess / scale},
+          {"area_samples", config.area_samples},
+          {"check_below", config.check_below},
+          {"seconds", c.seconds}};
 }
 
 }  // namespace cmg

@@ -2,6 +2,7 @@
 // JSON mapping of the planner's configuration and statistics (one place, used by every command).
 #include <nlohmann/json.hpp>
 
+#include "planner/exact_depth.h"
 #include "planner/rrt_planner.h"
 
 namespace cmg {
@@ -9,5 +10,9 @@ namespace cmg {
 nlohmann::json to_json(const ExtendConfig& c);
 nlohmann::json to_json(const PlannerConfig& c);
 nlohmann::json to_json(const PlanStats& s);
+/// The "exact_check" object of the plan and replay reports; `scale` = normalized units per input
+/// unit (depths in input units, plus max_penetration_normalized).
+nlohmann::json to_json(const ExactPathCheck& c, const ExactPathConfig& config, double delta,
+                       double scale);
 
 }  // namespace cmg

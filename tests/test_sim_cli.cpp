@@ -65,6 +65,8 @@ TEST(SimCli, CleanPathPassesAndWritesTheReport) {
   EXPECT_EQ(j["max_penetration_fcl"], 0.0);
   EXPECT_EQ(j["max_penetration_mujoco"], 0.0);
   EXPECT_EQ(j["disagreements"], 0);
+  EXPECT_EQ(j["exact_check"]["max_penetration_normalized"], 0.0);
+  EXPECT_TRUE(j["exact_check"]["within_delta"].get<bool>());
   EXPECT_EQ(j["setup"]["sdf"]["resolution"], 64);
   EXPECT_EQ(j["sidecar"]["planner"], "hand-written");
   // The model file opens in MuJoCo on its own: moving part free, no gravity.
@@ -90,6 +92,11 @@ TEST(SimCli, PenetratingPathFailsWithExitOne) {
   EXPECT_GT(j["max_penetration_fcl"].get<double>(), 0.015);
   EXPECT_GT(j["max_penetration_mujoco"].get<double>(), 0.015);
   EXPECT_FALSE(j["failures"].empty());
+  // The exact point depth sees the same push (it reports, it does not judge).
+  ASSERT_TRUE(j["exact_check"].is_object());
+  EXPECT_GT(j["exact_check"]["max_penetration_normalized"].get<double>(), 0.015);
+  EXPECT_FALSE(j["exact_check"]["within_delta"].get<bool>());
+  EXPECT_GT(j["exact_check"]["poses_checked"].get<std::size_t>(), 0u);
 }
 
 TEST(SimCli, DynamicReplayReportsReachedGoal) {
@@ -122,6 +129,7 @@ TEST(SimCli, BadInputExitsWithTwo) {
   std::ofstream(bad) << "0 0 0 1 2\n";
   EXPECT_EQ(replay(bad.string() + kOpts, dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "opt", 0.0).string() + " --max-step -1", dir).code, 2);
+  EXPECT_EQ(replay(write_peg_path(dir, "ex", 0.0).string() + " --exact-below 1.5", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
             2);
 }
