@@ -87,7 +87,7 @@ ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Co
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
     std::sort(order.begin(), order.end(),
               [&](std::size_t a, std::size_t b) { return u[a] > u[b]; });
-    if (lowest <= 0.0f)  // separated by the grid: skip the search for an inside point
+    if (lowest <= 0.0f)  // in contact by the grid: look for the deepest inside point
       for (std::size_t k : order)
         if (winding_number(other, local[k]) > 0.5) {
           if (-u[k] < best.depth) best = {-u[k], moving, index[k], to_world * local[k], lowest};
