@@ -1,5 +1,5 @@
 // Exact point depth along a path: for each chosen pose of a path file, the planner's F(q) (grid
-// and sample set) against the exact depth of dense surface points (bench/exact_depth.h). Tells a
+// and sample set) against the exact depth of dense surface points (planner/exact_depth.h). Tells a
 // replay failure caused by the oracle (a contact the samples or the grid miss) from one caused by
 // the piece depths' meaning (docs/replay.md, "FCL").
 //

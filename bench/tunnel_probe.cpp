@@ -244,11 +244,11 @@ int main(int argc, char** argv) {
       const ExactDepth e = exact_depth(pp, dense, section_best[i]);
       worst_exact = std::min(worst_exact, e.depth);
       const bool vertex = e.vertex(dense);
-      const Eigen::Vector3d at = e.world;
       std::printf("%4zu %+.5f %+.5f %s %s %zu (%+.4f %+.4f %+.4f)\n", i,
                   oracle.combined_clearance(config_to_isometry(section_best[i])), e.depth,
                   e.moving_point ? "moving" : "static", vertex ? "vertex" : "area",
-                  vertex ? e.index - dense.area_samples : e.index, at.x(), at.y(), at.z());
+                  vertex ? e.index - dense.area_samples : e.index, e.world.x(), e.world.y(),
+                  e.world.z());
     }
     std::printf("# worst exact %.5f\n", worst_exact);
   }

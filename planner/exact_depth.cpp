@@ -36,16 +36,19 @@ std::vector<double> local_distances(const Mesh& other, const std::vector<Eigen::
   for (const auto& p : points) box.extend(p);
   box.min().array() -= reach;
   box.max().array() += reach;
-  Mesh near;
-  near.vertices = other.vertices;
+  std::vector<const Eigen::Vector3i*> near;
   for (const auto& t : other.triangles) {
     Eigen::AlignedBox3d tb;
     for (int k = 0; k < 3; ++k) tb.extend(other.vertices[t[k]]);
-    if (tb.intersects(box)) near.triangles.push_back(t);
+    if (tb.intersects(box)) near.push_back(&t);
   }
   std::vector<double> u(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
-    u[i] = near.triangles.empty() ? INFINITY : brute_force_distance(near, points[i]);
+    u[i] = INFINITY;
+    for (const Eigen::Vector3i* t : near)
+      u[i] =
+          std::min(u[i], point_triangle_distance(points[i], other.vertices[(*t)[0]],
+                                                 other.vertices[(*t)[1]], other.vertices[(*t)[2]]));
     if (!(u[i] <= reach)) u[i] = brute_force_distance(other, points[i]);
   }
   return u;
