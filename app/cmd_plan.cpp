@@ -359,6 +359,11 @@ Runner register_plan(CLI::App& root) {
                   "times")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--section-search", c.extend.section_search,
+                  "when a retraction fails, a compass search of at most this many oracle queries "
+                  "over the cross-section orthogonal to the step (very narrow tunnels); 0 = off")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--clustering", o->clustering,
                   "contact rows -> constraints: greedy (deepest first, by direction) | kmeans "
                   "(TR-RRT: K-means, k in {2, 3} by silhouette, centres as constraints)")

@@ -46,6 +46,7 @@ struct ProbeArgs {
   double node_margin = 0.98;
   std::string retraction = "gauss-newton";
   int step_halvings = 0;
+  int section_search = 0;
   double eta = 0.01;
 };
 
@@ -62,11 +63,12 @@ void run_extend_test(const ProbeArgs& a, const ClearanceOracle& oracle,
   ec.node_margin = a.node_margin;
   ec.retraction = parse_retraction(a.retraction);
   ec.step_halvings = a.step_halvings;
+  ec.section_search = a.section_search;
   ec.eta = a.eta;
   ec.max_steps = 200;
   const ContactExtender extender(sv, ec);
-  std::printf("# extend test: node margin %.3f, %s, %d halvings, eta %.4f\n", a.node_margin,
-              a.retraction.c_str(), a.step_halvings, a.eta);
+  std::printf("# extend test: node margin %.3f, %s, %d halvings, eta %.4f, section search %d\n",
+              a.node_margin, a.retraction.c_str(), a.step_halvings, a.eta, a.section_search);
   std::printf("# section closed_fraction nodes F_end retraction_failures\n");
   int reached = 0;
   for (std::size_t i = 0; i + 1 < sections.size(); ++i) {
@@ -128,6 +130,8 @@ int main(int argc, char** argv) {
   app.add_option("--retraction", a.retraction, "extend test: gauss-newton | projection")
       ->capture_default_str();
   app.add_option("--step-halvings", a.step_halvings, "extend test: step halvings")
+      ->capture_default_str();
+  app.add_option("--section-search", a.section_search, "extend test: section search budget")
       ->capture_default_str();
   app.add_option("--eta", a.eta, "extend test: step length")->capture_default_str();
   CLI11_PARSE(app, argc, argv);

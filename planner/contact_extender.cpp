@@ -35,6 +35,8 @@ void ExtendStats::add(const ExtendStats& o) {
   retractions += o.retractions;
   retraction_failures += o.retraction_failures;
   deep_nodes += o.deep_nodes;
+  section_searches += o.section_searches;
+  section_rescues += o.section_rescues;
   edge_failures += o.edge_failures;
   edges.edges += o.edges.edges;
   edges.checks += o.edges.checks;
@@ -174,7 +176,46 @@ Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) co
   return d;
 }
 
-bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const {
+bool ContactExtender::section_search(Config& q, const Config& direction, double accept,
+                                     ExtendStats& stats) const {
+  ++stats.section_searches;
+  // Orthonormal basis of the complement of the step direction: the last five columns of the Q
+  // of [direction | I].
+  Eigen::Matrix<double, 6, 7> m;
+  m.col(0) = direction.normalized();
+  m.rightCols<6>().setIdentity();
+  const Eigen::Matrix<double, 6, 6> basis =
+      Eigen::HouseholderQR<Eigen::Matrix<double, 6, 7>>(m).householderQ();
+  double f = validity_.clearance(q);
+  int queries = 1;
+  // Chart units: a unit of translation or of angle moves a sample by at most about 1 (the
+  // problem is normalized to the unit sphere), so one step size serves all axes.
+  double h = 0.5 * config_.eta;
+  constexpr double kSmallest = 1e-5;
+  while (h > kSmallest && queries < config_.section_search && !(f > accept)) {
+    bool improved = false;
+    for (int k = 1; k < 6 && queries < config_.section_search; ++k)
+      for (double sign : {1.0, -1.0}) {
+        const Config u = canonical(q + sign * h * basis.col(k));
+        const double fu = validity_.clearance(u);
+        ++queries;
+        if (fu > f) {
+          f = fu;
+          q = u;
+          improved = true;
+          break;  // next axis from the new point
+        }
+      }
+    if (!improved) h *= 0.5;
+  }
+  stats.oracle_queries += queries;
+  if (!(f > accept)) return false;
+  ++stats.section_rescues;
+  return true;
+}
+
+bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats,
+                              const Config* direction) const {
   const StateValidity& sv = validity_;
   const double delta = sv.delta();
   const float accept = static_cast<float>(-config_.node_margin * delta);
@@ -191,6 +232,7 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   };
   if (accepted()) return true;
   ++stats.retractions;
+  const Config stepped = q;
   using R = ExtendConfig::Retraction;
   AdamState adam;
   const int iterations = config_.retraction == R::kAdam ? kAdamSteps : config_.retract_iterations;
@@ -210,6 +252,15 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
     q = canonical(q + dq);
     if (accepted()) return true;
+  }
+  if (direction && config_.section_search > 0) {
+    // From the better of the stepped pose and the retraction's last iterate.
+    Config start = q;
+    if (validity_.clearance(stepped) > validity_.clearance(q)) start = stepped;
+    if (section_search(start, *direction, accept, stats)) {
+      q = start;
+      if (accepted()) return true;
+    }
   }
   if (config_.deep_margin > 0 && clears(static_cast<float>(-config_.deep_margin * delta))) {
     ++stats.deep_nodes;
@@ -246,7 +297,8 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     bool ok = false;
     for (int attempt = 0;; ++attempt, len *= 0.5) {
       next = canonical(q + len * d / norm);
-      if (!config_.contact_aware || retract(next, ws, stats)) {
+      const Config unit = d / norm;
+      if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
         ++stats.steps;
         ok = validity_.edge_valid(q, next, &stats.edges);
         if (!ok) ++stats.edge_failures;

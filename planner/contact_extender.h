@@ -46,6 +46,11 @@ struct ExtendConfig {
   /// A step whose retraction or edge fails is retried at half the length up to this many times
   /// (curved tunnels: the linearization error of a step grows with its square).
   int step_halvings = 0;
+  /// When the retraction fails, a compass search of at most this many oracle queries maximizes
+  /// F over the 5-D cross-section orthogonal to the step (so it cannot undo the step); the node
+  /// is accepted if it reaches the node margin. For tunnels narrower than the error of the
+  /// linearized contacts (08862). 0 = off.
+  int section_search = 0;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
 
@@ -59,7 +64,9 @@ struct ExtendStats {
   std::uint64_t contact_steps = 0;
   std::uint64_t retractions = 0;
   std::uint64_t retraction_failures = 0;
-  std::uint64_t deep_nodes = 0;  ///< retractions accepted at the deep margin only
+  std::uint64_t deep_nodes = 0;        ///< retractions accepted at the deep margin only
+  std::uint64_t section_searches = 0;  ///< failed retractions handed to the section search
+  std::uint64_t section_rescues = 0;   ///< ... that it brought to the node margin
   std::uint64_t edge_failures = 0;
   EdgeCheckStats edges;
   std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)
@@ -87,7 +94,10 @@ class ContactExtender {
   /// Pulls q back into F > -node_margin * delta. Returns false when it cannot. Either way
   /// ws.contacts ends as the samples below delta at the final q, which the next step projects
   /// against: one oracle scan serves the acceptance test, the retraction and the next contacts.
-  bool retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats) const;
+  /// `direction` (unit, chart) is the step that led to q; the section search moves only
+  /// orthogonally to it (no search without it).
+  bool retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats,
+               const Config* direction = nullptr) const;
 
   const ExtendConfig& config() const { return config_; }
 
@@ -95,6 +105,8 @@ class ContactExtender {
   /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts in
   /// ws.contacts; returns the projected direction (not normalized; zero when blocked).
   Config project(const Config& direction, ExtendWorkspace& ws) const;
+  /// The compass search of ExtendConfig::section_search from q; true when F > accept.
+  bool section_search(Config& q, const Config& direction, double accept, ExtendStats& stats) const;
 
   const StateValidity& validity_;
   ExtendConfig config_;

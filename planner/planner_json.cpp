@@ -18,6 +18,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"retract_target", c.retract_target},
           {"retraction", to_string(c.retraction)},
           {"step_halvings", c.step_halvings},
+          {"section_search", c.section_search},
           {"min_progress", c.min_progress}};
 }
 
@@ -68,6 +69,8 @@ nlohmann::json to_json(const PlanStats& s) {
           {"retractions", s.extend.retractions},
           {"retraction_failures", s.extend.retraction_failures},
           {"deep_nodes", s.extend.deep_nodes},
+          {"section_searches", s.extend.section_searches},
+          {"section_rescues", s.extend.section_rescues},
           {"edge_failures", s.extend.edge_failures},
           {"edges_checked", s.extend.edges.edges},
           {"edge_oracle_checks", s.extend.edges.checks},

@@ -59,6 +59,8 @@ void validate(const PlannerConfig& c) {
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
   if (c.extend.step_halvings < 0 || c.extend.step_halvings > 10)
     throw InputError("--step-halvings must be in [0, 10]");
+  if (c.extend.section_search < 0 || c.extend.section_search > 100000)
+    throw InputError("--section-search must be in [0, 100000]");
   if (c.batch < 1 || c.batch > 4096) throw InputError("--batch must be in [1, 4096]");
   if (c.threads < 0) throw InputError("--threads must be >= 0");
   if (c.initial_refines < 0 || c.initial_refines > 60)

@@ -190,6 +190,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --retraction adamw"), 2);
   EXPECT_EQ(run("plan " + problem + " --clustering k-means"), 2);
   EXPECT_EQ(run("plan " + problem + " --step-halvings 11"), 2);
+  EXPECT_EQ(run("plan " + problem + " --section-search -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.6"), 2);

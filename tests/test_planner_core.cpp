@@ -394,17 +394,28 @@ TEST(ContactExtender, SlidesAroundAnEdge) {
   }
 }
 
+// A cube 0.1 wide between a wall (its whole -y face touches) and a rib 0.03 wide (under a
+// third of the +y face touches): centred, each side penetrates 0.0035.
+struct RibSlotFixture : CubeFixture {
+  RibSlotFixture()
+      : CubeFixture(test::merged_mesh(test::box_mesh({-0.3, -0.3, -0.3}, {0.3, -0.0465, 0.3}),
+                                      test::box_mesh({-0.015, 0.0465, -0.3}, {0.015, 0.3, 0.3})),
+                    128) {}
+  /// 0.002 off centre toward the rib: below -0.98 delta, where Gauss-Newton fails.
+  static Config off_centre() {
+    Config q = Config::Zero();
+    q[1] = 0.002;
+    return q;
+  }
+};
+
 TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
-  // A cube 0.1 wide between a wall (its whole -y face touches) and a rib 0.03 wide (under a
-  // third of the +y face touches): centred, each side penetrates 0.0035. From 0.002 off centre
-  // toward the rib, least squares weighs the ~3x more wall samples and settles deep in the rib; the
-  // projection satisfies every linearized contact and lands inside the 0.98 delta margin.
-  const Mesh walls = test::merged_mesh(test::box_mesh({-0.3, -0.3, -0.3}, {0.3, -0.0465, 0.3}),
-                                       test::box_mesh({-0.015, 0.0465, -0.3}, {0.015, 0.3, 0.3}));
-  const CubeFixture f(walls, 128);
+  // From 0.002 off centre toward the rib, least squares weighs the ~3x more wall samples and
+  // settles deep in the rib; the projection satisfies every linearized contact and lands inside the
+  // 0.98 delta margin.
+  const RibSlotFixture f;
   const StateValidity sv(*f.oracle);
-  Config off = Config::Zero();
-  off[1] = 0.002;
+  const Config off = RibSlotFixture::off_centre();
   ASSERT_LT(sv.clearance(off), -0.98 * sv.delta());
   ExtendConfig ec;
   ec.node_margin = 0.98;
@@ -417,6 +428,42 @@ TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
   ASSERT_TRUE(ContactExtender(sv, ec).retract(q, ws, stats));
   EXPECT_GT(sv.clearance(q), -0.98 * sv.delta()) << q.transpose();
   EXPECT_LT((q - off).norm(), 0.01);  // a small correction, not a jump
+}
+
+TEST(ContactExtender, SectionSearchRescuesAFailedRetractionAcrossTheStep) {
+  // The slot of ProjectionHoldsASlotWhereLeastSquaresIsOutvoted, where Gauss-Newton fails: the
+  // compass search over the cross-section orthogonal to the step (+x, along the slot) finds the
+  // centred pose, without moving along the step.
+  const RibSlotFixture f;
+  const StateValidity sv(*f.oracle);
+  const Config off = RibSlotFixture::off_centre();
+  ExtendConfig ec;
+  ec.node_margin = 0.98;
+  ec.section_search = 300;
+  const ContactExtender extender(sv, ec);
+  ExtendWorkspace ws;
+  ExtendStats stats;
+  Config q = off;
+  EXPECT_FALSE(extender.retract(q, ws, stats));  // no step direction: no search
+  EXPECT_EQ(stats.section_searches, 0u);
+  Config step = Config::Zero();
+  step[0] = 1.0;
+  q = off;
+  ASSERT_TRUE(extender.retract(q, ws, stats, &step)) << q.transpose();
+  EXPECT_EQ(stats.section_searches, 1u);
+  EXPECT_EQ(stats.section_rescues, 1u);
+  EXPECT_GT(sv.clearance(q), -0.98 * sv.delta()) << q.transpose();
+  EXPECT_LT(std::abs(q[0] - off[0]), 1e-3);  // did not undo (or overshoot) the step
+  EXPECT_LT((q - off).norm(), 0.01);
+  // The contacts it leaves are those of the final pose (the next step projects against them).
+  for (const Contact& c : ws.contacts) EXPECT_GT(c.distance, -0.98 * sv.delta());
+  // A step across the slot (+y) leaves no room: centring would move along the step.
+  step = Config::Zero();
+  step[1] = 1.0;
+  q = off;
+  EXPECT_FALSE(extender.retract(q, ws, stats, &step)) << q.transpose();
+  EXPECT_EQ(stats.section_searches, 2u);
+  EXPECT_EQ(stats.section_rescues, 1u);
 }
 
 TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
