@@ -16,6 +16,7 @@
 #include "models/error.h"
 #include "models/path.h"
 #include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
 #include "planner/path_tools.h"
 #include "planner/planner_json.h"
 #include "planner/problem_setup.h"
@@ -51,7 +52,8 @@ struct PlanOptions {
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
-  ExactPathConfig exact;  ///< exact point depth of the written path's deep poses
+  ExactPathConfig exact;     ///< exact point depth of the written path's deep poses
+  ExactRepairConfig repair;  ///< moves poses the exact depth puts beyond target x delta
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
@@ -88,6 +90,9 @@ int run_plan(PlanOptions& o) {
   if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
     throw InputError("--output-resolution and --validation-resolution must be positive");
   validate(o.exact);
+  if (!(o.repair.target >= 0 && o.repair.target <= 1))
+    throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
+                     std::to_string(o.repair.target));
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -123,6 +128,7 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["validation_resolution"] = o.validation_resolution;
   report["parameters"]["exact_samples"] = o.exact.area_samples;
   report["parameters"]["exact_below"] = o.exact.check_below;
+  report["parameters"]["exact_repair"] = o.repair.target;
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -167,13 +173,19 @@ int run_plan(PlanOptions& o) {
   const auto t_post = clock::now();
   StateValidity sv(*p.oracle);
   bool solved = false;
-  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr;
+  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr, repair_json = nullptr;
   double max_penetration = 0;
   if (result.status == PlanStatus::kExactSolution) {
     std::vector<Config> path = result.path;
     const std::size_t raw = path.size();
     const int shortcuts = shortcut(path, sv, o.shortcut_attempts, pc.seed ^ 0xabcdefULL);
     path = densify_chart(path, sv, o.output_resolution);
+    if (o.repair.target > 0 && o.exact.area_samples > 0) {
+      ExactRepairConfig rc = o.repair;
+      rc.area_samples = o.exact.area_samples;
+      rc.check_below = o.exact.check_below;
+      repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
+    }
     std::vector<Pose> normalized;
     for (const auto& q : path) normalized.push_back(config_to_pose(q));
     normalized.front() = p.normalized.start;
@@ -235,6 +247,7 @@ int run_plan(PlanOptions& o) {
   report["path"] = path_json;
   report["revalidation"] = reval_json;
   report["exact_check"] = exact_json;
+  report["exact_repair"] = repair_json;
   report["times"] = {{"load_s", load_s},
                      {"setup_s", setup_s},
                      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
@@ -420,6 +433,13 @@ Runner register_plan(CLI::App& root) {
       ->capture_default_str()
       ->group("Output");
   add_exact_check_options(*sub, o->exact);
+  sub->add_option("--exact-repair", o->repair.target,
+                  "after shortcutting, move the path poses whose exact depth is below -this x "
+                  "delta (least-norm corrections on the exact contacts; a moved pose is kept only "
+                  "if its edges still certify); 0 = off, else in (0, 1]; uses --exact-samples and "
+                  "--exact-below (--exact-samples 0: off)")
+      ->capture_default_str()
+      ->group("Exact check");
   add_setup_options(*sub, o->setup);
   return [o]() { return run_plan(*o); };
 }

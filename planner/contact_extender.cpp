@@ -45,40 +45,12 @@ void ExtendStats::add(const ExtendStats& o) {
   oracle_points += o.oracle_points;
 }
 
-namespace {
-
-// Projection of v onto the null space of the given rows (least squares).
-Config project_out(const Config& v, const std::vector<const ConstraintRow*>& rows) {
-  if (rows.empty()) return v;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> n(rows.size(), 6);
-  for (std::size_t i = 0; i < rows.size(); ++i) n.row(i) = rows[i]->transpose();
-  const Eigen::MatrixXd gram = n * n.transpose();
-  const Eigen::VectorXd lambda = gram.completeOrthogonalDecomposition().solve(n * v);
-  return v - n.transpose() * lambda;
-}
-
-// Damped Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm. Zero when no
-// forward sample penetrates.
-Config gauss_newton_step(const std::vector<Contact>& contacts, double target) {
-  Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
-  Config jtr = Config::Zero();
-  int penetrating = 0;
-  for (const auto& c : contacts) {
-    if (!(c.distance < 0.0f)) continue;
-    ++penetrating;
-    jtj += c.row * c.row.transpose();
-    jtr += c.row * (target - c.distance);
-  }
-  if (penetrating == 0) return Config::Zero();
-  return jtj.ldlt().solve(jtr);
-}
-
 // The least-norm dq with d_i + J_i dq >= target for every contact (a QP in 6 unknowns), by
 // Hildreth's method: coordinate ascent on the dual, dq = sum lambda_i J_i, lambda >= 0. Rows of
 // samples already above the target only become active if the correction would push them in.
 // Sets `feasible` when the sweeps converged. On an infeasible system the result is capped at
 // 4x the deepest violation, so a failed retraction cannot throw q far away.
-Config hildreth(const std::vector<Contact>& contacts, double target, bool& feasible) {
+Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible) {
   constexpr int kSweeps = 40;
   const std::size_t n = contacts.size();
   feasible = true;
@@ -111,13 +83,41 @@ Config hildreth(const std::vector<Contact>& contacts, double target, bool& feasi
   return dq;
 }
 
+namespace {
+
+// Projection of v onto the null space of the given rows (least squares).
+Config project_out(const Config& v, const std::vector<const ConstraintRow*>& rows) {
+  if (rows.empty()) return v;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> n(rows.size(), 6);
+  for (std::size_t i = 0; i < rows.size(); ++i) n.row(i) = rows[i]->transpose();
+  const Eigen::MatrixXd gram = n * n.transpose();
+  const Eigen::VectorXd lambda = gram.completeOrthogonalDecomposition().solve(n * v);
+  return v - n.transpose() * lambda;
+}
+
+// Damped Gauss-Newton on the penetrating samples: J dq = target - d, minimum norm. Zero when no
+// forward sample penetrates.
+Config gauss_newton_step(const std::vector<Contact>& contacts, double target) {
+  Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+  Config jtr = Config::Zero();
+  int penetrating = 0;
+  for (const auto& c : contacts) {
+    if (!(c.distance < 0.0f)) continue;
+    ++penetrating;
+    jtj += c.row * c.row.transpose();
+    jtr += c.row * (target - c.distance);
+  }
+  if (penetrating == 0) return Config::Zero();
+  return jtj.ldlt().solve(jtr);
+}
+
 // Projection retraction: aim halfway between contact and the acceptance threshold; a tunnel
 // too tight for that gets a target just inside the threshold instead.
 Config projection_step(const std::vector<Contact>& contacts, double accept) {
   bool feasible = false;
-  const Config dq = hildreth(contacts, 0.5 * accept, feasible);
+  const Config dq = least_norm_correction(contacts, 0.5 * accept, feasible);
   if (feasible) return dq;
-  return hildreth(contacts, 0.95 * accept, feasible);
+  return least_norm_correction(contacts, 0.95 * accept, feasible);
 }
 
 // TR-RRT's retraction (tr-rrt-notes.md 2.4): Adam on L(q) = sum over the contacts of d^2, which

@@ -54,6 +54,11 @@ struct ExtendConfig {
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
 
+/// The least-norm dq with d_i + row_i . dq >= target for every contact (a QP in 6 unknowns,
+/// Hildreth's dual ascent). Sets `feasible` when it converged; otherwise the result is capped at
+/// 4x the deepest violation. Used by the projection retraction and the exact repair.
+Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible);
+
 const char* to_string(ExtendConfig::Retraction r);
 /// "gauss-newton" | "projection" | "adam"; anything else is an InputError naming the value.
 ExtendConfig::Retraction parse_retraction(const std::string& name);

@@ -1,11 +1,13 @@
 #pragma once
 // Exact point depth, the quantity the planner's F(q) bounds from a sample set and a grid: the
 // deepest point of either part's surface inside the other at a pose, from dense area samples
-// plus every vertex, with brute-force distance to the triangles and the winding-number sign. A
-// reference for analysis tools (slow: only the points the grid puts near the deepest one are
-// evaluated exactly), not used by the planner.
+// plus every vertex, with brute-force distance to the nearby triangles (bucketed) and the
+// winding-number sign where the grid's reading does not settle it. A reference for the path check
+// and repair (planner/exact_repair.h) and the analysis tools, not used by the search (slow: only
+// the points the grid puts near the deepest one are evaluated exactly).
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "models/pose.h"
@@ -15,12 +17,28 @@
 
 namespace cmg {
 
+/// A mesh's triangles bucketed in cubic cells: cell c lists every triangle whose bounding box,
+/// grown by `reach`, meets c, so the triangles within `reach` of any point of c are all listed.
+struct TriangleBuckets {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  double cell = 0.0, reach = 0.0;
+  Eigen::Vector3i dims = Eigen::Vector3i::Zero();
+  std::vector<std::uint32_t> offsets;  ///< per cell (x fastest) + 1: CSR into `triangles`
+  std::vector<std::uint32_t> triangles;
+  TriangleBuckets() = default;
+  TriangleBuckets(const Mesh& mesh, double reach);
+  /// The triangles listed for the cell of p, or null (with count 0) outside the cells.
+  const std::uint32_t* near(const Eigen::Vector3d& p, std::size_t& count) const;
+};
+
 struct DensePoints {
   std::vector<Eigen::Vector3d> moving;  ///< centroid frame, normalized: area samples, then vertices
   std::vector<Eigen::Vector3d> fixed;   ///< world frame, normalized: area samples, then vertices
   int area_samples = 0;                 ///< per part
+  TriangleBuckets static_buckets, moving_buckets;  ///< each part's triangles, reach 0.02
 };
-DensePoints dense_points(const PreparedProblem& pp, int area_samples);
+/// `seed` picks the area samples (the moving part's seed; the static part's is seed + 1).
+DensePoints dense_points(const PreparedProblem& pp, int area_samples, std::uint64_t seed = 101);
 
 struct ExactDepth {
   double depth = 0.0;        ///< signed: negative = penetration (normalized units)
@@ -33,11 +51,26 @@ struct ExactDepth {
   }
 };
 /// Only points whose grid value is within `window` of the lowest grid value are evaluated exactly,
-/// so the result is exact for the deepest point as long as the grid errs by less than `window`.
+/// so the result is exact for the deepest point as long as the grid errs by less than `window`
+/// (the same premise lets the grid's reading settle the sign of points farther than `window`).
 /// A pose the grid calls separated (lowest value > 0) gets the smallest unsigned distance of those
 /// points, positive: a penetration shallower than the grid's error there is not looked for.
 ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Config& q,
                        double window = 0.0025);
+
+/// A dense point deeper than a threshold at a pose, with its constraint row: d(depth)/d(chart)
+/// from the other part's grid gradient at the point (the direction that separates it; the grid's
+/// gradient is a good direction even where its value is off by its O(h) error).
+struct ExactContact {
+  double depth = 0.0;  ///< exact signed distance, negative
+  bool moving_point = true;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< in its part's frame (moving: centroid)
+  ConstraintRow row = ConstraintRow::Zero();
+};
+/// Every dense point whose exact depth is below `below` (< 0) at q. Candidates are the points the
+/// grid reads below `below + window`, so none is missed while the grid errs by less than `window`.
+std::vector<ExactContact> exact_contacts(const PreparedProblem& pp, const DensePoints& d,
+                                         const Config& q, double below, double window = 0.0025);
 
 /// The exact check of a planned path (`cmg plan`, report key "exact_check").
 struct ExactPathConfig {

@@ -1,6 +1,7 @@
 #include "planner/planner_json.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace cmg {
 
@@ -93,6 +94,20 @@ nlohmann::json to_json(const ExactPathCheck& c, const ExactPathConfig& config, d
           {"area_samples", config.area_samples},
           {"check_below", config.check_below},
           {"seconds", c.seconds}};
+}
+
+nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& config, double scale) {
+  auto depth = [&](double d) {
+    return std::isfinite(d) ? nlohmann::json(d / scale) : nlohmann::json(nullptr);
+  };
+  return {{"target", config.target},
+          {"poses_checked", s.poses_checked},
+          {"flagged", s.flagged},
+          {"repaired", s.repaired},
+          {"worst_before", depth(s.worst_before)},
+          {"worst_after", depth(s.worst_after)},
+          {"area_samples", config.area_samples},
+          {"seconds", s.seconds}};
 }
 
 }  // namespace cmg

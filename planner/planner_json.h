@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
 #include "planner/rrt_planner.h"
 
 namespace cmg {
@@ -14,5 +15,7 @@ nlohmann::json to_json(const PlanStats& s);
 /// unit (depths in input units, plus max_penetration_normalized).
 nlohmann::json to_json(const ExactPathCheck& c, const ExactPathConfig& config, double delta,
                        double scale);
+/// The "exact_repair" object of the plan report (depths in input units).
+nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& config, double scale);
 
 }  // namespace cmg

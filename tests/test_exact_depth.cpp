@@ -6,7 +6,9 @@
 #include <cmath>
 #include <random>
 
+#include "models/surface_sampler.h"
 #include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
 #include "planner/sdf_grid.h"
 #include "test_helpers.h"
 
@@ -79,5 +81,82 @@ TEST(ExactDepth, EqualsBruteForceOverTheSamePoints) {
   EXPECT_GE(penetrating, 6);  // the trials do exercise the inside search
 }
 
+// The signed distance of one dense point (its part's frame) to the other part at q, brute force.
+double point_distance(const PreparedProblem& pp, const ExactContact& c, const Config& q) {
+  const Eigen::Isometry3d t = config_to_isometry(q);
+  return c.moving_point
+             ? test::brute_signed_distance(pp.normalized.static_part, t * c.point)
+             : test::brute_signed_distance(pp.normalized.moving_part, t.inverse() * c.point);
+}
+
+TEST(ExactDepth, ContactRowsMatchFiniteDifferences) {
+  const PreparedProblem pp = two_boxes();
+  const DensePoints d = dense_points(pp, 8000);
+  // Face overlap 0.004 with a small turn: moving points inside the static box and static points
+  // inside the moving one; rows against central differences of each point's exact distance.
+  Config q;
+  q << 0.396, 0.01, -0.005, 0.02, -0.03, 0.04;
+  const std::vector<ExactContact> contacts = exact_contacts(pp, d, q, -0.002);
+  int moving = 0, fixed = 0, checked = 0, exact = 0;
+  for (const ExactContact& c : contacts) {
+    EXPECT_LT(c.depth, -0.002);
+    EXPECT_NEAR(c.depth, point_distance(pp, c, q), 1e-9);
+    (c.moving_point ? moving : fixed)++;
+    Config fd;
+    for (int a = 0; a < 6; ++a) {
+      Config hi = q, lo = q;
+      hi[a] += 1e-6;
+      lo[a] -= 1e-6;
+      fd[a] = (point_distance(pp, c, hi) - point_distance(pp, c, lo)) / 2e-6;
+    }
+    if (std::abs(fd.head<3>().norm() - 1.0) > 1e-3) continue;  // at a kink of the exact distance
+    ++checked;
+    // Within a grid cell of another face the grid's gradient blends the two faces' normals: still
+    // a separating direction, but not the exact gradient.
+    EXPECT_GT(c.row.dot(fd), 0.5) << "row " << c.row.transpose() << "\nfd  " << fd.transpose();
+    exact += (c.row - fd).norm() < 0.05;
+  }
+  EXPECT_GT(exact, 0.9 * checked);
+  EXPECT_GT(moving, 10);
+  EXPECT_GT(fixed, 10);
+  EXPECT_GT(checked, 20);
+}
+
+TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
+  PreparedProblem pp = two_boxes();
+  pp.oracle = std::make_unique<ClearanceOracle>(
+      pp.static_sdf, sample_surface(pp.normalized.moving_part, 3000, 1).points, OracleConfig{},
+      pp.moving_sdf, sample_surface(pp.normalized.static_part, 3000, 2).points);
+  const StateValidity sv(*pp.oracle);
+  const double delta = sv.delta();
+  // Apart, then the moving box's -x face 0.96 delta inside the +x face, then apart again.
+  Config a, b, c;
+  a << 0.42, 0.0, 0.0, 0.0, 0.0, 0.0;
+  b << 0.4 - 0.96 * delta, 0.02, 0.0, 0.0, 0.0, 0.0;
+  c << 0.42, 0.04, 0.0, 0.0, 0.0, 0.0;
+  ASSERT_TRUE(sv.edge_valid(a, b) && sv.edge_valid(b, c));
+  ExactRepairConfig rc;
+  rc.area_samples = 5000;
+  const DensePoints check = dense_points(pp, rc.area_samples);  // not the repair's own points
+  ASSERT_LT(exact_depth(pp, check, b).depth, -0.95 * delta);
+  std::vector<Config> path{a, b, c};
+  // A target beyond the pose's depth flags nothing.
+  rc.target = 0.99;
+  ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.poses_checked, 1u);
+  EXPECT_EQ(s.flagged, 0u);
+  EXPECT_EQ(path[1], b);
+  rc.target = 0.9;
+  s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.flagged, 1u);
+  ASSERT_EQ(s.repaired, 1u);
+  EXPECT_LT(s.worst_before, -0.95 * delta);
+  EXPECT_GT(s.worst_after, -0.9 * delta);
+  EXPECT_GT(exact_depth(pp, check, path[1]).depth, -0.9 * delta);
+  EXPECT_LT((path[1] - b).norm(), 0.01);  // a small correction
+  EXPECT_EQ(path[0], a);
+  EXPECT_EQ(path[2], c);
+  EXPECT_TRUE(sv.edge_valid(path[0], path[1]) && sv.edge_valid(path[1], path[2]));
+}
 }  // namespace
 }  // namespace cmg

@@ -76,6 +76,12 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   if (ec["poses_checked"].get<std::size_t>() > 0) {
     EXPECT_LT(ec["worst_pose"].get<std::size_t>(), path.poses.size());
   }
+  // The exact repair (default target 0.9) ran before the checks above.
+  const auto& er = report["exact_repair"];
+  ASSERT_TRUE(er.is_object());
+  EXPECT_EQ(er["target"].get<double>(), 0.9);
+  EXPECT_LE(er["repaired"].get<std::size_t>(), er["flagged"].get<std::size_t>());
+  EXPECT_LE(er["flagged"].get<std::size_t>(), er["poses_checked"].get<std::size_t>());
 }
 
 TEST(PlanE2E, PegInHoleSeveralSeeds) {
@@ -191,6 +197,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --clustering k-means"), 2);
   EXPECT_EQ(run("plan " + problem + " --step-halvings 11"), 2);
   EXPECT_EQ(run("plan " + problem + " --section-search -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-repair 1.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.6"), 2);

@@ -1,0 +1,42 @@
+#pragma once
+// Exact repair of a planned path: the planner's F(q) reads a grid that can err above the true
+// point depth by O(h) at kinks of the distance field (docs/oracle.md, "Grid error against exact
+// depth"), so a path valid on the grid can reach slightly beyond delta on the real meshes. This
+// post-processing step measures each pose with exact point depth (planner/exact_depth.h) and
+// moves the ones deeper than target x delta by least-norm corrections on their exact contacts.
+// A moved pose is kept only if both its edges still certify on the grid, so the path stays a
+// valid planner path; the report's dense re-validation and exact check run afterwards.
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include "planner/configuration.h"
+#include "planner/problem_setup.h"
+#include "planner/state_validity.h"
+
+namespace cmg {
+
+struct ExactRepairConfig {
+  double target = 0.9;        ///< repair poses whose exact depth is below -target x delta; 0 = off
+  int iterations = 8;         ///< corrections per pose
+  int area_samples = 100000;  ///< per part, plus every vertex (seeds 201/202: not the check's)
+  double check_below = 0.3;   ///< only poses with F < -check_below x delta are measured
+};
+
+struct ExactRepairStats {
+  std::size_t poses_checked = 0;   ///< measured exactly
+  std::size_t flagged = 0;         ///< deeper than target x delta
+  std::size_t repaired = 0;        ///< moved to above it, edges still certified
+  double worst_before = INFINITY;  ///< lowest exact depth over the checked poses (normalized)
+  double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
+  double seconds = 0.0;
+};
+
+/// Repairs `path` (chart configurations in the frame of `validity`, which must be the oracle's
+/// own, i.e. identity) in place. The first and last poses are never moved. Parallel over poses
+/// (OpenMP, `threads`; 0 = all cores); the result does not depend on the thread count.
+ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
+                                    std::vector<Config>& path, const ExactRepairConfig& config,
+                                    int threads = 0);
+
+}  // namespace cmg
