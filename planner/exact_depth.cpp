@@ -144,51 +144,66 @@ bool point_inside(const Mesh& mesh, const Eigen::Vector3d& p, double u, float gr
   return winding_number(mesh, p) > 0.5;
 }
 
+// The grid's values at `pts` carried into its frame by `to_grid`.
+std::vector<float> grid_values(const SdfGrid& grid, const std::vector<Eigen::Vector3d>& pts,
+                               const Eigen::Isometry3d& to_grid) {
+  std::vector<float> g(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) g[i] = grid.value((to_grid * pts[i]).cast<float>());
+  return g;
+}
+
+// A dense point the grid puts below a limit, in the other mesh's frame, with its exact unsigned
+// distance to that mesh.
+struct Candidate {
+  double u;
+  float grid;
+  bool moving;
+  std::size_t index;
+  Eigen::Vector3d local;
+};
+
+// Appends the points of `pts` whose grid value (`grid`) is below `limit` as candidates.
+void append_candidates(const Mesh& other, const TriangleBuckets& buckets,
+                       const std::vector<Eigen::Vector3d>& pts, const std::vector<float>& grid,
+                       const Eigen::Isometry3d& to_other, float limit, double reach, bool moving,
+                       std::vector<Candidate>& out) {
+  std::vector<Eigen::Vector3d> local;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (grid[i] < limit) {
+      local.push_back(to_other * pts[i]);
+      index.push_back(i);
+    }
+  if (local.empty()) return;
+  const std::vector<double> u = local_distances(other, buckets, local, reach);
+  for (std::size_t k = 0; k < local.size(); ++k)
+    out.push_back({u[k], grid[index[k]], moving, index[k], local[k]});
+}
+
 }  // namespace
 
 ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Config& q,
                        double window) {
   const Eigen::Isometry3d t = config_to_isometry(q), inv = t.inverse();
-  std::vector<float> gm(d.moving.size()), gf(d.fixed.size());
+  const std::vector<float> gm = grid_values(*pp.static_sdf, d.moving, t);
+  const std::vector<float> gf =
+      pp.moving_sdf ? grid_values(*pp.moving_sdf, d.fixed, inv) : std::vector<float>();
   float lowest = INFINITY;
-  for (std::size_t i = 0; i < d.moving.size(); ++i)
-    lowest = std::min(lowest, gm[i] = pp.static_sdf->value((t * d.moving[i]).cast<float>()));
-  if (pp.moving_sdf)
-    for (std::size_t i = 0; i < d.fixed.size(); ++i)
-      lowest = std::min(lowest, gf[i] = pp.moving_sdf->value((inv * d.fixed[i]).cast<float>()));
+  for (float g : gm) lowest = std::min(lowest, g);
+  for (float g : gf) lowest = std::min(lowest, g);
   ExactDepth best;
   best.depth = INFINITY;
   best.grid_dense = lowest;
+  // Candidates of both parts (the window's points), then signs from the farthest candidate down:
+  // the first inside one is the deepest point.
   const float limit = lowest + static_cast<float>(window);
-  // Candidates of both sides (the window's points, in the other mesh's frame) with their exact
-  // unsigned distances, then signs from the farthest candidate down: the first inside one is the
-  // deepest point.
-  struct Candidate {
-    double u;
-    float grid;
-    bool moving;
-    std::size_t index;
-    Eigen::Vector3d local;
-  };
+  const double reach = std::max(0.02, 2.0 * (std::abs(lowest) + window));
   std::vector<Candidate> all;
-  auto side = [&](const Mesh& other, const TriangleBuckets& buckets,
-                  const std::vector<Eigen::Vector3d>& pts, const std::vector<float>& g,
-                  const Eigen::Isometry3d& to_other, bool moving) {
-    std::vector<Eigen::Vector3d> local;
-    std::vector<std::size_t> index;
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      if (g[i] < limit) {
-        local.push_back(to_other * pts[i]);
-        index.push_back(i);
-      }
-    if (local.empty()) return;
-    const double reach = std::max(0.02, 2.0 * (std::abs(lowest) + window));
-    const std::vector<double> u = local_distances(other, buckets, local, reach);
-    for (std::size_t k = 0; k < local.size(); ++k)
-      all.push_back({u[k], g[index[k]], moving, index[k], local[k]});
-  };
-  side(pp.normalized.static_part, d.static_buckets, d.moving, gm, t, true);
-  if (pp.moving_sdf) side(pp.normalized.moving_part, d.moving_buckets, d.fixed, gf, inv, false);
+  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving, gm, t, limit, reach,
+                    true, all);
+  if (pp.moving_sdf)
+    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed, gf, inv, limit, reach,
+                      false, all);
   if (all.empty()) return best;
   auto inside = [&](const Candidate& c) {
     return point_inside(c.moving ? pp.normalized.static_part : pp.normalized.moving_part, c.local,
@@ -218,48 +233,34 @@ std::vector<ExactContact> exact_contacts(const PreparedProblem& pp, const DenseP
   const std::array<Eigen::Matrix3d, 3> dr = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const float limit = static_cast<float>(below + window);
   const double reach = std::max(0.02, 2.0 * (std::abs(below) + window));
-  std::vector<ExactContact> out;
-  // One side: candidates in the other mesh's frame, exact unsigned distances, then the sign of
-  // those deep enough to matter (point_inside).
-  auto side = [&](const Mesh& other, const TriangleBuckets& buckets, const SdfGrid& other_grid,
-                  const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& to_other,
-                  bool moving) {
-    std::vector<Eigen::Vector3d> local;
-    std::vector<float> grid;
-    for (const auto& p : pts) {
-      const Eigen::Vector3d l = to_other * p;
-      const float g = other_grid.value(l.cast<float>());
-      if (g < limit) {
-        local.push_back(l);
-        grid.push_back(g);
-      }
-    }
-    if (local.empty()) return;
-    const std::vector<double> u = local_distances(other, buckets, local, reach);
-    for (std::size_t k = 0; k < local.size(); ++k) {
-      if (!(-u[k] < below) || !point_inside(other, local[k], u[k], grid[k], window)) continue;
-      const Eigen::Vector3d g =
-          other_grid.gradient(local[k].cast<float>()).cast<double>().normalized();
-      ExactContact c;
-      c.depth = -u[k];
-      c.moving_point = moving;
-      if (moving) {  // local = world position of a moving point; its body coordinates:
-        const Eigen::Vector3d body = inv * local[k];
-        c.point = body;
-        c.row.head<3>() = g;
-        for (int a = 0; a < 3; ++a) c.row[3 + a] = g.dot(dr[a] * body);
-      } else {  // local = the static point in the moving frame; s - t in the world
-        c.point = t * local[k];
-        const Eigen::Vector3d arm = c.point - t.translation();
-        c.row.head<3>() = -(r * g);
-        for (int a = 0; a < 3; ++a) c.row[3 + a] = (dr[a] * g).dot(arm);
-      }
-      if (c.row.allFinite()) out.push_back(c);
-    }
-  };
-  side(pp.normalized.static_part, d.static_buckets, *pp.static_sdf, d.moving, t, true);
+  std::vector<Candidate> all;
+  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving,
+                    grid_values(*pp.static_sdf, d.moving, t), t, limit, reach, true, all);
   if (pp.moving_sdf)
-    side(pp.normalized.moving_part, d.moving_buckets, *pp.moving_sdf, d.fixed, inv, false);
+    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed,
+                      grid_values(*pp.moving_sdf, d.fixed, inv), inv, limit, reach, false, all);
+  std::vector<ExactContact> out;
+  for (const Candidate& k : all) {
+    const Mesh& other = k.moving ? pp.normalized.static_part : pp.normalized.moving_part;
+    if (!(-k.u < below) || !point_inside(other, k.local, k.u, k.grid, window)) continue;
+    const SdfGrid& other_grid = k.moving ? *pp.static_sdf : *pp.moving_sdf;
+    const Eigen::Vector3d g =
+        other_grid.gradient(k.local.cast<float>()).cast<double>().normalized();
+    ExactContact c;
+    c.depth = -k.u;
+    c.moving_point = k.moving;
+    if (k.moving) {  // local = world position of a moving point; its body coordinates:
+      c.point = inv * k.local;
+      c.row.head<3>() = g;
+      for (int a = 0; a < 3; ++a) c.row[3 + a] = g.dot(dr[a] * c.point);
+    } else {  // local = the static point in the moving frame; s - t in the world
+      c.point = t * k.local;
+      const Eigen::Vector3d arm = c.point - t.translation();
+      c.row.head<3>() = -(r * g);
+      for (int a = 0; a < 3; ++a) c.row[3 + a] = (dr[a] * g).dot(arm);
+    }
+    if (c.row.allFinite()) out.push_back(c);
+  }
   return out;
 }
 

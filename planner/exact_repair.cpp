@@ -71,10 +71,12 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
   const int m = static_cast<int>(flagged.size());
   std::vector<Config> moved(m);
   std::vector<char> ok(m, 0);
+  std::vector<double> moved_depth(m, 0.0);
 #pragma omp parallel for schedule(dynamic) num_threads(nt)
   for (int j = 0; j < m; ++j) {
     moved[j] = path[todo[flagged[j]]];
     ok[j] = repair_pose(pp, dense, moved[j], limit, delta, config.iterations);
+    if (ok[j]) moved_depth[j] = exact_depth(pp, dense, moved[j]).depth;
   }
   // In path order, so each pose is checked against its final predecessor.
   std::vector<double> after = before;
@@ -85,7 +87,7 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
       continue;
     path[i] = moved[j];
     ++s.repaired;
-    after[flagged[j]] = exact_depth(pp, dense, path[i]).depth;
+    after[flagged[j]] = moved_depth[j];
   }
   for (double a : after) s.worst_after = std::min(s.worst_after, a);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
