@@ -16,7 +16,7 @@ TriangleBuckets::TriangleBuckets(const Mesh& mesh, double reach_) : reach(reach_
   Eigen::AlignedBox3d all;
   for (const auto& v : mesh.vertices) all.extend(v);
   if (all.isEmpty()) return;
-  cell = std::max(2.0 * reach, all.sizes().maxCoeff() / 64.0);
+  cell = std::max(2.0 * reach, all.sizes().maxCoeff() / 128.0);
   origin = all.min().array() - reach;
   const Eigen::Vector3d span = all.sizes().array() + 2.0 * reach;
   for (int a = 0; a < 3; ++a) dims[a] = std::max(1, static_cast<int>(std::ceil(span[a] / cell)));
@@ -75,6 +75,43 @@ const std::uint32_t* TriangleBuckets::near(const Eigen::Vector3d& p, std::size_t
   return triangles.data() + offsets[c];
 }
 
+PointClusters::PointClusters(const std::vector<Eigen::Vector3d>& points) {
+  order.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
+  // Median splits along the longest side of each range's bounding box, down to 32 points.
+  auto split = [&](auto&& self, std::uint32_t begin, std::uint32_t end) -> void {
+    Eigen::AlignedBox3d box;
+    for (std::uint32_t k = begin; k < end; ++k) box.extend(points[order[k]]);
+    if (end - begin <= 32) {
+      Cluster c;
+      c.centre = box.center();
+      for (std::uint32_t k = begin; k < end; ++k)
+        c.radius = std::max(c.radius, (points[order[k]] - c.centre).norm());
+      c.begin = begin;
+      c.end = end;
+      clusters.push_back(c);
+      return;
+    }
+    int axis = 0;
+    box.sizes().maxCoeff(&axis);
+    const std::uint32_t mid = begin + (end - begin) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                     [&](std::uint32_t a, std::uint32_t b) {
+                       return points[a][axis] < points[b][axis] ||
+                              (points[a][axis] == points[b][axis] && a < b);
+                     });
+    self(self, begin, mid);
+    self(self, mid, end);
+  };
+  if (!points.empty()) split(split, 0, static_cast<std::uint32_t>(points.size()));
+}
+
+namespace {
+// Every candidate of exact_depth lies within |lowest| + 2 window of the other part (0.0095 at the
+// deepest valid pose), so buckets of this reach serve them all without the fallback.
+constexpr double kBucketReach = 0.01;
+}  // namespace
+
 DensePoints dense_points(const PreparedProblem& pp, int area_samples, std::uint64_t seed) {
   DensePoints d;
   d.area_samples = area_samples;
@@ -86,9 +123,77 @@ DensePoints dense_points(const PreparedProblem& pp, int area_samples, std::uint6
   // Seeds away from the planner's sample seeds (1 and 2), so these are different points.
   add(pp.normalized.moving_part, seed, d.moving);
   add(pp.normalized.static_part, seed + 1, d.fixed);
-  d.static_buckets = TriangleBuckets(pp.normalized.static_part, 0.02);
-  d.moving_buckets = TriangleBuckets(pp.normalized.moving_part, 0.02);
+  auto closed = [](const Mesh& m) {
+    MeshReport r;
+    count_edge_defects(m, r);
+    return r.open_edges == 0 && r.nonmanifold_edges == 0 && r.misoriented_edges == 0;
+  };
+  d.static_closed = closed(pp.normalized.static_part);
+  d.moving_closed = closed(pp.normalized.moving_part);
+  d.moving_clusters = PointClusters(d.moving);
+  d.fixed_clusters = PointClusters(d.fixed);
+  d.static_buckets = TriangleBuckets(pp.normalized.static_part, kBucketReach);
+  d.moving_buckets = TriangleBuckets(pp.normalized.moving_part, kBucketReach);
   return d;
+}
+
+std::vector<GridReading> low_readings(const PreparedProblem& pp, const DensePoints& d,
+                                      const Config& q, float limit, float window, float& lowest) {
+  const Eigen::Isometry3d t = config_to_isometry(q), inv = t.inverse();
+  struct Part {
+    const SdfGrid* grid;
+    const std::vector<Eigen::Vector3d>* points;
+    const PointClusters* clusters;
+    Eigen::Isometry3d to_grid;
+  };
+  std::vector<Part> parts{{pp.static_sdf.get(), &d.moving, &d.moving_clusters, t}};
+  if (pp.moving_sdf) parts.push_back({pp.moving_sdf.get(), &d.fixed, &d.fixed_clusters, inv});
+  // A point within r of a cluster's centre reads at least the centre's value - (L + 1) r: L bounds
+  // the interpolant's gradient, and outside the grid the value adds a 1-Lipschitz distance. The
+  // slack covers float rounding of both evaluations.
+  struct Bound {
+    float value;
+    std::uint32_t part, cluster;
+  };
+  std::vector<Bound> bounds;
+  for (std::uint32_t k = 0; k < parts.size(); ++k) {
+    const Part& part = parts[k];
+    const double lip = part.grid->lipschitz() + 1.0;
+    for (std::uint32_t c = 0; c < part.clusters->clusters.size(); ++c) {
+      const PointClusters::Cluster& cl = part.clusters->clusters[c];
+      const double v = part.grid->value((part.to_grid * cl.centre).cast<float>());
+      bounds.push_back(
+          {static_cast<float>(v - lip * cl.radius - 1e-5 * (1.0 + std::abs(v))), k, c});
+    }
+  }
+  std::sort(bounds.begin(), bounds.end(),
+            [](const Bound& a, const Bound& b) { return a.value < b.value; });
+  const bool relative = std::isnan(limit);
+  float low = INFINITY;
+  auto cut = [&] { return relative ? low + window : limit; };
+  std::vector<GridReading> out;
+  for (const Bound& b : bounds) {
+    if (!(b.value < cut())) break;  // this and every later cluster read >= the cut
+    const Part& part = parts[b.part];
+    const PointClusters::Cluster& cl = part.clusters->clusters[b.cluster];
+    for (std::uint32_t k = cl.begin; k < cl.end; ++k) {
+      const std::uint32_t i = part.clusters->order[k];
+      const float g = part.grid->value((part.to_grid * (*part.points)[i]).cast<float>());
+      low = std::min(low, g);
+      if (g < cut()) out.push_back({g, b.part == 0, i});
+    }
+  }
+  // The cut only falls as `low` does, so the final one selects from what was kept. Points in the
+  // order of a full scan (moving part first), so that ties resolve as they would there.
+  const float final_cut = cut();
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [&](const GridReading& r) { return !(r.grid < final_cut); }),
+            out.end());
+  std::sort(out.begin(), out.end(), [](const GridReading& a, const GridReading& b) {
+    return a.moving != b.moving ? a.moving : a.index < b.index;
+  });
+  lowest = low;
+  return out;
 }
 
 namespace {
@@ -110,7 +215,8 @@ std::vector<double> local_distances(const Mesh& other, const TriangleBuckets& bu
       std::size_t n = 0;
       const std::uint32_t* list = buckets.near(points[i], n);
       for (std::size_t k = 0; k < n; ++k) u[i] = std::min(u[i], distance(points[i], list[k]));
-      if (!(u[i] <= reach)) u[i] = brute_force_distance(other, points[i]);
+      if (!(u[i] <= buckets.reach))  // every triangle within the buckets' reach is listed
+        u[i] = brute_force_distance(other, points[i]);
     }
     return u;
   }
@@ -131,25 +237,73 @@ std::vector<double> local_distances(const Mesh& other, const TriangleBuckets& bu
   return u;
 }
 
-// Whether a point at exact unsigned distance u from `mesh`, where the grid reads `grid`, is inside.
-// An inside point reads -u and an outside one +u, each up to the grid's error; while that error is
-// below `window` (the premise of exact_depth's candidates) both can hold only when u <= window, so
-// beyond it a reading within the window of one of them settles the sign. Otherwise, and whenever
-// the reading fits neither, the winding number decides (the costly part: every triangle).
-bool point_inside(const Mesh& mesh, const Eigen::Vector3d& p, double u, float grid, double window) {
-  if (u > window) {
-    if (std::abs(grid + u) <= window) return true;
-    if (std::abs(grid - u) <= window) return false;
-  }
-  return winding_number(mesh, p) > 0.5;
+// The sign a grid reading gives a point at exact unsigned distance u from a mesh: 1 inside, 0
+// outside, -1 undecided. An inside point reads -u and an outside one +u, each up to the grid's
+// error; while that error is below `window` (the premise of exact_depth's candidates), a reading
+// that fits only one of them settles the sign. Both fit only when u and the reading are small (a
+// point at the surface); there, and wherever the reading fits neither, it is undecided.
+int sign_from_reading(double u, float grid, double window) {
+  const bool fits_inside = std::abs(grid + u) <= window,
+             fits_outside = std::abs(grid - u) <= window;
+  return fits_inside == fits_outside ? -1 : fits_inside ? 1 : 0;
 }
 
-// The grid's values at `pts` carried into its frame by `to_grid`.
-std::vector<float> grid_values(const SdfGrid& grid, const std::vector<Eigen::Vector3d>& pts,
-                               const Eigen::Isometry3d& to_grid) {
-  std::vector<float> g(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) g[i] = grid.value((to_grid * pts[i]).cast<float>());
-  return g;
+// Whether the segment ab misses triangle (p, q, r) by a clear margin: both ends strictly on one
+// side of its plane, or (Moller-Trumbore) the crossing point clearly outside it. Grazing,
+// in-plane and near-edge cases count as hits.
+bool segment_misses(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p,
+                    const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
+  constexpr double kTol = 1e-6;
+  const Eigen::Vector3d e1 = q - p, e2 = r - p, normal = e1.cross(e2);
+  const double da = normal.dot(a - p), db = normal.dot(b - p);
+  const double side_tol = kTol * normal.norm() * (a - b).norm();
+  if ((da > side_tol && db > side_tol) || (da < -side_tol && db < -side_tol)) return true;
+  const Eigen::Vector3d dir = b - a;
+  const Eigen::Vector3d h = dir.cross(e2);
+  const double det = e1.dot(h);
+  if (!(std::abs(det) > kTol * dir.norm() * e1.norm() * e2.norm())) return false;
+  const double inv = 1.0 / det;
+  const Eigen::Vector3d s = a - p;
+  const double u = inv * s.dot(h);
+  if (u < -kTol || u > 1.0 + kTol) return true;
+  const Eigen::Vector3d qv = s.cross(e1);
+  const double v = inv * dir.dot(qv);
+  if (v < -kTol || u + v > 1.0 + kTol) return true;
+  const double t = inv * e2.dot(qv);
+  return t < -kTol || t > 1.0 + kTol;
+}
+
+// Whether the segment from `from` to p meets no triangle of `mesh`. Requires |p - from| <=
+// buckets.reach: every triangle that comes that close to p is listed in p's cell.
+bool segment_clear(const Mesh& mesh, const TriangleBuckets& buckets, const Eigen::Vector3d& from,
+                   const Eigen::Vector3d& p) {
+  std::size_t n = 0;
+  const std::uint32_t* list = buckets.near(p, n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3i& t = mesh.triangles[list[k]];
+    if (!segment_misses(from, p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]))
+      return false;
+  }
+  return true;
+}
+
+// The sign of a point the reading leaves undecided (at the surface), for a closed mesh (no open,
+// non-manifold or misoriented edges: its winding number is constant off the surface): step from p
+// along the grid's gradient, both ways, to a point the grid reads beyond the window (so its sign
+// is the reading's, by the same premise); if the segment meets no triangle, p has that sign.
+// Otherwise, or for other meshes, the winding number.
+bool undecided_inside(const Mesh& mesh, const TriangleBuckets& buckets, const SdfGrid& grid,
+                      bool closed, const Eigen::Vector3d& p, double window) {
+  if (closed && 2.0 * window <= buckets.reach) {
+    const Eigen::Vector3d n = grid.gradient(p.cast<float>()).cast<double>().normalized();
+    if (n.allFinite())
+      for (double side : {1.0, -1.0}) {
+        const Eigen::Vector3d r = p + side * 2.0 * window * n;
+        const double g = grid.value(r.cast<float>());
+        if (std::abs(g) > window && segment_clear(mesh, buckets, r, p)) return g < 0.0;
+      }
+  }
+  return winding_number(mesh, p) > 0.5;
 }
 
 // A dense point the grid puts below a limit, in the other mesh's frame, with its exact unsigned
@@ -162,22 +316,35 @@ struct Candidate {
   Eigen::Vector3d local;
 };
 
-// Appends the points of `pts` whose grid value (`grid`) is below `limit` as candidates.
+// Appends the readings of one part's points (`moving`) as candidates, carried into the other
+// mesh's frame by `to_other`.
 void append_candidates(const Mesh& other, const TriangleBuckets& buckets,
-                       const std::vector<Eigen::Vector3d>& pts, const std::vector<float>& grid,
-                       const Eigen::Isometry3d& to_other, float limit, double reach, bool moving,
+                       const std::vector<Eigen::Vector3d>& pts,
+                       const std::vector<GridReading>& readings, bool moving,
+                       const Eigen::Isometry3d& to_other, double reach,
                        std::vector<Candidate>& out) {
   std::vector<Eigen::Vector3d> local;
-  std::vector<std::size_t> index;
-  for (std::size_t i = 0; i < pts.size(); ++i)
-    if (grid[i] < limit) {
-      local.push_back(to_other * pts[i]);
-      index.push_back(i);
+  std::vector<const GridReading*> kept;
+  for (const GridReading& r : readings)
+    if (r.moving == moving) {
+      local.push_back(to_other * pts[r.index]);
+      kept.push_back(&r);
     }
   if (local.empty()) return;
   const std::vector<double> u = local_distances(other, buckets, local, reach);
   for (std::size_t k = 0; k < local.size(); ++k)
-    out.push_back({u[k], grid[index[k]], moving, index[k], local[k]});
+    out.push_back({u[k], kept[k]->grid, moving, kept[k]->index, local[k]});
+}
+
+// Whether a candidate lies inside the other part: the reading's sign, else undecided_inside.
+bool candidate_inside(const PreparedProblem& pp, const DensePoints& d, const Candidate& c,
+                      double window) {
+  const int sign = sign_from_reading(c.u, c.grid, window);
+  if (sign >= 0) return sign == 1;
+  return c.moving ? undecided_inside(pp.normalized.static_part, d.static_buckets, *pp.static_sdf,
+                                     d.static_closed, c.local, window)
+                  : undecided_inside(pp.normalized.moving_part, d.moving_buckets, *pp.moving_sdf,
+                                     d.moving_closed, c.local, window);
 }
 
 }  // namespace
@@ -185,30 +352,23 @@ void append_candidates(const Mesh& other, const TriangleBuckets& buckets,
 ExactDepth exact_depth(const PreparedProblem& pp, const DensePoints& d, const Config& q,
                        double window) {
   const Eigen::Isometry3d t = config_to_isometry(q), inv = t.inverse();
-  const std::vector<float> gm = grid_values(*pp.static_sdf, d.moving, t);
-  const std::vector<float> gf =
-      pp.moving_sdf ? grid_values(*pp.moving_sdf, d.fixed, inv) : std::vector<float>();
   float lowest = INFINITY;
-  for (float g : gm) lowest = std::min(lowest, g);
-  for (float g : gf) lowest = std::min(lowest, g);
+  const std::vector<GridReading> low =
+      low_readings(pp, d, q, NAN, static_cast<float>(window), lowest);
   ExactDepth best;
   best.depth = INFINITY;
   best.grid_dense = lowest;
   // Candidates of both parts (the window's points), then signs from the farthest candidate down:
   // the first inside one is the deepest point.
-  const float limit = lowest + static_cast<float>(window);
-  const double reach = std::max(0.02, 2.0 * (std::abs(lowest) + window));
+  const double reach = std::max(kBucketReach, std::abs(lowest) + 2.0 * window);
   std::vector<Candidate> all;
-  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving, gm, t, limit, reach,
-                    true, all);
+  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving, low, true, t, reach,
+                    all);
   if (pp.moving_sdf)
-    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed, gf, inv, limit, reach,
-                      false, all);
+    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed, low, false, inv, reach,
+                      all);
   if (all.empty()) return best;
-  auto inside = [&](const Candidate& c) {
-    return point_inside(c.moving ? pp.normalized.static_part : pp.normalized.moving_part, c.local,
-                        c.u, c.grid, window);
-  };
+  auto inside = [&](const Candidate& c) { return candidate_inside(pp, d, c, window); };
   auto world = [&](const Candidate& c) {
     return c.moving ? c.local : Eigen::Vector3d(t * c.local);
   };
@@ -231,18 +391,19 @@ std::vector<ExactContact> exact_contacts(const PreparedProblem& pp, const DenseP
   const Eigen::Isometry3d t = config_to_isometry(q), inv = t.inverse();
   const Eigen::Matrix3d& r = t.linear();
   const std::array<Eigen::Matrix3d, 3> dr = rpy_rotation_derivatives(q[3], q[4], q[5]);
-  const float limit = static_cast<float>(below + window);
-  const double reach = std::max(0.02, 2.0 * (std::abs(below) + window));
+  float lowest = INFINITY;
+  const std::vector<GridReading> low = low_readings(pp, d, q, static_cast<float>(below + window),
+                                                    static_cast<float>(window), lowest);
+  const double reach = std::max(kBucketReach, std::abs(lowest) + 2.0 * window);
   std::vector<Candidate> all;
-  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving,
-                    grid_values(*pp.static_sdf, d.moving, t), t, limit, reach, true, all);
+  append_candidates(pp.normalized.static_part, d.static_buckets, d.moving, low, true, t, reach,
+                    all);
   if (pp.moving_sdf)
-    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed,
-                      grid_values(*pp.moving_sdf, d.fixed, inv), inv, limit, reach, false, all);
+    append_candidates(pp.normalized.moving_part, d.moving_buckets, d.fixed, low, false, inv, reach,
+                      all);
   std::vector<ExactContact> out;
   for (const Candidate& k : all) {
-    const Mesh& other = k.moving ? pp.normalized.static_part : pp.normalized.moving_part;
-    if (!(-k.u < below) || !point_inside(other, k.local, k.u, k.grid, window)) continue;
+    if (!(-k.u < below) || !candidate_inside(pp, d, k, window)) continue;
     const SdfGrid& other_grid = k.moving ? *pp.static_sdf : *pp.moving_sdf;
     const Eigen::Vector3d g =
         other_grid.gradient(k.local.cast<float>()).cast<double>().normalized();

@@ -1,10 +1,11 @@
 #pragma once
 // Exact point depth, the quantity the planner's F(q) bounds from a sample set and a grid: the
 // deepest point of either part's surface inside the other at a pose, from dense area samples
-// plus every vertex, with brute-force distance to the nearby triangles (bucketed) and the
-// winding-number sign where the grid's reading does not settle it. A reference for the path check
-// and repair (planner/exact_repair.h) and the analysis tools, not used by the search (slow: only
-// the points the grid puts near the deepest one are evaluated exactly).
+// plus every vertex, with brute-force distance to the nearby triangles (bucketed). Signs: the
+// grid's reading where it settles them, at the surface a nearby point's reading carried along a
+// segment that meets no triangle (closed meshes), else the winding number. A reference for the
+// path check and repair (planner/exact_repair.h) and the analysis tools, not used by the search
+// (only the points the grid puts near the deepest one are evaluated exactly).
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
@@ -31,11 +32,29 @@ struct TriangleBuckets {
   const std::uint32_t* near(const Eigen::Vector3d& p, std::size_t& count) const;
 };
 
+/// One part's dense points in spatially compact groups (median splits, at most 32 points) with
+/// bounding spheres, so that a whole group the other part's grid puts far from contact is skipped.
+struct PointClusters {
+  struct Cluster {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+    std::uint32_t begin = 0, end = 0;  ///< range of `order`
+  };
+  std::vector<std::uint32_t> order;  ///< point indices, cluster by cluster
+  std::vector<Cluster> clusters;
+  PointClusters() = default;
+  explicit PointClusters(const std::vector<Eigen::Vector3d>& points);
+};
+
 struct DensePoints {
   std::vector<Eigen::Vector3d> moving;  ///< centroid frame, normalized: area samples, then vertices
   std::vector<Eigen::Vector3d> fixed;   ///< world frame, normalized: area samples, then vertices
   int area_samples = 0;                 ///< per part
-  TriangleBuckets static_buckets, moving_buckets;  ///< each part's triangles, reach 0.02
+  PointClusters moving_clusters, fixed_clusters;
+  TriangleBuckets static_buckets, moving_buckets;  ///< each part's triangles, reach 0.01
+  /// No open, non-manifold or misoriented edges: exact_depth may carry a point's winding-number
+  /// sign to nearby points along segments that meet no triangle.
+  bool static_closed = false, moving_closed = false;
 };
 /// `seed` picks the area samples (the moving part's seed; the static part's is seed + 1).
 DensePoints dense_points(const PreparedProblem& pp, int area_samples, std::uint64_t seed = 101);
@@ -50,6 +69,19 @@ struct ExactDepth {
     return index >= static_cast<std::size_t>(d.area_samples);
   }
 };
+/// A dense point's value in the other part's grid at a pose.
+struct GridReading {
+  float grid = 0.0f;
+  bool moving = true;  ///< a point of DensePoints::moving (else of ::fixed)
+  std::uint32_t index = 0;
+};
+/// Every dense point (both parts) whose grid value at q is below `limit`, or, when `limit` is
+/// NaN, below (lowest value) + `window`; `lowest` is set to the lowest value over all points
+/// whenever some point is returned. Clusters are skipped by the grid's Lipschitz bound (exact:
+/// the result is that of evaluating every point), in increasing order of their bounds.
+std::vector<GridReading> low_readings(const PreparedProblem& pp, const DensePoints& d,
+                                      const Config& q, float limit, float window, float& lowest);
+
 /// Only points whose grid value is within `window` of the lowest grid value are evaluated exactly,
 /// so the result is exact for the deepest point as long as the grid errs by less than `window`
 /// (the same premise lets the grid's reading settle the sign of points farther than `window`).

@@ -15,12 +15,12 @@
 namespace cmg {
 namespace {
 
-PreparedProblem two_boxes() {
+PreparedProblem two_boxes(int resolution = 64) {
   PreparedProblem pp;
   pp.normalized.static_part = test::box_mesh({-0.3, -0.3, -0.3}, {0.3, 0.3, 0.3});
   pp.normalized.moving_part = test::box_mesh({-0.1, -0.05, -0.05}, {0.1, 0.05, 0.05});
   SdfGridConfig c;
-  c.resolution = 64;
+  c.resolution = resolution;
   c.padding = 0.1;
   pp.static_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.static_part, c));
   pp.moving_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.moving_part, c));
@@ -36,6 +36,11 @@ double brute_min(const PreparedProblem& pp, const DensePoints& d, const Config& 
   for (const auto& p : d.fixed)
     best = std::min(best, test::brute_signed_distance(pp.normalized.moving_part, t.inverse() * p));
   return best;
+}
+
+const std::vector<Eigen::Vector3d>& two_boxes_moving_vertices() {
+  static const Mesh m = test::box_mesh({-0.1, -0.05, -0.05}, {0.1, 0.05, 0.05});
+  return m.vertices;
 }
 
 TEST(ExactDepth, FaceOverlapAndCornerDepthsOfTwoBoxes) {
@@ -79,6 +84,80 @@ TEST(ExactDepth, EqualsBruteForceOverTheSamePoints) {
     EXPECT_NEAR(exact_depth(pp, d, q, 0.03).depth, expected, 1e-12) << "trial " << trial;
   }
   EXPECT_GE(penetrating, 6);  // the trials do exercise the inside search
+}
+
+// A random pose of the moving box at the static box's +x face: inside it with its farthest vertex
+// `offset` beyond the face, or (`outside`) beyond it with its nearest vertex `offset` from the face
+// (negative: that vertex is inside).
+Config near_face(std::mt19937_64& rng, double max_angle, double offset, bool outside = false) {
+  std::uniform_real_distribution<double> angle(-max_angle, max_angle);
+  Config q;
+  q << 0.0, 0.1 * angle(rng), 0.1 * angle(rng), angle(rng), angle(rng), angle(rng);
+  const Eigen::Isometry3d t = config_to_isometry(q);
+  double far = -INFINITY, near = INFINITY;
+  for (const auto& p : two_boxes_moving_vertices()) {
+    far = std::max(far, (t.linear() * p).x());
+    near = std::min(near, (t.linear() * p).x());
+  }
+  q[0] = outside ? 0.3 - near + offset : 0.3 - far + offset;
+  return q;
+}
+
+TEST(ExactDepth, LowReadingsEqualAFullScanOfEveryPoint) {
+  const PreparedProblem pp = two_boxes();
+  const DensePoints d = dense_points(pp, 3000);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> offset(-0.01, 0.02);
+  int nonempty = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Config q = near_face(rng, 0.6, offset(rng));
+    const Eigen::Isometry3d t = config_to_isometry(q), inv = t.inverse();
+    // Every point's value, as exact_depth computed them before the clusters.
+    std::vector<float> gm, gf;
+    for (const auto& p : d.moving) gm.push_back(pp.static_sdf->value((t * p).cast<float>()));
+    for (const auto& p : d.fixed) gf.push_back(pp.moving_sdf->value((inv * p).cast<float>()));
+    float full_lowest = INFINITY;
+    for (float g : gm) full_lowest = std::min(full_lowest, g);
+    for (float g : gf) full_lowest = std::min(full_lowest, g);
+    for (const float limit : {NAN, -0.002f, 0.004f}) {
+      const float window = 0.0025f;
+      const float cut = std::isnan(limit) ? full_lowest + window : limit;
+      std::vector<std::pair<bool, std::uint32_t>> expected;
+      for (std::uint32_t i = 0; i < gm.size(); ++i)
+        if (gm[i] < cut) expected.push_back({true, i});
+      for (std::uint32_t i = 0; i < gf.size(); ++i)
+        if (gf[i] < cut) expected.push_back({false, i});
+      float lowest = INFINITY;
+      const std::vector<GridReading> got = low_readings(pp, d, q, limit, window, lowest);
+      ASSERT_EQ(got.size(), expected.size()) << "trial " << trial << " limit " << limit;
+      for (std::size_t k = 0; k < got.size(); ++k) {
+        EXPECT_EQ(got[k].moving, expected[k].first);
+        EXPECT_EQ(got[k].index, expected[k].second);
+        EXPECT_EQ(got[k].grid, got[k].moving ? gm[got[k].index] : gf[got[k].index]);
+      }
+      if (!got.empty()) {
+        EXPECT_EQ(lowest, full_lowest);
+        ++nonempty;
+      }
+    }
+  }
+  EXPECT_GT(nonempty, 20);  // the cuts do select points (and skip clusters: see the cluster count)
+  EXPECT_GT(d.moving_clusters.clusters.size(), 50u);
+}
+
+// At the default window the points at the surface (exact distance and reading both small) are the
+// ones the reading cannot sign: they go through the gradient step, checked here against the
+// winding number of every dense point.
+TEST(ExactDepth, SurfaceContactsEqualBruteForceAtTheDefaultWindow) {
+  const PreparedProblem pp = two_boxes(128);
+  const DensePoints d = dense_points(pp, 1500);
+  ASSERT_TRUE(d.static_closed && d.moving_closed);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> offset(-0.0015, 0.0004);
+  for (int trial = 0; trial < 16; ++trial) {
+    const Config q = near_face(rng, 0.05, offset(rng), true);
+    EXPECT_NEAR(exact_depth(pp, d, q).depth, brute_min(pp, d, q), 1e-12) << "trial " << trial;
+  }
 }
 
 // The signed distance of one dense point (its part's frame) to the other part at q, brute force.
