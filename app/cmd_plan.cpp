@@ -182,8 +182,7 @@ int run_plan(PlanOptions& o) {
     path = densify_chart(path, sv, o.output_resolution);
     if (o.repair.target > 0 && o.exact.area_samples > 0) {
       ExactRepairConfig rc = o.repair;
-      rc.area_samples = o.exact.area_samples;
-      rc.check_below = o.exact.check_below;
+      rc.measure = o.exact;
       repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
     }
     std::vector<Pose> normalized;

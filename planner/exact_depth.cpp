@@ -162,8 +162,9 @@ std::vector<GridReading> low_readings(const PreparedProblem& pp, const DensePoin
     for (std::uint32_t c = 0; c < part.clusters->clusters.size(); ++c) {
       const PointClusters::Cluster& cl = part.clusters->clusters[c];
       const double v = part.grid->value((part.to_grid * cl.centre).cast<float>());
-      bounds.push_back(
-          {static_cast<float>(v - lip * cl.radius - 1e-5 * (1.0 + std::abs(v))), k, c});
+      const float bound = static_cast<float>(v - lip * cl.radius - 1e-5 * (1.0 + std::abs(v)));
+      // A NaN pose reads NaN everywhere, which no cut selects: last, never read (and sortable).
+      bounds.push_back({std::isnan(bound) ? INFINITY : bound, k, c});
     }
   }
   std::sort(bounds.begin(), bounds.end(),

@@ -49,14 +49,14 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
                                     int threads) {
   const auto t0 = std::chrono::steady_clock::now();
   ExactRepairStats s;
-  if (!(config.target > 0) || config.area_samples <= 0 || path.size() < 3) return s;
+  if (!(config.target > 0) || config.measure.area_samples <= 0 || path.size() < 3) return s;
   const double delta = validity.delta(), limit = -config.target * delta;
   std::vector<std::size_t> todo;
   for (std::size_t i = 1; i + 1 < path.size(); ++i)
-    if (validity.clearance(path[i]) < -config.check_below * delta) todo.push_back(i);
+    if (validity.clearance(path[i]) < -config.measure.check_below * delta) todo.push_back(i);
   s.poses_checked = todo.size();
   if (todo.empty()) return s;
-  const DensePoints dense = dense_points(pp, config.area_samples, 201);
+  const DensePoints dense = dense_points(pp, config.measure.area_samples, 201);
   const int n = static_cast<int>(todo.size());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   std::vector<double> before(n);

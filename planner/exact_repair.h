@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "planner/configuration.h"
+#include "planner/exact_depth.h"
 #include "planner/problem_setup.h"
 #include "planner/state_validity.h"
 
@@ -19,8 +20,9 @@ namespace cmg {
 struct ExactRepairConfig {
   double target = 0.9;        ///< repair poses whose exact depth is below -target x delta; 0 = off
   int iterations = 8;         ///< corrections per pose
-  int area_samples = 100000;  ///< per part, plus every vertex (seeds 201/202: not the check's)
-  double check_below = 0.3;   ///< only poses with F < -check_below x delta are measured
+  /// Which poses are measured and with how many points (the exact check's settings; the repair's
+  /// own points use seeds 201/202, not the check's).
+  ExactPathConfig measure;
 };
 
 struct ExactRepairStats {

@@ -106,7 +106,7 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"repaired", s.repaired},
           {"worst_before", depth(s.worst_before)},
           {"worst_after", depth(s.worst_after)},
-          {"area_samples", config.area_samples},
+          {"area_samples", config.measure.area_samples},
           {"seconds", s.seconds}};
 }
 

@@ -61,6 +61,9 @@ TEST(ExactDepth, FaceOverlapAndCornerDepthsOfTwoBoxes) {
   // Apart by 0.02: a positive clearance.
   q << 0.42, 0.0, 0.0, 0.0, 0.0, 0.0;
   EXPECT_NEAR(exact_depth(pp, d, q).depth, 0.02, 1e-6);  // area samples are floats
+  // A NaN pose reads nothing (and must not upset the ordering of the point groups).
+  q.setConstant(NAN);
+  EXPECT_FALSE(std::isfinite(exact_depth(pp, d, q).depth));
 }
 
 TEST(ExactDepth, EqualsBruteForceOverTheSamePoints) {
@@ -215,8 +218,8 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   c << 0.42, 0.04, 0.0, 0.0, 0.0, 0.0;
   ASSERT_TRUE(sv.edge_valid(a, b) && sv.edge_valid(b, c));
   ExactRepairConfig rc;
-  rc.area_samples = 5000;
-  const DensePoints check = dense_points(pp, rc.area_samples);  // not the repair's own points
+  rc.measure.area_samples = 5000;
+  const DensePoints check = dense_points(pp, rc.measure.area_samples);  // not the repair's own points
   ASSERT_LT(exact_depth(pp, check, b).depth, -0.95 * delta);
   std::vector<Config> path{a, b, c};
   // A target beyond the pose's depth flags nothing.
