@@ -18,8 +18,8 @@
 namespace cmg {
 
 struct ExactRepairConfig {
-  double target = 0.9;        ///< repair poses whose exact depth is below -target x delta; 0 = off
-  int iterations = 8;         ///< corrections per pose
+  double target = 0.9;  ///< repair poses whose exact depth is below -target x delta; 0 = off
+  int iterations = 8;   ///< corrections per pose
   /// Which poses are measured and with how many points (the exact check's settings; the repair's
   /// own points use seeds 201/202, not the check's).
   ExactPathConfig measure;
