@@ -325,7 +325,9 @@ Runner register_plan(CLI::App& root) {
   sub->add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
   sub->add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
       ->capture_default_str();
-  sub->add_option("--seed", c.seed, "planner seed")->capture_default_str();
+  sub->add_option("--seed", c.seed, "planner seed")
+      ->check(kNonNegativeInteger)
+      ->capture_default_str();
   sub->add_option("--out", o->out_dir, "output folder (default out/<name>-<planner>-s<seed>)");
   sub->add_flag("--quiet", o->quiet, "no progress line");
   sub->add_flag("--verify", o->verify,

@@ -4,6 +4,14 @@
 
 namespace cmg::app {
 
+const CLI::Validator kNonNegativeInteger(
+    [](std::string& value) -> std::string {
+      const bool digits =
+          !value.empty() && value.find_first_not_of("0123456789") == std::string::npos;
+      return digits ? std::string() : "must be a non-negative integer, got " + value;
+    },
+    "");
+
 void add_setup_options(CLI::App& app, SetupOptions& o) {
   auto& c = o.config;
   app.add_option("--sdf-resolution", c.sdf.resolution, "SDF grid nodes along the longest axis")
@@ -26,6 +34,7 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
       ->capture_default_str()
       ->group("Oracle");
   app.add_option("--sample-seed", c.sample_seed, "surface sampling seed")
+      ->check(kNonNegativeInteger)
       ->capture_default_str()
       ->group("Oracle");
   app.add_option(

@@ -27,6 +27,9 @@ void add_setup_options(CLI::App& app, SetupOptions& options);
 /// Resolves SetupOptions into a SetupConfig (cache folder default, validation).
 SetupConfig resolve(const SetupOptions& options);
 
+/// For unsigned options (seeds): CLI11 would otherwise read "-1" as 2^64 - 1.
+extern const CLI::Validator kNonNegativeInteger;
+
 /// Adds --exact-samples and --exact-below (the exact check of a path, planner/exact_depth.h).
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
 /// InputError for values outside their ranges.

@@ -116,6 +116,12 @@ TEST(BenchSpecFile, StrictKeysNameTheKeyAndListTheAllowedOnes) {
   json seeds = ok;
   seeds["seeds"] = 3;
   EXPECT_EQ(spec_from_json(seeds, "/").seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  seeds["seeds"] = {7, 2};
+  EXPECT_EQ(spec_from_json(seeds, "/").seeds, (std::vector<std::uint64_t>{7, 2}));
+  for (const json& wrong : {json(0), json::array({1, -1}), json::array({1.5}), json::array()}) {
+    seeds["seeds"] = wrong;  // -1 must not become 2^64 - 1, nor 1.5 become 1
+    EXPECT_THROW(spec_from_json(seeds, "/"), InputError) << wrong.dump();
+  }
   BenchSpec unknown = s;
   EXPECT_THROW(validate(unknown, {"cmg"}), InputError);  // "rrt" is not in the list
   EXPECT_NO_THROW(validate(unknown, {"cmg", "rrt"}));

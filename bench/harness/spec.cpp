@@ -98,9 +98,20 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
     const json& seeds = j.at("seeds");
     s.seeds.clear();
     if (seeds.is_number_integer()) {  // a count: seeds 1..N
+      if (seeds.get<std::int64_t>() < 1)
+        throw InputError(where + ": \"seeds\" must be a count >= 1 or a list, got " + seeds.dump());
       for (std::int64_t i = 1; i <= seeds.get<std::int64_t>(); ++i)
         s.seeds.push_back(static_cast<std::uint64_t>(i));
     } else {
+      // nlohmann would cast -1 to 2^64 - 1 and 1.5 to 1: only non-negative integers are seeds.
+      if (!seeds.is_array() || seeds.empty() ||
+          !std::all_of(seeds.begin(), seeds.end(), [](const json& v) {
+            return v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+          }))
+        throw InputError(where +
+                         ": \"seeds\" must be a count >= 1 or a non-empty list of "
+                         "non-negative integers, got " +
+                         seeds.dump());
       s.seeds = get<std::vector<std::uint64_t>>(j, "seeds", where);
     }
   }
