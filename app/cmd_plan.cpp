@@ -324,6 +324,7 @@ Runner register_plan(CLI::App& root) {
       ->capture_default_str();
   sub->add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
   sub->add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
+      ->check(kNonNegativeInteger)
       ->capture_default_str();
   sub->add_option("--seed", c.seed, "planner seed")
       ->check(kNonNegativeInteger)

@@ -195,6 +195,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --eta 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --seed -1"), 2);  // not 2^64 - 1
   EXPECT_EQ(run("plan " + problem + " --sample-seed -2"), 2);
+  EXPECT_EQ(run("plan " + problem + " --max-iterations -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retraction adamw"), 2);
   EXPECT_EQ(run("plan " + problem + " --clustering k-means"), 2);
   EXPECT_EQ(run("plan " + problem + " --step-halvings 11"), 2);
