@@ -41,8 +41,9 @@ struct ProbeArgs {
   int resolution = SdfGridConfig{}.resolution;  ///< grid nodes along the longest axis
   // --extend-test: can the planner's extender follow the tunnel with perfect guidance?
   bool extend_test = false;
-  std::string write_path;  ///< the sections' best poses as a path file, for `cmg replay`
-  int exact_samples = 0;   ///< > 0: exact point depth at every section's best pose
+  std::string write_path;    ///< the sections' best poses as a path file, for `cmg replay`
+  int exact_samples = 0;     ///< > 0: exact point depth at every section's best pose
+  double spin_scan_deg = 0;  ///< > 0: F of each section's best pose spun about the tangent
   double node_margin = 0.98;
   std::string retraction = "gauss-newton";
   int step_halvings = 0;
@@ -126,6 +127,11 @@ int main(int argc, char** argv) {
          "also the exact depth at each section's best pose: this many area samples per part "
          "plus every vertex, brute-force distance and winding-number sign")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--spin-scan", a.spin_scan_deg,
+                 "also F of each section's best pose turned about the arc's tangent (the spin of a "
+                 "sleeve on a rod) in steps of this many degrees; prints the share of spins that "
+                 "are delta-free and the delta-free window around the best pose's spin")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--node-margin", a.node_margin, "extend test: node margin")->capture_default_str();
   app.add_option("--retraction", a.retraction, "extend test: gauss-newton | projection")
       ->capture_default_str();
@@ -187,6 +193,7 @@ int main(int argc, char** argv) {
               oracle.combined_clearance(start));
   std::printf("# phi_deg F* radial normal rot_n rot_radial rot_tangent\n");
   std::vector<Config> section_best;
+  std::vector<Offsets> section_offsets;
   std::mt19937_64 rng(1);
   std::normal_distribution<double> gauss(0.0, 1.0);
   Offsets v{};
@@ -227,6 +234,7 @@ int main(int argc, char** argv) {
     }
     v = best_v;
     section_best.push_back(isometry_to_config(pose(phi, v)));
+    section_offsets.push_back(v);
     if (best < worst) {
       worst = best;
       worst_phi = phi * 180.0 / M_PI;
@@ -237,6 +245,33 @@ int main(int argc, char** argv) {
   std::printf("# worst F* %.5f at phi %.2f deg: %s\n", worst, worst_phi,
               worst > -oracle.config().delta ? "passage found (F* > -delta everywhere)"
                                              : "no delta-free passage found along this arc");
+  if (a.spin_scan_deg > 0) {
+    // Spin about the tangent: free for a round bore on a round rod, quantized when both are
+    // faceted prisms (the facets must line up once the fit is tight).
+    const int n_spins = std::max(1, static_cast<int>(std::floor(360.0 / a.spin_scan_deg + 1e-9)));
+    std::printf("# spin scan, %d spins of %.2f deg\n# phi_deg delta-free_share window_deg(-, +)\n",
+                n_spins, a.spin_scan_deg);
+    const double delta = oracle.config().delta;
+    for (std::size_t s = 0; s < section_offsets.size(); ++s) {
+      const double phi = std::copysign(s * a.step_deg, a.sweep_deg) * M_PI / 180.0;
+      std::vector<bool> free(n_spins);
+      int count = 0;
+      for (int k = 0; k < n_spins; ++k) {
+        Offsets w = section_offsets[s];
+        w[4] += k * a.spin_scan_deg * M_PI / 180.0;
+        free[k] = oracle.combined_clearance(pose(phi, w)) > -delta;
+        count += free[k];
+      }
+      int minus = 0, plus = 0;  // contiguous delta-free spins on either side of the best pose's
+      while (free[0] && plus + 1 < n_spins && free[plus + 1]) ++plus;
+      while (free[0] && minus + 1 < n_spins - plus && free[n_spins - 1 - minus]) ++minus;
+      if (count == n_spins)
+        std::printf("%7.2f 1.000 all\n", phi * 180.0 / M_PI);
+      else
+        std::printf("%7.2f %.3f %.1f %.1f\n", phi * 180.0 / M_PI, double(count) / n_spins,
+                    -minus * a.spin_scan_deg, plus * a.spin_scan_deg);
+    }
+  }
   if (a.exact_samples > 0) {
     const DensePoints dense = dense_points(pp, a.exact_samples);
     std::printf(
