@@ -59,13 +59,7 @@ void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, Set
 
 std::filesystem::path problem_of(const RenderOptions& o, const nlohmann::json& sidecar) {
   if (!o.problem_file.empty()) return o.problem_file;
-  const auto sc = sidecar_file(o.path_file);
-  if (!sidecar.contains("problem_file") || !sidecar["problem_file"].is_string())
-    throw InputError("path sidecar " + sc.string() +
-                     " has no string 'problem_file' (or pass --problem)");
-  std::filesystem::path f = sidecar["problem_file"].get<std::string>();
-  if (f.is_relative()) f = sc.parent_path() / f;
-  return f;
+  return sidecar_problem_file(sidecar, o.path_file, "; or pass --problem");
 }
 
 int run_render(RenderOptions& o) {

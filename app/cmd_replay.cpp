@@ -59,13 +59,7 @@ int run_replay(ReplayOptions o) {
   app::validate(o.exact);
   const Path path = read_path(o.path_file);
   const json sidecar = read_sidecar(o.path_file);
-  if (!sidecar.is_object() || !sidecar.contains("problem_file") ||
-      !sidecar["problem_file"].is_string())
-    throw InputError(sidecar_file(o.path_file).string() +
-                     ": needs a string 'problem_file' (docs/formats.md)");
-  std::filesystem::path problem_file = sidecar["problem_file"].get<std::string>();
-  if (problem_file.is_relative())
-    problem_file = sidecar_file(o.path_file).parent_path() / problem_file;
+  const std::filesystem::path problem_file = sidecar_problem_file(sidecar, o.path_file);
   Problem problem = load_problem(problem_file);
 
   SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));

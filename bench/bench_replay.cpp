@@ -158,7 +158,7 @@ json replay_paths(const std::vector<std::string>& files, int threads) {
     SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));
     setup.cache_dir = default_cache_dir();
     const PreparedProblem p =
-        prepare_problem(load_problem(sidecar.at("problem_file").get<std::string>()), setup);
+        prepare_problem(load_problem(sidecar_problem_file(sidecar, f)), setup);
     sim::ReplayConfig c;
     c.cache_dir = default_cache_dir();
     c.threads = threads;

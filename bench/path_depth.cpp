@@ -45,9 +45,7 @@ int main(int argc, char** argv) {
   try {
     const Path path = read_path(path_file);
     const nlohmann::json sidecar = read_sidecar(path_file);
-    std::filesystem::path problem_file = sidecar.at("problem_file").get<std::string>();
-    if (problem_file.is_relative())
-      problem_file = sidecar_file(path_file).parent_path() / problem_file;
+    const std::filesystem::path problem_file = sidecar_problem_file(sidecar, path_file);
     SetupConfig setup = sim::setup_from_json(sidecar.value("setup", nlohmann::json()));
     setup.cache_dir = default_cache_dir();
     if (resolution > 0) setup.sdf.resolution = resolution;

@@ -43,8 +43,8 @@ Path read_path(const std::filesystem::path& file) {
       v.push_back(d);
     }
     if (v.size() != 7)
-      throw InputError(file.string() + ":" + std::to_string(number) + ": expected 7 numbers (x y z qx qy qz qw), got " +
-                       std::to_string(v.size()));
+      throw InputError(file.string() + ":" + std::to_string(number) +
+                       ": expected 7 numbers (x y z qx qy qz qw), got " + std::to_string(v.size()));
     const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
     if (std::abs(norm - 1.0) > 1e-4)
       throw InputError(file.string() + ":" + std::to_string(number) +
@@ -74,6 +74,19 @@ nlohmann::json read_sidecar(const std::filesystem::path& path_file) {
   }
 }
 
+std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
+                                           const std::filesystem::path& path_file,
+                                           const std::string& hint) {
+  const auto file = sidecar_file(path_file);
+  if (!sidecar.is_object() || !sidecar.contains("problem_file") ||
+      !sidecar["problem_file"].is_string())
+    throw InputError("path sidecar " + file.string() +
+                     " has no string 'problem_file' (docs/formats.md)" + hint);
+  std::filesystem::path problem = sidecar["problem_file"].get<std::string>();
+  if (problem.is_relative()) problem = file.parent_path() / problem;
+  return problem;
+}
+
 Path densify(const Path& path, double max_translation, double max_rotation) {
   if (!(max_translation > 0) || !(max_rotation > 0))
     throw InputError("densify needs positive step limits");
@@ -85,7 +98,8 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     const Pose& b = path.poses[i];
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
-    const int steps = std::max(1, static_cast<int>(std::ceil(std::max(dt / max_translation, dr / max_rotation))));
+    const int steps =
+        std::max(1, static_cast<int>(std::ceil(std::max(dt / max_translation, dr / max_rotation))));
     for (int s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;
       Pose p;

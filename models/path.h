@@ -5,6 +5,7 @@
 // problem (docs/formats.md).
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "models/pose.h"
@@ -28,6 +29,12 @@ std::filesystem::path sidecar_file(const std::filesystem::path& path_file);
 
 /// Reads the sidecar as JSON (InputError if missing or not JSON). Keys: docs/formats.md.
 nlohmann::json read_sidecar(const std::filesystem::path& path_file);
+
+/// The sidecar's "problem_file", relative to the sidecar's folder when relative. InputError when
+/// it is missing or not a string (`hint` is appended to the message, e.g. an option to use).
+std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
+                                           const std::filesystem::path& path_file,
+                                           const std::string& hint = "");
 
 /// Linear interpolation of position and slerp of orientation between poses, so that no two
 /// consecutive poses differ by more than `max_translation` (input units) or `max_rotation`

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "models/error.h"
+#include "models/path.h"
 #include "models/problem.h"
 #include "tests/test_helpers.h"
 
@@ -79,7 +80,8 @@ TEST(Problem, RejectsBadQuaternionsAndPositions) {
   e = error_of(write_instance("short", j));
   EXPECT_NE(e.find("array of 3"), std::string::npos) << e;
   j = good_instance();
-  j["moving"]["goal"]["position"] = {std::numeric_limits<double>::quiet_NaN(), 2, 3};  // written as null
+  j["moving"]["goal"]["position"] = {std::numeric_limits<double>::quiet_NaN(), 2,
+                                     3};  // written as null
   e = error_of(write_instance("nan2", j));
   EXPECT_FALSE(e.empty());
 }
@@ -99,10 +101,8 @@ TEST(Problem, MissingPiecesAreNamed) {
 
 TEST(Problem, NormalizationFitsUnitSphereAndRoundTrips) {
   json j = good_instance();
-  j["static"]["pose"] = {{"position", {1, 2, 3}},
-                         {"quaternion_wxyz", {0.5, 0.5, 0.5, 0.5}}};
-  j["moving"]["start"] = {{"position", {3, 2, 3}},
-                          {"quaternion_wxyz", {0.8, 0.6, 0, 0}}};
+  j["static"]["pose"] = {{"position", {1, 2, 3}}, {"quaternion_wxyz", {0.5, 0.5, 0.5, 0.5}}};
+  j["moving"]["start"] = {{"position", {3, 2, 3}}, {"quaternion_wxyz", {0.8, 0.6, 0, 0}}};
   const Problem p = load_problem(write_instance("norm", j));
   const NormalizedProblem n = normalize(p);
   double radius = 0;
@@ -122,6 +122,24 @@ TEST(Problem, NormalizationFitsUnitSphereAndRoundTrips) {
   const Pose round = n.normalization.to_world(n.goal);
   EXPECT_LT((round.position - p.goal.position).norm(), 1e-12);
   EXPECT_TRUE(round.orientation.isApprox(p.goal.orientation, 1e-12));
+}
+
+TEST(PathSidecar, ProblemFileResolvesRelativeToTheSidecarAndIsRequired) {
+  const auto path_file = std::filesystem::path("/data/runs/a.path");
+  EXPECT_EQ(sidecar_problem_file({{"problem_file", "../p/instance.json"}}, path_file),
+            std::filesystem::path("/data/runs/../p/instance.json"));
+  EXPECT_EQ(sidecar_problem_file({{"problem_file", "/abs/instance.json"}}, path_file),
+            std::filesystem::path("/abs/instance.json"));
+  for (const json& bad : {json::object(), json{{"problem_file", 3}}, json::array()}) {
+    try {
+      sidecar_problem_file(bad, path_file, "; or pass --problem");
+      ADD_FAILURE() << bad.dump();
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("/data/runs/a.path.json"), std::string::npos) << m;
+      EXPECT_NE(m.find("or pass --problem"), std::string::npos) << m;
+    }
+  }
 }
 
 }  // namespace
