@@ -423,6 +423,20 @@ Runner register_plan(CLI::App& root) {
                   "cmg: probability of a uniform sample instead of a box sample")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--local-fraction", c.local_fraction,
+                  "probability that an extension starts from a node of a thinly filled "
+                  "translation cell (uniform over occupied cells) toward a target near it, "
+                  "instead of from a sample's nearest node (narrow tunnels); 0 = off (the paper)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--local-cell", c.local_cell, "--local-fraction: cell edge (normalized units)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--local-radius", c.local_radius,
+                  "--local-fraction: standard deviation of the target around the node (chart "
+                  "units: normalized, radians)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--shortcut-attempts", o->shortcut_attempts, "random shortcut attempts")
       ->capture_default_str()
       ->group("Output");

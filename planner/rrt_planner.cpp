@@ -8,6 +8,7 @@
 
 #include "models/error.h"
 #include "planner/nearest_neighbor.h"
+#include "planner/sparse_cells.h"
 
 namespace cmg {
 
@@ -56,6 +57,10 @@ void validate(const PlannerConfig& c) {
   positive(c.path_resolution, "path resolution");
   if (!(c.goal_bias >= 0 && c.uniform_fraction >= 0 && c.goal_bias + c.uniform_fraction <= 1))
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
+  if (!(c.local_fraction >= 0 && c.local_fraction <= 1))
+    throw InputError("--local-fraction must be in [0, 1]");
+  positive(c.local_cell, "--local-cell");
+  positive(c.local_radius, "--local-radius");
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
   if (c.extend.step_halvings < 0 || c.extend.step_halvings > 10)
     throw InputError("--step-halvings must be in [0, 10]");
@@ -172,12 +177,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<int> edge_frame{0};
   NearestNeighbors nn;
   nn.add(start);
+  SparseCellIndex cells(config.local_cell);
+  const bool use_cells = config.local_fraction > 0;
+  if (use_cells) cells.add(start.head<3>(), 0);
   st.best_goal_distance = config_distance(start, goal);
 
   std::mt19937_64 rotation_rng(splitmix(config.seed ^ 0x5eed0f0e));
   std::vector<ExtendWorkspace> workspaces(config.batch);
   std::vector<std::vector<Config>> chains(config.batch);
   std::vector<int> near_index(config.batch);
+  std::vector<int> local_node(config.batch, -1);
   std::vector<ExtendStats> batch_stats(config.batch);
   std::vector<char> reaches_goal(config.batch);
   double last_progress = 0.0;
@@ -220,13 +229,19 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     for (int b = 0; b < config.batch; ++b) {
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
       Config s;
-      const double u = uniform01(rng);
-      if (u < config.goal_bias)
-        s = goal;
-      else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
-        s = rotate_config(frame, sampler.sample(rng, box_measure));
-      else
-        s = rotate_config(frame, random_config(rng, bounds));
+      // No draw when off, so the default sample sequence is the paper's.
+      local_node[b] = use_cells && uniform01(rng) < config.local_fraction ? cells.pick(rng) : -1;
+      if (local_node[b] >= 0) {
+        s = perturbed_config(nodes[local_node[b]], config.local_radius, rng);
+      } else {
+        const double u = uniform01(rng);
+        if (u < config.goal_bias)
+          s = goal;
+        else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
+          s = rotate_config(frame, sampler.sample(rng, box_measure));
+        else
+          s = rotate_config(frame, random_config(rng, bounds));
+      }
       chains[b].clear();
       batch_stats[b] = ExtendStats{};
       chains[b].push_back(s);  // the sample travels in slot 0 and is removed below
@@ -236,7 +251,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     for (int b = 0; b < config.batch; ++b) {
       const Config target = chains[b][0];
       chains[b].clear();
-      near_index[b] = nn.find(target);
+      near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(target);
       const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;
@@ -261,6 +276,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         edge_frame.push_back(static_cast<int>(frames.size()) - 1);
         p = static_cast<int>(nodes.size()) - 1;
         nn.add(q);
+        if (use_cells) cells.add(frame.transpose() * q.head<3>(), p);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
       }
       ++st.iterations;

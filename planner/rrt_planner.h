@@ -47,6 +47,12 @@ struct PlannerConfig {
   double workspace = 1.0;         ///< translation box half-width (normalized units)
   double goal_bias = 0.0;         ///< probability that a sample is the goal itself
   double uniform_fraction = 0.0;  ///< cmg: probability of a uniform instead of a box sample
+  /// Probability that an extension starts from a node of a thinly filled translation cell
+  /// (planner/sparse_cells.h) toward a target near it, instead of from the nearest node of a
+  /// sample (cmg, trrrt, rrt); 0 = off (the paper).
+  double local_fraction = 0.0;
+  double local_cell = 0.05;    ///< edge of those cells (normalized units)
+  double local_radius = 0.05;  ///< standard deviation of the target around the node (chart)
   /// cmg: "chart" (the paper: uniform in the chart coordinates of a box) or "haar" (boxes and
   /// points uniform under translation x Haar rotation, like trrrt's samples).
   std::string box_measure = "chart";

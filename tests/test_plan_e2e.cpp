@@ -100,6 +100,18 @@ TEST(PlanE2E, SameSeedSamePathForAnyThreadCount) {
   EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
 }
 
+TEST(PlanE2E, FrontierExpansionIsDeterministicForAnyThreadCount) {
+  // --local-fraction picks nodes from the cell index, which is filled in insertion order.
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto a = test::scratch_dir("plan_local_a"), b = test::scratch_dir("plan_local_b");
+  const std::string local = " --seed 3 --local-fraction 0.5 --local-cell 0.1";
+  ASSERT_EQ(run("plan " + problem + local + " --threads 1 --out " + a.string() + kSetup), 0);
+  ASSERT_EQ(run("plan " + problem + local + " --threads 2 --out " + b.string() + kSetup), 0);
+  EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
+  const auto config = nlohmann::json::parse(slurp(a / "config.json"));
+  EXPECT_EQ(config["parameters"]["local_fraction"].get<double>(), 0.5);
+}
+
 TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
   // A budget too small to reach the goal: the tree is still written, rooted at the start.
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
@@ -206,6 +218,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.6"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-samples -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-below 1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --local-fraction 1.5"), 2);
+  EXPECT_EQ(run("plan " + problem + " --local-cell 0"), 2);
+  EXPECT_EQ(run("plan " + problem + " --local-radius -1"), 2);
 }
 
 }  // namespace
