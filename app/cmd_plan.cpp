@@ -374,6 +374,11 @@ Runner register_plan(CLI::App& root) {
                   "times")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--reverse-contacts", c.extend.reverse_contacts,
+                  "the extension also projects and retracts on the static part's samples inside "
+                  "the moving part (reverse direction), not only the moving part's (true/false)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--section-search", c.extend.section_search,
                   "when a retraction fails, a compass search of at most this many oracle queries "
                   "over the cross-section orthogonal to the step (very narrow tunnels); 0 = off")

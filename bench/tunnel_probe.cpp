@@ -41,6 +41,7 @@ struct ProbeArgs {
   int resolution = SdfGridConfig{}.resolution;  ///< grid nodes along the longest axis
   // --extend-test: can the planner's extender follow the tunnel with perfect guidance?
   bool extend_test = false;
+  bool chain = false;        ///< extend test: each extension starts where the previous one ended
   std::string write_path;    ///< the sections' best poses as a path file, for `cmg replay`
   int exact_samples = 0;     ///< > 0: exact point depth at every section's best pose
   double spin_scan_deg = 0;  ///< > 0: F of each section's best pose spun about the tangent
@@ -48,6 +49,7 @@ struct ProbeArgs {
   std::string retraction = "gauss-newton";
   int step_halvings = 0;
   int section_search = 0;
+  bool reverse_contacts = false;
   double eta = 0.01;
 };
 
@@ -56,7 +58,8 @@ using Offsets = std::array<double, 5>;
 
 // From each section's best pose, one extension toward the next section's: the fraction of the
 // gap it closes (1 = reached). Separates "the extender cannot follow the tunnel" from "the
-// search never proposes the right target".
+// search never proposes the right target". With --chain each extension starts where the previous
+// one ended (a tree fed exactly the section optima as samples): how far along the arc it gets.
 void run_extend_test(const ProbeArgs& a, const ClearanceOracle& oracle,
                      const std::vector<Config>& sections) {
   const StateValidity sv(oracle);
@@ -65,20 +68,27 @@ void run_extend_test(const ProbeArgs& a, const ClearanceOracle& oracle,
   ec.retraction = parse_retraction(a.retraction);
   ec.step_halvings = a.step_halvings;
   ec.section_search = a.section_search;
+  ec.reverse_contacts = a.reverse_contacts;
   ec.eta = a.eta;
   ec.max_steps = 200;
   const ContactExtender extender(sv, ec);
-  std::printf("# extend test: node margin %.3f, %s, %d halvings, eta %.4f, section search %d\n",
-              a.node_margin, a.retraction.c_str(), a.step_halvings, a.eta, a.section_search);
+  std::printf(
+      "# extend test%s: node margin %.3f, %s, %d halvings, eta %.4f, section search %d, "
+      "reverse contacts %d\n",
+      a.chain ? " (chained)" : "", a.node_margin, a.retraction.c_str(), a.step_halvings, a.eta,
+      a.section_search, int(a.reverse_contacts));
   std::printf("# section closed_fraction nodes F_end retraction_failures\n");
   int reached = 0;
+  Config from = sections.front();
   for (std::size_t i = 0; i + 1 < sections.size(); ++i) {
+    if (!a.chain) from = sections[i];
     std::vector<Config> chain;
     ExtendWorkspace ws;
     ExtendStats st;
-    extender.extend(sections[i], sections[i + 1], chain, ws, st);
-    const double gap = config_distance(sections[i], sections[i + 1]);
-    const Config end = chain.empty() ? sections[i] : chain.back();
+    extender.extend(from, sections[i + 1], chain, ws, st);
+    const double gap = config_distance(from, sections[i + 1]);
+    const Config end = chain.empty() ? from : chain.back();
+    from = end;
     const double closed = 1.0 - config_distance(end, sections[i + 1]) / gap;
     reached += closed > 0.99;
     std::printf("%4zu %+.3f %4zu %+.5f %llu\n", i, closed, chain.size(), sv.clearance(end),
@@ -119,6 +129,9 @@ int main(int argc, char** argv) {
   app.add_flag("--extend-test", a.extend_test,
                "after the sweep, extend (the planner's ContactExtender) from each section's best "
                "pose toward the next one and report how far it gets");
+  app.add_flag("--chain", a.chain,
+               "extend test: start each extension where the previous one ended, as a tree fed the "
+               "section optima as samples would");
   app.add_option("--write-path", a.write_path,
                  "write the sections' best poses as a path file (input units, with a sidecar) so "
                  "that `cmg replay` checks them with MuJoCo and FCL on the real meshes");
@@ -140,6 +153,7 @@ int main(int argc, char** argv) {
   app.add_option("--section-search", a.section_search, "extend test: section search budget")
       ->capture_default_str();
   app.add_option("--eta", a.eta, "extend test: step length")->capture_default_str();
+  app.add_flag("--reverse-contacts", a.reverse_contacts, "extend test: reverse contacts too");
   CLI11_PARSE(app, argc, argv);
 
   SetupConfig sc;

@@ -405,4 +405,58 @@ std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contac
   return out.size();
 }
 
+std::size_t ClearanceOracle::append_reverse_in_band(const Config& q, std::vector<Contact>& out,
+                                                    double low, double high,
+                                                    const Eigen::Matrix3d& frame) const {
+  if (!has_reverse()) return 0;
+  const std::size_t first = out.size();
+  // Oracle-frame pose of the moving part; static samples x map to y = inverse * x in its grid.
+  Eigen::Isometry3d iso = config_to_isometry(q);
+  iso.linear() = frame.transpose() * iso.linear();
+  iso.translation() = frame.transpose() * iso.translation();
+  const Eigen::Isometry3d inv = iso.inverse();
+  const IndexPose index_pose(inv, *moving_sdf_);
+  const GridContext g(*moving_sdf_, moving_coarse_, moving_boxes_);
+  const GridLookup& grid = g.lookup;
+  const Eigen::Matrix3f inv_rot = inv.rotation().cast<float>();
+  const Eigen::Vector3f inv_trans = inv.translation().cast<float>();
+  const float lo = static_cast<float>(low), hi = static_cast<float>(high);
+  // In the (rotated) chart: y = R^T (x - t), so d(d)/dt = -R g and d(d)/da = (dR/da g).(x - t).
+  const Eigen::Matrix3d r = config_to_isometry(q).linear();
+  const Eigen::Vector3d t = q.head<3>();
+  const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
+  const auto& points = reverse_.points();
+  const int level = g.boxes.level_for(hi);
+  for (const auto& cl : reverse_.clusters()) {
+    const Eigen::Vector3f u = index_pose(cl.center);
+    if (g.box_clear(level, u, cl.radius)) continue;
+    const float center = g.value_index(u);
+    const float reach = center - g.lower_bound(center, u, cl.radius);
+    if (center - reach >= hi || center + reach <= lo) continue;
+    alignas(32) float values[SampleHierarchy::kClusterSize];
+    cluster_values(reverse_, cl, u, index_pose, g, values);
+    constexpr float kMargin = 1e-4f;
+    for (int p = cl.begin; p < cl.end; ++p) {
+      const float v = values[p - cl.begin];
+      if (v <= lo - kMargin || v >= hi + kMargin) continue;
+      const Eigen::Vector3f y = inv_rot * points[p] + inv_trans;
+      Eigen::Vector3f gl;
+      const float d = grid.value_and_gradient(y, gl);
+      if (!(d > lo && d < hi)) continue;
+      const Eigen::Vector3d gd = gl.cast<double>();
+      const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world
+      Contact c;
+      c.sample = p;
+      c.reverse = true;
+      c.distance = d;
+      c.point = x.cast<float>();
+      c.row.head<3>() = -(r * gd);
+      for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);
+      c.normal = c.row.head<3>().cast<float>();
+      out.push_back(c);
+    }
+  }
+  return out.size() - first;
+}
+
 }  // namespace cmg

@@ -41,6 +41,9 @@ struct Contact {
   Eigen::Vector3f point = Eigen::Vector3f::Zero();   ///< world position of the sample at q
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< SDF gradient at that point (world)
   ConstraintRow row = ConstraintRow::Zero();         ///< gradient w.r.t. (x,y,z,roll,pitch,yaw)
+  /// A static sample in the moving part's grid (reverse direction): `sample` indexes the
+  /// reverse samples, `normal` is the direction the moving part must move to clear it.
+  bool reverse = false;
 };
 
 /// A sample set with its bounding-sphere hierarchy, in the frame of the part it lies on.
@@ -280,6 +283,13 @@ class ClearanceOracle {
   /// Like contacts(), for the samples with low < d < high (e.g. every penetrating sample).
   std::size_t samples_in_band(const Config& q, std::vector<Contact>& out, double low, double high,
                               const Eigen::Matrix3d& frame = Eigen::Matrix3d::Identity()) const;
+
+  /// Appends (does not clear) the reverse direction's samples with low < d < high: static
+  /// samples in the moving part's grid, with rows d(d)/dq in the same chart (nothing when the
+  /// reverse direction is off).
+  std::size_t append_reverse_in_band(
+      const Config& q, std::vector<Contact>& out, double low, double high,
+      const Eigen::Matrix3d& frame = Eigen::Matrix3d::Identity()) const;
 
   /// Certifies a motion: true iff every sample (both directions when enabled) stays above
   /// -delta for every t in [0, 1] of pose_at(t), a motion along which any moving-frame point p

@@ -141,6 +141,15 @@ Config adam_step(const std::vector<Contact>& contacts, double lr, AdamState& s) 
   return -lr * m_hat.cwiseQuotient((v_hat.cwiseSqrt().array() + kEpsilon).matrix());
 }
 
+// Orthonormal basis whose columns 1-5 span the complement of `direction` (column 0 is along it):
+// the Q of [direction | I].
+Eigen::Matrix<double, 6, 6> cross_section_basis(const Config& direction) {
+  Eigen::Matrix<double, 6, 7> m;
+  m.col(0) = direction.normalized();
+  m.rightCols<6>().setIdentity();
+  return Eigen::HouseholderQR<Eigen::Matrix<double, 6, 7>>(m).householderQ();
+}
+
 }  // namespace
 
 Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
@@ -179,13 +188,7 @@ Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) co
 bool ContactExtender::section_search(Config& q, const Config& direction, double accept,
                                      ExtendStats& stats) const {
   ++stats.section_searches;
-  // Orthonormal basis of the complement of the step direction: the last five columns of the Q
-  // of [direction | I].
-  Eigen::Matrix<double, 6, 7> m;
-  m.col(0) = direction.normalized();
-  m.rightCols<6>().setIdentity();
-  const Eigen::Matrix<double, 6, 6> basis =
-      Eigen::HouseholderQR<Eigen::Matrix<double, 6, 7>>(m).householderQ();
+  const Eigen::Matrix<double, 6, 6> basis = cross_section_basis(direction);
   double f = validity_.clearance(q);
   int queries = 1;
   // Chart units: a unit of translation or of angle moves a sample by at most about 1 (the
@@ -227,7 +230,7 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     return sv.above_reverse(q, threshold);
   };
   auto accepted = [&] {
-    sv.oracle_samples_below(q, delta, ws.contacts);
+    sv.oracle_samples_below(q, delta, ws.contacts, config_.reverse_contacts);
     return clears(accept);
   };
   if (accepted()) return true;
@@ -276,7 +279,8 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
   Config q = from;
   const std::size_t first = chain.size();
   // Contacts at q; after each accepted step retract() leaves those of the new q.
-  if (config_.contact_aware) validity_.oracle_samples_below(q, validity_.delta(), ws.contacts);
+  if (config_.contact_aware)
+    validity_.oracle_samples_below(q, validity_.delta(), ws.contacts, config_.reverse_contacts);
   double previous_len = 0.0;
   for (int step = 0; step < config_.max_steps; ++step) {
     Config dir = chart_difference(q, target);

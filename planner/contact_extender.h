@@ -51,6 +51,11 @@ struct ExtendConfig {
   /// is accepted if it reaches the node margin. For tunnels narrower than the error of the
   /// linearized contacts (08862). 0 = off.
   int section_search = 0;
+  /// Also the reverse direction's samples (static samples in the moving part's grid) as
+  /// contacts: the tangent cone and the retraction then see where the static
+  /// part's creases press into the moving part, which the forward rows alone miss (they are
+  /// checked, not pulled on).
+  bool reverse_contacts = false;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
 

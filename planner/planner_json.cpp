@@ -20,6 +20,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
           {"retraction", to_string(c.retraction)},
           {"step_halvings", c.step_halvings},
           {"section_search", c.section_search},
+          {"reverse_contacts", c.reverse_contacts},
           {"min_progress", c.min_progress}};
 }
 

@@ -35,11 +35,14 @@ class StateValidity {
   std::size_t contacts(const Config& q, std::vector<Contact>& out) const {
     return oracle_.contacts(q, out, frame_);
   }
-  /// Every moving sample with d < threshold (rows in this frame's chart).
-  std::size_t oracle_samples_below(const Config& q, double threshold,
-                                   std::vector<Contact>& out) const {
-    return oracle_.samples_in_band(q, out, -std::numeric_limits<double>::infinity(), threshold,
-                                   frame_);
+  /// Every moving sample with d < threshold (rows in this frame's chart); with `reverse` also
+  /// every static sample below it in the moving part's grid (when the oracle has that direction).
+  std::size_t oracle_samples_below(const Config& q, double threshold, std::vector<Contact>& out,
+                                   bool reverse = false) const {
+    constexpr double kAll = -std::numeric_limits<double>::infinity();
+    oracle_.samples_in_band(q, out, kAll, threshold, frame_);
+    if (reverse) oracle_.append_reverse_in_band(q, out, kAll, threshold, frame_);
+    return out.size();
   }
 
   /// True iff every configuration on the chart segment a -> b is valid, certified by a

@@ -139,6 +139,49 @@ TEST(Oracle, ContactsMatchBruteForceAndRowsMatchFiniteDifferences) {
   EXPECT_LT(rows_bad, rows_checked / 100) << rows_bad << " of " << rows_checked;
 }
 
+TEST(Oracle, ReverseContactsMatchBruteForceAndRowsMatchFiniteDifferences) {
+  // Static samples in the moving part's grid, in a rotated planner frame: count against brute
+  // force, rows against central differences of G_moving(T(q)^-1 x) in that frame's chart.
+  const Fixture f;
+  std::mt19937_64 rng(29);
+  const Eigen::Matrix3d frame = random_rotation(rng);
+  const auto& pts = f.oracle->reverse_samples().points();
+  std::vector<Contact> contacts;
+  auto value = [&](const Config& q_rot, const Eigen::Vector3f& x) {
+    const Eigen::Isometry3d pose = config_to_isometry(rotate_config(frame.transpose(), q_rot));
+    return f.moving_sdf->value((pose.inverse() * x.cast<double>()).cast<float>());
+  };
+  int rows_checked = 0, rows_bad = 0;
+  std::size_t found = 0;
+  for (int n = 0; n < 300; ++n) {
+    const Config q = rotate_config(frame, f.near_contact(rng));  // a chart point in the frame
+    contacts.assign(3, Contact{});                               // appended after these
+    f.oracle->append_reverse_in_band(q, contacts, -0.005, 0.005, frame);
+    std::size_t brute = 0;
+    for (const auto& p : pts)
+      if (std::abs(value(q, p)) < 0.005f) ++brute;
+    ASSERT_EQ(contacts.size(), 3 + brute);
+    found += brute;
+    for (std::size_t i = 3; i < contacts.size(); ++i) {
+      const Contact& c = contacts[i];
+      EXPECT_TRUE(c.reverse);
+      EXPECT_NEAR(c.distance, value(q, pts[c.sample]), 1e-5);
+      for (int a = 0; a < 6; ++a) {
+        const double eps = 2e-4;
+        Config hi = q, lo = q;
+        hi[a] += eps;
+        lo[a] -= eps;
+        const double fd = (value(hi, pts[c.sample]) - value(lo, pts[c.sample])) / (2 * eps);
+        ++rows_checked;
+        if (std::abs(fd - c.row[a]) > 5e-3 * (1 + std::abs(fd))) ++rows_bad;
+      }
+    }
+  }
+  EXPECT_GT(found, 200u);
+  EXPECT_GT(rows_checked, 1000);
+  EXPECT_LT(rows_bad, rows_checked / 100) << rows_bad << " of " << rows_checked;
+}
+
 // Uniform configurations (mostly separated or deep: the cases the surface boxes and bricks
 // decide) and the refine's positive thresholds: every answer equals brute force over the grid.
 TEST(Oracle, UniformConfigurationsAndPositiveThresholdsMatchBruteForce) {

@@ -495,6 +495,52 @@ TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
   for (const auto& q : chain) EXPECT_GT(sv.clearance(q), -0.98 * sv.delta()) << q.transpose();
 }
 
+TEST(ContactExtender, ReverseContactsSlideOverAKnifeEdgeTheForwardSamplesMiss) {
+  // A long plate resting on a short knife edge 0.01 wide (top at z = 0). The plate's own samples
+  // sit at |y| >= 0.04, so none is ever above the edge: only the edge's samples inside the plate
+  // (reverse direction) see the contact. Aiming down-and-sideways, the extension needs their
+  // rows to slide; without them the first step fails its (two-sided) check and the retraction
+  // has nothing to pull on. The edge stays under the plate's flat bottom all the way.
+  const Mesh knife = test::box_mesh({-0.02, -0.005, -0.4}, {0.02, 0.005, 0.0});
+  const Mesh plate = test::box_mesh({-0.4, -0.15, -0.05}, {0.4, 0.15, 0.05});
+  SdfGridConfig c;
+  c.resolution = 128;
+  c.padding = 0.2;
+  const auto knife_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(knife, c));
+  const auto plate_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(plate, c));
+  std::vector<Eigen::Vector3f> plate_points;
+  for (int i = -19; i <= 19; ++i)
+    for (float y : {-0.14f, -0.1f, -0.07f, -0.04f, 0.04f, 0.07f, 0.1f, 0.14f})
+      for (float z : {-0.05f, 0.05f}) plate_points.emplace_back(0.02f * i, y, z);
+  const ClearanceOracle oracle(knife_sdf, plate_points, OracleConfig{}, plate_sdf,
+                               sample_surface(knife, 20000, 9).points);
+  const StateValidity sv(oracle);
+  Config from = Config::Zero();
+  from[2] = 0.051;  // the plate's bottom face just above the edge
+  ASSERT_GT(sv.clearance(from), 0.0);
+  Config target = from;
+  target[0] = 0.3;
+  target[2] = -0.3;
+  ExtendConfig ec;
+  ec.max_steps = 80;
+  std::vector<Config> chain;
+  ExtendWorkspace ws;
+  ExtendStats blind;
+  ContactExtender(sv, ec).extend(from, target, chain, ws, blind);
+  EXPECT_LT(chain.empty() ? 0.0 : chain.back()[0], 0.05);
+  ec.reverse_contacts = true;
+  ExtendStats seeing;
+  chain.clear();
+  ContactExtender(sv, ec).extend(from, target, chain, ws, seeing);
+  ASSERT_FALSE(chain.empty());
+  EXPECT_GT(chain.back()[0], 0.25) << chain.size() << " nodes, last " << chain.back().transpose();
+  EXPECT_GT(seeing.contact_steps, 10u);
+  for (const auto& q : chain) {
+    EXPECT_GT(sv.clearance(q), -ec.node_margin * sv.delta()) << q.transpose();
+    EXPECT_LT(sv.clearance(q), 0.02) << "lost contact at " << q.transpose();
+  }
+}
+
 TEST(StateValidity, CertifiedEdgesNeverCrossTheSlab) {
   const SlabFixture f;
   const StateValidity sv(*f.oracle);
