@@ -355,53 +355,72 @@ bool ClearanceOracle::is_above_reverse(const Eigen::Isometry3d& pose, double thr
                    IndexPose(pose.inverse(), *moving_sdf_), static_cast<float>(threshold));
 }
 
-std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out, double low,
-                                             double high, const Eigen::Matrix3d& frame) const {
-  out.clear();
-  Eigen::Isometry3d iso = config_to_isometry(q);
-  iso.linear() = frame.transpose() * iso.linear();
-  iso.translation() = frame.transpose() * iso.translation();
-  const Eigen::Matrix3f frame_f = frame.cast<float>();
-  const IndexPose index_pose(iso, *static_sdf_);
-  const GridContext g(*static_sdf_, static_coarse_, static_boxes_);
-  const GridLookup& grid = g.lookup;
-  const Eigen::Matrix3f rot = iso.rotation().cast<float>();
-  const Eigen::Vector3f trans = iso.translation().cast<float>();
-  const float lo = static_cast<float>(low), hi = static_cast<float>(high);
-  const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
-  const auto& points = moving_.points();
+namespace {
+
+// Calls emit(p, d, y, gradient) for every sample p of `s` whose grid value d at y = to_grid * p
+// lies in (lo, hi): clusters the grid's bounds exclude are skipped, then vectorized values pick
+// the candidates and the scalar value-and-gradient (the one whose value decides membership)
+// runs only for points near the band. The two evaluations of the same trilinear interpolant
+// differ by float rounding only (~1e-6), far inside the margin.
+template <class Emit>
+void for_each_in_band(const SampleHierarchy& s, const GridContext& g, const IndexPose& index_pose,
+                      const Eigen::Isometry3d& to_grid, float lo, float hi, Emit&& emit) {
+  const Eigen::Matrix3f rot = to_grid.rotation().cast<float>();
+  const Eigen::Vector3f trans = to_grid.translation().cast<float>();
+  const auto& points = s.points();
   const int level = g.boxes.level_for(hi);
-  for (const auto& cl : moving_.clusters()) {
+  for (const auto& cl : s.clusters()) {
     const Eigen::Vector3f u = index_pose(cl.center);
     if (g.box_clear(level, u, cl.radius)) continue;  // every value > a level >= hi
     const float center = g.value_index(u);
     const float reach = center - g.lower_bound(center, u, cl.radius);
     if (center - reach >= hi || center + reach <= lo) continue;  // nothing in the band inside
-    // Vectorized values first; the scalar value-and-gradient below (the one whose value decides
-    // membership) runs only for points near the band. The two evaluations of the same trilinear
-    // interpolant differ by float rounding only (~1e-6), far inside the margin.
     alignas(32) float values[SampleHierarchy::kClusterSize];
-    cluster_values(moving_, cl, u, index_pose, g, values);
+    cluster_values(s, cl, u, index_pose, g, values);
     constexpr float kMargin = 1e-4f;
     for (int p = cl.begin; p < cl.end; ++p) {
       const float v = values[p - cl.begin];
       if (v <= lo - kMargin || v >= hi + kMargin) continue;
-      const Eigen::Vector3f x = rot * points[p] + trans;
-      Eigen::Vector3f g;
-      const float d = grid.value_and_gradient(x, g);
-      if (!(d > lo && d < hi)) continue;
-      Contact c;
-      c.sample = p;
-      c.distance = d;
-      c.point = frame_f * x;
-      c.normal = frame_f * g;
-      const Eigen::Vector3d n = frame * g.cast<double>();
-      const Eigen::Vector3d local = points[p].cast<double>();
-      c.row.head<3>() = n;
-      for (int a = 0; a < 3; ++a) c.row[3 + a] = n.dot(derivs[a] * local);
-      out.push_back(c);
+      const Eigen::Vector3f y = rot * points[p] + trans;
+      Eigen::Vector3f gradient;
+      const float d = g.lookup.value_and_gradient(y, gradient);
+      if (d > lo && d < hi) emit(p, d, y, gradient);
     }
   }
+}
+
+// The oracle-frame pose of chart point q given in a world rotated by `frame`: frame^T T(q).
+Eigen::Isometry3d oracle_frame_pose(const Config& q, const Eigen::Matrix3d& frame) {
+  Eigen::Isometry3d iso = config_to_isometry(q);
+  iso.linear() = frame.transpose() * iso.linear();
+  iso.translation() = frame.transpose() * iso.translation();
+  return iso;
+}
+
+}  // namespace
+
+std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contact>& out, double low,
+                                             double high, const Eigen::Matrix3d& frame) const {
+  out.clear();
+  const Eigen::Isometry3d iso = oracle_frame_pose(q, frame);
+  const Eigen::Matrix3f frame_f = frame.cast<float>();
+  const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
+  const auto& points = moving_.points();
+  for_each_in_band(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
+                   IndexPose(iso, *static_sdf_), iso, static_cast<float>(low),
+                   static_cast<float>(high),
+                   [&](int p, float d, const Eigen::Vector3f& x, const Eigen::Vector3f& g) {
+                     Contact c;
+                     c.sample = p;
+                     c.distance = d;
+                     c.point = frame_f * x;
+                     c.normal = frame_f * g;
+                     const Eigen::Vector3d n = frame * g.cast<double>();
+                     const Eigen::Vector3d local = points[p].cast<double>();
+                     c.row.head<3>() = n;
+                     for (int a = 0; a < 3; ++a) c.row[3 + a] = n.dot(derivs[a] * local);
+                     out.push_back(c);
+                   });
   return out.size();
 }
 
@@ -410,52 +429,29 @@ std::size_t ClearanceOracle::append_reverse_in_band(const Config& q, std::vector
                                                     const Eigen::Matrix3d& frame) const {
   if (!has_reverse()) return 0;
   const std::size_t first = out.size();
-  // Oracle-frame pose of the moving part; static samples x map to y = inverse * x in its grid.
-  Eigen::Isometry3d iso = config_to_isometry(q);
-  iso.linear() = frame.transpose() * iso.linear();
-  iso.translation() = frame.transpose() * iso.translation();
-  const Eigen::Isometry3d inv = iso.inverse();
-  const IndexPose index_pose(inv, *moving_sdf_);
-  const GridContext g(*moving_sdf_, moving_coarse_, moving_boxes_);
-  const GridLookup& grid = g.lookup;
-  const Eigen::Matrix3f inv_rot = inv.rotation().cast<float>();
-  const Eigen::Vector3f inv_trans = inv.translation().cast<float>();
-  const float lo = static_cast<float>(low), hi = static_cast<float>(high);
+  // Static samples x map to y = inverse * x in the moving part's grid.
+  const Eigen::Isometry3d inv = oracle_frame_pose(q, frame).inverse();
   // In the (rotated) chart: y = R^T (x - t), so d(d)/dt = -R g and d(d)/da = (dR/da g).(x - t).
   const Eigen::Matrix3d r = config_to_isometry(q).linear();
   const Eigen::Vector3d t = q.head<3>();
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = reverse_.points();
-  const int level = g.boxes.level_for(hi);
-  for (const auto& cl : reverse_.clusters()) {
-    const Eigen::Vector3f u = index_pose(cl.center);
-    if (g.box_clear(level, u, cl.radius)) continue;
-    const float center = g.value_index(u);
-    const float reach = center - g.lower_bound(center, u, cl.radius);
-    if (center - reach >= hi || center + reach <= lo) continue;
-    alignas(32) float values[SampleHierarchy::kClusterSize];
-    cluster_values(reverse_, cl, u, index_pose, g, values);
-    constexpr float kMargin = 1e-4f;
-    for (int p = cl.begin; p < cl.end; ++p) {
-      const float v = values[p - cl.begin];
-      if (v <= lo - kMargin || v >= hi + kMargin) continue;
-      const Eigen::Vector3f y = inv_rot * points[p] + inv_trans;
-      Eigen::Vector3f gl;
-      const float d = grid.value_and_gradient(y, gl);
-      if (!(d > lo && d < hi)) continue;
-      const Eigen::Vector3d gd = gl.cast<double>();
-      const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world
-      Contact c;
-      c.sample = p;
-      c.reverse = true;
-      c.distance = d;
-      c.point = x.cast<float>();
-      c.row.head<3>() = -(r * gd);
-      for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);
-      c.normal = c.row.head<3>().cast<float>();
-      out.push_back(c);
-    }
-  }
+  for_each_in_band(
+      reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
+      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low), static_cast<float>(high),
+      [&](int p, float d, const Eigen::Vector3f&, const Eigen::Vector3f& g) {
+        const Eigen::Vector3d gd = g.cast<double>();
+        const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world
+        Contact c;
+        c.sample = p;
+        c.reverse = true;
+        c.distance = d;
+        c.point = x.cast<float>();
+        c.row.head<3>() = -(r * gd);
+        for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);
+        c.normal = c.row.head<3>().cast<float>();
+        out.push_back(c);
+      });
   return out.size() - first;
 }
 

@@ -24,7 +24,10 @@ struct ExtendConfig {
   ContactClustering clustering = ContactClustering::kGreedy;
   int max_clusters = 4;         ///< greedy: at most this many clusters
   double cluster_cosine = 0.9;  ///< greedy: rows within this cosine share a cluster
-  double node_margin = 0.5;     ///< accepted nodes satisfy F > -node_margin * delta
+  /// Accepted nodes satisfy F > -node_margin * delta. 0.98 (session 12; 0.5 before) lets nodes
+  /// sit in tunnels whose best clearance is below -delta / 2 (08862), at the cost of edges that
+  /// need finer certification near such nodes.
+  double node_margin = 0.98;
   /// When the retraction cannot reach -node_margin * delta, its last iterate is still accepted
   /// if F > -deep_margin * delta (tunnels narrower than the margin, e.g. 08862's elbows);
   /// 0 = off (only node_margin counts). Must be 0 or in [node_margin, 1).
@@ -50,12 +53,12 @@ struct ExtendConfig {
   /// F over the 5-D cross-section orthogonal to the step (so it cannot undo the step); the node
   /// is accepted if it reaches the node margin. For tunnels narrower than the error of the
   /// linearized contacts (08862). 0 = off.
-  int section_search = 0;
+  int section_search = 300;
   /// Also the reverse direction's samples (static samples in the moving part's grid) as
   /// contacts: the tangent cone and the retraction then see where the static
   /// part's creases press into the moving part, which the forward rows alone miss (they are
   /// checked, not pulled on).
-  bool reverse_contacts = false;
+  bool reverse_contacts = true;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
 

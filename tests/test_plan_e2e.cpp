@@ -215,7 +215,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --exact-repair 1.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
-  EXPECT_EQ(run("plan " + problem + " --retract-target -0.6"), 2);
+  EXPECT_EQ(run("plan " + problem + " --retract-target -0.99"), 2);  // below -node_margin
   EXPECT_EQ(run("plan " + problem + " --exact-samples -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-below 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --local-fraction 1.5"), 2);

@@ -341,6 +341,7 @@ TEST(ContactExtender, RetractionLandsAtTheTarget) {
   for (const double aim : {0.25, 0.0, 0.6}) {
     SCOPED_TRACE(aim);
     ExtendConfig ec;
+    ec.node_margin = 0.5;  // the pose below is 0.8 delta deep: it must be retracted
     ec.retract_target = aim;
     const ContactExtender extender(sv, ec);
     Config q = Config::Zero();
@@ -479,6 +480,8 @@ TEST(ContactExtender, DeepMarginOpensASlotNarrowerThanTheNodeMargin) {
   target[0] = 0.4;
   ExtendConfig ec;
   ec.max_steps = 60;
+  ec.node_margin = 0.5;
+  ec.section_search = 0;
   std::vector<Config> chain;
   ExtendWorkspace ws;
   ExtendStats stats;
@@ -523,6 +526,8 @@ TEST(ContactExtender, ReverseContactsSlideOverAKnifeEdgeTheForwardSamplesMiss) {
   target[2] = -0.3;
   ExtendConfig ec;
   ec.max_steps = 80;
+  ec.section_search = 0;  // no derivative-free fallback: the rows alone must do it
+  ec.reverse_contacts = false;
   std::vector<Config> chain;
   ExtendWorkspace ws;
   ExtendStats blind;
