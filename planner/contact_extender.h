@@ -25,8 +25,8 @@ struct ExtendConfig {
   int max_clusters = 4;         ///< greedy: at most this many clusters
   double cluster_cosine = 0.9;  ///< greedy: rows within this cosine share a cluster
   /// Accepted nodes satisfy F > -node_margin * delta. 0.98 (session 12; 0.5 before) lets nodes
-  /// sit in tunnels whose best clearance is below -delta / 2 (08862), at the cost of edges that
-  /// need finer certification near such nodes.
+  /// sit in tunnels whose best clearance is below -delta / 2 (08862), at the cost of deeper
+  /// paths (docs/planner.md, "Defaults of session 12").
   double node_margin = 0.98;
   /// When the retraction cannot reach -node_margin * delta, its last iterate is still accepted
   /// if F > -deep_margin * delta (tunnels narrower than the margin, e.g. 08862's elbows);
