@@ -428,6 +428,11 @@ Runner register_plan(CLI::App& root) {
                   "cmg: probability of a uniform sample instead of a box sample")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--manifold-steps", c.manifold_steps,
+                  "cmg: Newton steps carrying each box sample onto the contact manifold F = 0 "
+                  "(0 = off: the paper's point uniform in its box)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--local-fraction", c.local_fraction,
                   "probability that an extension starts from a node of a thinly filled "
                   "translation cell (uniform over occupied cells) toward a target near it, "

@@ -43,6 +43,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"local_cell", c.local_cell},
           {"local_radius", c.local_radius},
           {"box_measure", c.box_measure},
+          {"manifold_steps", c.manifold_steps},
           {"max_boxes", c.max_boxes},
           {"path_resolution", c.path_resolution},
           {"goal_test", c.goal_test}};

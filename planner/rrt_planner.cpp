@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "models/error.h"
+#include "planner/manifold_projection.h"
 #include "planner/nearest_neighbor.h"
 #include "planner/sparse_cells.h"
 
@@ -59,6 +60,8 @@ void validate(const PlannerConfig& c) {
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
   if (!(c.local_fraction >= 0 && c.local_fraction <= 1))
     throw InputError("--local-fraction must be in [0, 1]");
+  if (c.manifold_steps < 0 || c.manifold_steps > 100)
+    throw InputError("--manifold-steps must be in [0, 100]");
   positive(c.local_cell, "--local-cell");
   positive(c.local_radius, "--local-radius");
   if (c.extend.max_steps < 1) throw InputError("--max-steps must be >= 1");
@@ -187,6 +190,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<std::vector<Config>> chains(config.batch);
   std::vector<int> near_index(config.batch);
   std::vector<int> local_node(config.batch, -1);
+  // Box samples still to be carried onto the contact manifold (oracle frame), or empty.
+  std::vector<char> to_project(config.batch, 0);
+  std::vector<Config> unprojected(config.batch);
+  std::vector<std::vector<Contact>> projection_scratch(config.batch);
   std::vector<ExtendStats> batch_stats(config.batch);
   std::vector<char> reaches_goal(config.batch);
   double last_progress = 0.0;
@@ -237,9 +244,11 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         const double u = uniform01(rng);
         if (u < config.goal_bias)
           s = goal;
-        else if (use_boxes && u >= config.goal_bias + config.uniform_fraction)
-          s = rotate_config(frame, sampler.sample(rng, box_measure));
-        else
+        else if (use_boxes && u >= config.goal_bias + config.uniform_fraction) {
+          unprojected[b] = sampler.sample(rng, box_measure);
+          to_project[b] = config.manifold_steps > 0;
+          s = rotate_config(frame, unprojected[b]);
+        } else
           s = rotate_config(frame, random_config(rng, bounds));
       }
       chains[b].clear();
@@ -249,10 +258,17 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     nn.prepare(config.batch);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int b = 0; b < config.batch; ++b) {
-      const Config target = chains[b][0];
+      const OracleCounters before = oracle_counters();
+      // Projections run here, in parallel: each depends on its own sample only.
+      const Config target =
+          to_project[b] ? rotate_config(frame, project_to_manifold(
+                                                   oracle, unprojected[b], config.manifold_steps,
+                                                   0.1 * oracle.config().delta, 0.25, bounds,
+                                                   projection_scratch[b]))
+                        : chains[b][0];
+      to_project[b] = 0;
       chains[b].clear();
       near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(target);
-      const OracleCounters before = oracle_counters();
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
       reaches_goal[b] = 0;
       if (!chains[b].empty())

@@ -56,6 +56,9 @@ struct PlannerConfig {
   /// cmg: "chart" (the paper: uniform in the chart coordinates of a box) or "haar" (boxes and
   /// points uniform under translation x Haar rotation, like trrrt's samples).
   std::string box_measure = "chart";
+  /// cmg: Newton steps that carry each box sample onto the contact manifold F = 0
+  /// (planner/manifold_projection.h); 0 = off (the paper: a point uniform in the box).
+  int manifold_steps = 0;
   std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
   double path_resolution = 0.01;       ///< max sample travel between returned configurations
   bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)

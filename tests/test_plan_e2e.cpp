@@ -100,16 +100,29 @@ TEST(PlanE2E, SameSeedSamePathForAnyThreadCount) {
   EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
 }
 
+// Plans ring_on_rod with `options` on 1 and 2 threads; returns the 1-thread run's config.json.
+nlohmann::json expect_same_path_on_one_and_two_threads(const std::string& options,
+                                                       const std::string& tag) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto a = test::scratch_dir(tag + "_a"), b = test::scratch_dir(tag + "_b");
+  EXPECT_EQ(run("plan " + problem + options + " --threads 1 --out " + a.string() + kSetup), 0);
+  EXPECT_EQ(run("plan " + problem + options + " --threads 2 --out " + b.string() + kSetup), 0);
+  EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
+  return nlohmann::json::parse(slurp(a / "config.json"));
+}
+
 TEST(PlanE2E, FrontierExpansionIsDeterministicForAnyThreadCount) {
   // --local-fraction picks nodes from the cell index, which is filled in insertion order.
-  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
-  const auto a = test::scratch_dir("plan_local_a"), b = test::scratch_dir("plan_local_b");
-  const std::string local = " --seed 3 --local-fraction 0.5 --local-cell 0.1";
-  ASSERT_EQ(run("plan " + problem + local + " --threads 1 --out " + a.string() + kSetup), 0);
-  ASSERT_EQ(run("plan " + problem + local + " --threads 2 --out " + b.string() + kSetup), 0);
-  EXPECT_EQ(slurp(a / "ring_on_rod.path"), slurp(b / "ring_on_rod.path"));
-  const auto config = nlohmann::json::parse(slurp(a / "config.json"));
+  const auto config = expect_same_path_on_one_and_two_threads(
+      " --seed 3 --local-fraction 0.5 --local-cell 0.1", "plan_local");
   EXPECT_EQ(config["parameters"]["local_fraction"].get<double>(), 0.5);
+}
+
+TEST(PlanE2E, ManifoldProjectionIsDeterministicForAnyThreadCount) {
+  // The projections run inside the parallel round, each on its own sample.
+  const auto config =
+      expect_same_path_on_one_and_two_threads(" --seed 3 --manifold-steps 5", "plan_manifold");
+  EXPECT_EQ(config["parameters"]["manifold_steps"].get<int>(), 5);
 }
 
 TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
@@ -221,6 +234,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --local-fraction 1.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --local-cell 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --local-radius -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --manifold-steps -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --manifold-steps 101"), 2);
 }
 
 }  // namespace
