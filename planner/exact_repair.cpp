@@ -82,9 +82,15 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
   std::vector<double> after = before;
   for (int j = 0; j < m; ++j) {
     const std::size_t i = todo[flagged[j]];
-    if (!ok[j] || !validity.edge_valid(path[i - 1], moved[j]) ||
-        !validity.edge_valid(moved[j], path[i + 1]))
+    if (!ok[j]) {
+      ++s.unconverged;
       continue;
+    }
+    if (!validity.edge_valid(path[i - 1], moved[j]) ||
+        !validity.edge_valid(moved[j], path[i + 1])) {
+      ++s.edges_rejected;
+      continue;
+    }
     path[i] = moved[j];
     ++s.repaired;
     after[flagged[j]] = moved_depth[j];

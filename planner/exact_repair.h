@@ -19,7 +19,10 @@ namespace cmg {
 
 struct ExactRepairConfig {
   double target = 0.9;  ///< repair poses whose exact depth is below -target x delta; 0 = off
-  int iterations = 8;   ///< corrections per pose
+  /// Corrections per pose. The QP of a pose with a few hundred exact contacts rarely converges
+  /// (Hildreth's budget), so each correction lifts it only part of the way: 8 left 6 of 07631
+  /// seed 2's 106 flagged poses at up to 1.2 delta; 32 repairs them all (docs/planner.md).
+  int iterations = 32;
   /// Which poses are measured and with how many points (the exact check's settings; the repair's
   /// own points use seeds 201/202, not the check's).
   ExactPathConfig measure;
@@ -29,6 +32,8 @@ struct ExactRepairStats {
   std::size_t poses_checked = 0;   ///< measured exactly
   std::size_t flagged = 0;         ///< deeper than target x delta
   std::size_t repaired = 0;        ///< moved to above it, edges still certified
+  std::size_t unconverged = 0;     ///< flagged, but the corrections did not get above it
+  std::size_t edges_rejected = 0;  ///< moved above it, but an edge to a neighbour failed
   double worst_before = INFINITY;  ///< lowest exact depth over the checked poses (normalized)
   double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
   double seconds = 0.0;

@@ -109,6 +109,8 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"poses_checked", s.poses_checked},
           {"flagged", s.flagged},
           {"repaired", s.repaired},
+          {"unconverged", s.unconverged},
+          {"edges_rejected", s.edges_rejected},
           {"worst_before", depth(s.worst_before)},
           {"worst_after", depth(s.worst_after)},
           {"area_samples", config.measure.area_samples},

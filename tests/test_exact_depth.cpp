@@ -239,6 +239,15 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   EXPECT_EQ(path[0], a);
   EXPECT_EQ(path[2], c);
   EXPECT_TRUE(sv.edge_valid(path[0], path[1]) && sv.edge_valid(path[1], path[2]));
+  EXPECT_EQ(s.unconverged + s.edges_rejected, 0u);
+  // Without corrections the pose stays where it was, counted as unconverged.
+  path = {a, b, c};
+  rc.iterations = 0;
+  s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.flagged, 1u);
+  EXPECT_EQ(s.repaired, 0u);
+  EXPECT_EQ(s.unconverged, 1u);
+  EXPECT_EQ(path[1], b);
 }
 }  // namespace
 }  // namespace cmg
