@@ -428,6 +428,12 @@ Runner register_plan(CLI::App& root) {
                   "cmg: probability of a uniform sample instead of a box sample")
       ->capture_default_str()
       ->group("Planner");
+  sub->add_option("--lazy-edges", c.lazy_edges,
+                  "certify a tree edge only when a path to the goal uses it (a failing edge cuts "
+                  "its subtree off); the path is certified edge by edge before it counts "
+                  "(true/false)")
+      ->capture_default_str()
+      ->group("Planner");
   sub->add_option("--manifold-steps", c.manifold_steps,
                   "cmg: Newton steps carrying each box sample onto the contact manifold F = 0 "
                   "(0 = off: the paper's point uniform in its box)")

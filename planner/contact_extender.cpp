@@ -304,7 +304,9 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
       const Config unit = d / norm;
       if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
         ++stats.steps;
-        ok = validity_.edge_valid(q, next, &stats.edges);
+        // Lazy: a contact step's node passed its retraction; a straight one is checked here.
+        ok = config_.lazy_edges ? (config_.contact_aware || validity_.valid(next))
+                                : validity_.edge_valid(q, next, &stats.edges);
         if (!ok) ++stats.edge_failures;
       }
       if (ok || attempt == config_.step_halvings) break;

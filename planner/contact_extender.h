@@ -59,6 +59,9 @@ struct ExtendConfig {
   /// part's creases press into the moving part, which the forward rows alone miss (they are
   /// checked, not pulled on).
   bool reverse_contacts = true;
+  /// Do not certify the chain's edges here: the planner certifies a tree edge only once a path
+  /// to the goal uses it (lazy edges, PlannerConfig::lazy_edges). Nodes are still checked.
+  bool lazy_edges = false;
   double min_progress = 0.05;  ///< stop when the projected direction shrinks below this
 };
 

@@ -44,6 +44,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"local_radius", c.local_radius},
           {"box_measure", c.box_measure},
           {"manifold_steps", c.manifold_steps},
+          {"lazy_edges", c.lazy_edges},
           {"max_boxes", c.max_boxes},
           {"path_resolution", c.path_resolution},
           {"goal_test", c.goal_test}};
@@ -62,6 +63,9 @@ nlohmann::json to_json(const PlanStats& s) {
           {"nodes", s.nodes},
           {"goal_attempts", s.goal_attempts},
           {"rotations", s.rotations},
+          {"lazy_certified", s.lazy_certified},
+          {"lazy_failures", s.lazy_failures},
+          {"dead_nodes", s.dead_nodes},
           {"boxes", s.boxes},
           {"refine_level", s.refine_level},
           {"refine_seconds", s.refine_seconds},

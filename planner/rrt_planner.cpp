@@ -60,6 +60,8 @@ void validate(const PlannerConfig& c) {
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
   if (!(c.local_fraction >= 0 && c.local_fraction <= 1))
     throw InputError("--local-fraction must be in [0, 1]");
+  if (c.lazy_edges && c.local_fraction > 0)
+    throw InputError("--lazy-edges and --local-fraction cannot be combined");
   if (c.manifold_steps < 0 || c.manifold_steps > 100)
     throw InputError("--manifold-steps must be in [0, 100]");
   positive(c.local_cell, "--local-cell");
@@ -137,6 +139,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
                                                       : SubdivisionSampler::Measure::kChart;
   ExtendConfig ec = config.extend;
   if (config.planner == "rrt") ec.contact_aware = false;
+  ec.lazy_edges = config.lazy_edges;
   const ContactExtender extender(sv, ec);
   const int threads = config.threads > 0 ? config.threads : omp_get_max_threads();
 
@@ -180,6 +183,57 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<int> edge_frame{0};
   NearestNeighbors nn;
   nn.add(start);
+  // Lazy edges: whether each node's incoming edge is certified, and the nodes cut off by a failed
+  // one. A dead node stays in `nodes` but the neighbour index sees it at a point no sample is
+  // near (rotations keep it there), so nothing grows from it again.
+  std::vector<char> certified{1}, dead{0};
+  Config far_away = Config::Zero();
+  far_away[0] = 1e6;
+  auto rebuild_nn = [&] {
+    if (st.dead_nodes == 0) return nn.rebuild(nodes);
+    std::vector<Config> masked = nodes;
+    for (std::size_t i = 0; i < masked.size(); ++i)
+      if (dead[i]) masked[i] = far_away;
+    nn.rebuild(masked);
+  };
+  // Certifies the not yet certified edges from the root to node n, each in the frame it was
+  // planned in (the motion the path will reproduce); on the first failure cuts that edge's
+  // subtree off and returns false.
+  auto certify_lazy_path = [&](int n) {
+    std::vector<int> todo;
+    for (int k = n; k > 0 && !certified[k]; k = parent[k]) todo.push_back(k);
+    const Eigen::Matrix3d current_t = frame.transpose();
+    for (auto it = todo.rbegin(); it != todo.rend(); ++it) {
+      const int k = *it;
+      const Eigen::Matrix3d& fe = frames[edge_frame[k]];
+      const Eigen::Matrix3d to_e = fe * current_t;
+      sv.set_frame(fe);
+      const OracleCounters before = oracle_counters();
+      const bool ok = sv.edge_valid(rotate_config(to_e, nodes[parent[k]]),
+                                    rotate_config(to_e, nodes[k]), &st.extend.edges);
+      const OracleCounters& after = oracle_counters();
+      st.expand_work +=
+          oracle_work(after.queries - before.queries, after.sphere_tests - before.sphere_tests,
+                      after.points - before.points);
+      sv.set_frame(frame);
+      ++st.lazy_certified;
+      if (ok) {
+        certified[k] = 1;
+        continue;
+      }
+      ++st.lazy_failures;
+      dead[k] = 1;
+      ++st.dead_nodes;
+      for (std::size_t i = k + 1; i < nodes.size(); ++i)
+        if (!dead[i] && dead[parent[i]]) {
+          dead[i] = 1;
+          ++st.dead_nodes;
+        }
+      rebuild_nn();
+      return false;
+    }
+    return true;
+  };
   SparseCellIndex cells(config.local_cell);
   const bool use_cells = config.local_fraction > 0;
   if (use_cells) cells.add(start.head<3>(), 0);
@@ -227,7 +281,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       for (std::size_t i = 0; i < nodes.size(); ++i) nodes[i] = rotate_config(r, nodes[i]);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
-      nn.rebuild(nodes);
+      rebuild_nn();
       ++st.rotations;
     }
 
@@ -291,12 +345,17 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         parent.push_back(p);
         edge_frame.push_back(static_cast<int>(frames.size()) - 1);
         p = static_cast<int>(nodes.size()) - 1;
-        nn.add(q);
+        certified.push_back(!config.lazy_edges);
+        dead.push_back(dead[parent.back()]);  // grown this round from a node cut off before it
+        if (dead.back()) ++st.dead_nodes;
+        nn.add(dead.back() ? far_away : q);
         if (use_cells) cells.add(frame.transpose() * q.head<3>(), p);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
       }
       ++st.iterations;
-      if (reaches_goal[b] && solved_node < 0) solved_node = p;
+      if (reaches_goal[b] && solved_node < 0 && !dead[p] &&
+          (!config.lazy_edges || certify_lazy_path(p)))
+        solved_node = p;
     }
     st.nodes = nodes.size();
     st.boxes = sampler.size();

@@ -59,6 +59,10 @@ struct PlannerConfig {
   /// cmg: Newton steps that carry each box sample onto the contact manifold F = 0
   /// (planner/manifold_projection.h); 0 = off (the paper: a point uniform in the box).
   int manifold_steps = 0;
+  /// Certify a tree edge only when a path to the goal uses it (lazy collision checking): an
+  /// edge that fails then cuts its subtree off the tree. The path is still certified edge by
+  /// edge before it counts, and re-validated after. Sets ExtendConfig::lazy_edges.
+  bool lazy_edges = false;
   std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
   double path_resolution = 0.01;       ///< max sample travel between returned configurations
   bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
@@ -72,6 +76,9 @@ struct PlanStats {
   std::uint64_t nodes = 0;
   std::uint64_t goal_attempts = 0;
   std::uint64_t rotations = 0;
+  std::uint64_t lazy_certified = 0;  ///< lazy edges certified on candidate paths
+  std::uint64_t lazy_failures = 0;   ///< lazy edges that failed (their subtrees cut off)
+  std::uint64_t dead_nodes = 0;      ///< nodes cut off by those failures
   std::size_t boxes = 0;
   int refine_level = 0;
   double refine_seconds = 0.0;

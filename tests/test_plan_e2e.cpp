@@ -125,6 +125,29 @@ TEST(PlanE2E, ManifoldProjectionIsDeterministicForAnyThreadCount) {
   EXPECT_EQ(config["parameters"]["manifold_steps"].get<int>(), 5);
 }
 
+TEST(PlanE2E, LazyEdgesAreDeterministicForAnyThreadCount) {
+  const auto config =
+      expect_same_path_on_one_and_two_threads(" --seed 3 --lazy-edges true", "plan_lazy");
+  EXPECT_TRUE(config["parameters"]["lazy_edges"].get<bool>());
+}
+
+TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
+  // Straight steps of 0.3 (rrt) check only their end nodes under --lazy-edges, so many tree
+  // edges pass through the rod (measured for this seed: 148 edges certified on candidate paths,
+  // 120 failed, 610 nodes cut off); the path that is finally returned must avoid all of them.
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto dir = test::scratch_dir("plan_lazy_cut");
+  ASSERT_EQ(run("plan " + problem + " --planner rrt --eta 0.3 --lazy-edges true --seed 2" +
+                " --threads 1 --out " + dir.string() + kSetup),
+            0);
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_GE(report["counts"]["lazy_failures"].get<int>(), 10);
+  EXPECT_GE(report["counts"]["dead_nodes"].get<int>(),
+            report["counts"]["lazy_failures"].get<int>());
+  EXPECT_TRUE(report["revalidation"]["valid"].get<bool>());
+}
+
 TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
   // A budget too small to reach the goal: the tree is still written, rooted at the start.
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
@@ -236,6 +259,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --local-radius -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --manifold-steps -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --manifold-steps 101"), 2);
+  EXPECT_EQ(run("plan " + problem + " --lazy-edges true --local-fraction 0.5"), 2);
+  EXPECT_EQ(run("plan " + problem + " --lazy-edges maybe"), 2);
 }
 
 }  // namespace
