@@ -244,7 +244,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<std::vector<Config>> chains(config.batch);
   std::vector<int> near_index(config.batch);
   std::vector<int> local_node(config.batch, -1);
-  // Box samples still to be carried onto the contact manifold (oracle frame), or empty.
+  // --manifold-steps: which of the round's samples are box samples still to be carried onto the
+  // contact manifold, and those samples in the oracle frame.
   std::vector<char> to_project(config.batch, 0);
   std::vector<Config> unprojected(config.batch);
   std::vector<std::vector<Contact>> projection_scratch(config.batch);
@@ -290,6 +291,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     for (int b = 0; b < config.batch; ++b) {
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
       Config s;
+      to_project[b] = 0;
       // No draw when off, so the default sample sequence is the paper's.
       local_node[b] = use_cells && uniform01(rng) < config.local_fraction ? cells.pick(rng) : -1;
       if (local_node[b] >= 0) {
@@ -320,7 +322,6 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
                                                    0.1 * oracle.config().delta, 0.25, bounds,
                                                    projection_scratch[b]))
                         : chains[b][0];
-      to_project[b] = 0;
       chains[b].clear();
       near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(target);
       extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
