@@ -147,11 +147,17 @@ int run_plan(PlanOptions& o) {
     if (!tty && pr.elapsed - last_line < 10) return;
     last_line = pr.elapsed;
     const PlanStats& s = *pr.stats;
+    char lazy[96] = "";
+    if (pc.lazy_edges)
+      std::snprintf(lazy, sizeof lazy, "  lazy: %llu repaired, %llu cut (%llu nodes)",
+                    static_cast<unsigned long long>(s.lazy_repaired),
+                    static_cast<unsigned long long>(s.lazy_failures),
+                    static_cast<unsigned long long>(s.dead_nodes));
     std::fprintf(stderr,
-                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f%s",
+                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f%s%s",
                  tty ? "\r" : "", pr.elapsed, static_cast<unsigned long long>(s.iterations),
                  static_cast<unsigned long long>(s.nodes), s.boxes, s.refine_level,
-                 s.best_goal_distance, tty ? "   " : "\n");
+                 s.best_goal_distance, lazy, tty ? "   " : "\n");
     std::fflush(stderr);
   };
   std::unique_ptr<DisassemblyTest> disassembly;
@@ -432,6 +438,11 @@ Runner register_plan(CLI::App& root) {
                   "certify a tree edge only when a path to the goal uses it (a failing edge cuts "
                   "its subtree off); the path is certified edge by edge before it counts "
                   "(true/false)")
+      ->capture_default_str()
+      ->group("Planner");
+  sub->add_option("--lazy-repair-depth", c.lazy_repair_depth,
+                  "lazy edges: split a failed edge at retracted midpoints at most this many "
+                  "times before its subtree is cut off (0 = cut at once)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--manifold-steps", c.manifold_steps,

@@ -116,6 +116,7 @@ class ContactExtender {
                const Config* direction = nullptr) const;
 
   const ExtendConfig& config() const { return config_; }
+  const StateValidity& validity() const { return validity_; }
 
  private:
   /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts in

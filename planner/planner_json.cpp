@@ -45,6 +45,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"box_measure", c.box_measure},
           {"manifold_steps", c.manifold_steps},
           {"lazy_edges", c.lazy_edges},
+          {"lazy_repair_depth", c.lazy_repair_depth},
           {"max_boxes", c.max_boxes},
           {"path_resolution", c.path_resolution},
           {"goal_test", c.goal_test}};
@@ -65,6 +66,8 @@ nlohmann::json to_json(const PlanStats& s) {
           {"rotations", s.rotations},
           {"lazy_certified", s.lazy_certified},
           {"lazy_failures", s.lazy_failures},
+          {"lazy_repaired", s.lazy_repaired},
+          {"repair_nodes", s.repair_nodes},
           {"dead_nodes", s.dead_nodes},
           {"boxes", s.boxes},
           {"refine_level", s.refine_level},

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "models/error.h"
+#include "planner/edge_repair.h"
 #include "planner/manifold_projection.h"
 #include "planner/nearest_neighbor.h"
 #include "planner/sparse_cells.h"
@@ -62,6 +63,8 @@ void validate(const PlannerConfig& c) {
     throw InputError("--local-fraction must be in [0, 1]");
   if (c.lazy_edges && c.local_fraction > 0)
     throw InputError("--lazy-edges and --local-fraction cannot be combined");
+  if (c.lazy_repair_depth < 0 || c.lazy_repair_depth > 8)
+    throw InputError("--lazy-repair-depth must be in [0, 8]");
   if (c.manifold_steps < 0 || c.manifold_steps > 100)
     throw InputError("--manifold-steps must be in [0, 100]");
   positive(c.local_cell, "--local-cell");
@@ -95,6 +98,29 @@ std::uint64_t splitmix(std::uint64_t x) {
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
   return x ^ (x >> 31);
+}
+
+/// The children of every node of a tree given by its parent array (-1 = root), as offsets into
+/// one list (compressed rows).
+void children_of(const std::vector<int>& parent, std::vector<int>& offsets,
+                 std::vector<int>& children) {
+  offsets.assign(parent.size() + 1, 0);
+  for (int p : parent)
+    if (p >= 0) ++offsets[p + 1];
+  for (std::size_t i = 0; i < parent.size(); ++i) offsets[i + 1] += offsets[i];
+  children.resize(offsets.back());
+  std::vector<int> fill(offsets.begin(), offsets.end() - 1);
+  for (std::size_t i = 0; i < parent.size(); ++i)
+    if (parent[i] >= 0) children[fill[parent[i]]++] = static_cast<int>(i);
+}
+
+/// Node order in which every parent precedes its children (breadth-first from the root, node 0).
+std::vector<int> parents_first_order(const std::vector<int>& parent) {
+  std::vector<int> offsets, children, order{0};
+  children_of(parent, offsets, children);
+  for (std::size_t i = 0; i < order.size(); ++i)
+    for (int c = offsets[order[i]]; c < offsets[order[i] + 1]; ++c) order.push_back(children[c]);
+  return order;
 }
 
 }  // namespace
@@ -196,9 +222,28 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       if (dead[i]) masked[i] = far_away;
     nn.rebuild(masked);
   };
+  // Marks node k and every node below it dead (a repair may give a node a parent with a
+  // higher index, so the subtree is walked, not the index range above k).
+  auto cut_subtree = [&](int k) {
+    std::vector<int> offsets, children, stack{k};
+    children_of(parent, offsets, children);
+    while (!stack.empty()) {
+      const int n = stack.back();
+      stack.pop_back();
+      if (!dead[n]) {
+        dead[n] = 1;
+        ++st.dead_nodes;
+      }
+      for (int c = offsets[n]; c < offsets[n + 1]; ++c) stack.push_back(children[c]);
+    }
+    rebuild_nn();
+  };
+  ExtendWorkspace repair_ws;
+  std::vector<Config> repair_chain;
   // Certifies the not yet certified edges from the root to node n, each in the frame it was
-  // planned in (the motion the path will reproduce); on the first failure cuts that edge's
-  // subtree off and returns false.
+  // planned in (the motion the path will reproduce). A failing edge is repaired in that frame
+  // (planner/edge_repair.h: the inserted nodes take the edge's place); if that fails too, its
+  // subtree is cut off and the result is false.
   auto certify_lazy_path = [&](int n) {
     std::vector<int> todo;
     for (int k = n; k > 0 && !certified[k]; k = parent[k]) todo.push_back(k);
@@ -209,27 +254,45 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       const Eigen::Matrix3d to_e = fe * current_t;
       sv.set_frame(fe);
       const OracleCounters before = oracle_counters();
-      const bool ok = sv.edge_valid(rotate_config(to_e, nodes[parent[k]]),
-                                    rotate_config(to_e, nodes[k]), &st.extend.edges);
+      const Config a = rotate_config(to_e, nodes[parent[k]]), b = rotate_config(to_e, nodes[k]);
+      bool ok = sv.edge_valid(a, b, &st.extend.edges);
+      bool repaired = false;
+      if (!ok && config.lazy_repair_depth > 0) {
+        repair_chain.clear();
+        ExtendStats repair_stats;
+        repaired = repair_edge(extender, a, b, config.lazy_repair_depth, repair_chain, repair_ws,
+                               repair_stats);
+        st.extend.edges.edges += repair_stats.edges.edges;
+        st.extend.edges.checks += repair_stats.edges.checks;
+      }
       const OracleCounters& after = oracle_counters();
       st.expand_work +=
           oracle_work(after.queries - before.queries, after.sphere_tests - before.sphere_tests,
                       after.points - before.points);
       sv.set_frame(frame);
       ++st.lazy_certified;
+      if (repaired) {
+        // The inserted nodes, in the current frame, certified in frame e like the edge was.
+        const Eigen::Matrix3d from_e = to_e.transpose();
+        for (const Config& q_e : repair_chain) {
+          nodes.push_back(rotate_config(from_e, q_e));
+          parent.push_back(parent[k]);
+          edge_frame.push_back(edge_frame[k]);
+          certified.push_back(1);
+          dead.push_back(0);
+          nn.add(nodes.back());
+          parent[k] = static_cast<int>(nodes.size()) - 1;
+        }
+        ++st.lazy_repaired;
+        st.repair_nodes += repair_chain.size();
+        ok = true;
+      }
       if (ok) {
         certified[k] = 1;
         continue;
       }
       ++st.lazy_failures;
-      dead[k] = 1;
-      ++st.dead_nodes;
-      for (std::size_t i = k + 1; i < nodes.size(); ++i)
-        if (!dead[i] && dead[parent[i]]) {
-          dead[i] = 1;
-          ++st.dead_nodes;
-        }
-      rebuild_nn();
+      cut_subtree(k);
       return false;
     }
     return true;
@@ -379,10 +442,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   st.search_seconds = elapsed() - st.refine_seconds;
 
   if (config.keep_tree) {
+    // Renumbered so that parents precede children (docs/formats.md) even after repairs.
     const Eigen::Matrix3d to_oracle = frame.transpose();
-    result.tree.reserve(nodes.size());
-    for (const auto& q : nodes) result.tree.push_back(rotate_config(to_oracle, q));
-    result.tree_parent = parent;
+    const std::vector<int> order = parents_first_order(parent);
+    std::vector<int> renumbered(nodes.size(), -1);
+    for (std::size_t i = 0; i < order.size(); ++i) renumbered[order[i]] = static_cast<int>(i);
+    result.tree.reserve(order.size());
+    for (int n : order) {
+      result.tree.push_back(rotate_config(to_oracle, nodes[n]));
+      result.tree_parent.push_back(parent[n] < 0 ? -1 : renumbered[parent[n]]);
+    }
   }
   if (solved_node >= 0) {
     std::vector<int> chain;

@@ -63,6 +63,10 @@ struct PlannerConfig {
   /// edge that fails then cuts its subtree off the tree. The path is still certified edge by
   /// edge before it counts, and re-validated after. Sets ExtendConfig::lazy_edges.
   bool lazy_edges = false;
+  /// Lazy edges: a failed edge is first repaired (planner/edge_repair.h: split at retracted
+  /// midpoints, at most this many times along a branch) and its subtree is cut off only when
+  /// that fails; 0 = cut at once.
+  int lazy_repair_depth = 3;
   std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
   double path_resolution = 0.01;       ///< max sample travel between returned configurations
   bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
@@ -78,6 +82,8 @@ struct PlanStats {
   std::uint64_t rotations = 0;
   std::uint64_t lazy_certified = 0;  ///< lazy edges certified on candidate paths
   std::uint64_t lazy_failures = 0;   ///< lazy edges that failed (their subtrees cut off)
+  std::uint64_t lazy_repaired = 0;   ///< failed lazy edges repaired instead (not in failures)
+  std::uint64_t repair_nodes = 0;    ///< nodes those repairs inserted
   std::uint64_t dead_nodes = 0;      ///< nodes cut off by those failures
   std::size_t boxes = 0;
   int refine_level = 0;

@@ -138,14 +138,41 @@ TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const auto dir = test::scratch_dir("plan_lazy_cut");
   ASSERT_EQ(run("plan " + problem + " --planner rrt --eta 0.3 --lazy-edges true --seed 2" +
-                " --threads 1 --out " + dir.string() + kSetup),
+                " --lazy-repair-depth 0 --threads 1 --out " + dir.string() + kSetup),
             0);
   const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
   EXPECT_TRUE(report["solved"].get<bool>());
   EXPECT_GE(report["counts"]["lazy_failures"].get<int>(), 10);
+  EXPECT_EQ(report["counts"]["lazy_repaired"].get<int>(), 0);
   EXPECT_GE(report["counts"]["dead_nodes"].get<int>(),
             report["counts"]["lazy_failures"].get<int>());
   EXPECT_TRUE(report["revalidation"]["valid"].get<bool>());
+}
+
+TEST(PlanE2E, LazyEdgeRepairsSpliceNodesDeterministicallyAndTheTreeStaysParentsFirst) {
+  // Straight steps of 0.15 with repairs on (the default depth): this seed repairs one failed
+  // edge (measured: 1 repair, 1 inserted node, nothing cut). The inserted node becomes the parent
+  // of an older node, and the written tree is renumbered so that every parent still precedes
+  // its children.
+  const std::string options = " --planner rrt --eta 0.15 --lazy-edges true --seed 2 --tree";
+  expect_same_path_on_one_and_two_threads(options, "plan_lazy_repair");
+  const auto dir = std::filesystem::path(CMG_BINARY_DIR) / "test-scratch" / "plan_lazy_repair_a";
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_GE(report["counts"]["lazy_repaired"].get<int>(), 1);
+  EXPECT_GE(report["counts"]["repair_nodes"].get<int>(),
+            report["counts"]["lazy_repaired"].get<int>());
+  EXPECT_TRUE(report["revalidation"]["valid"].get<bool>());
+  std::ifstream in(report["tree_file"].get<std::string>());
+  std::string line;
+  std::getline(in, line);  // header
+  int index = 0, parent = 0;
+  while (in >> parent) {
+    EXPECT_LT(parent, index) << "node " << index;
+    std::getline(in, line);
+    ++index;
+  }
+  EXPECT_EQ(index, report["counts"]["nodes"].get<int>());
 }
 
 TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
@@ -261,6 +288,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --manifold-steps 101"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-edges true --local-fraction 0.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-edges maybe"), 2);
+  EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth 9"), 2);
 }
 
 }  // namespace
