@@ -38,6 +38,7 @@ void ExtendStats::add(const ExtendStats& o) {
   section_searches += o.section_searches;
   section_rescues += o.section_rescues;
   edge_failures += o.edge_failures;
+  eager_edges += o.eager_edges;
   edges.edges += o.edges.edges;
   edges.checks += o.edges.checks;
   oracle_queries += o.oracle_queries;
@@ -305,8 +306,16 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
       if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
         ++stats.steps;
         // Lazy: a contact step's node passed its retraction; a straight one is checked here.
-        ok = config_.lazy_edges ? (config_.contact_aware || validity_.valid(next))
-                                : validity_.edge_valid(q, next, &stats.edges);
+        // A step that moves more than a radian in the chart is certified at once, as without
+        // lazy edges: on 09301 (seed 3, 15.3k steps) 11 of the 12 steps that moved 1.8-4.4 failed
+        // (they cross the chart's pitch boundary, where roll and yaw jump by pi, or turn about
+        // the gimbal axis), while none from 0.2 to 1.01 did, and 3 of the rest. Which edges are
+        // certified early changes the speed only, never what a path may use.
+        const bool eager =
+            config_.lazy_edges && config_distance(q, next) > std::max(1.0, 2 * config_.eta);
+        if (eager) ++stats.eager_edges;
+        ok = config_.lazy_edges && !eager ? (config_.contact_aware || validity_.valid(next))
+                                          : validity_.edge_valid(q, next, &stats.edges);
         if (!ok) ++stats.edge_failures;
       }
       if (ok || attempt == config_.step_halvings) break;

@@ -85,6 +85,7 @@ nlohmann::json to_json(const PlanStats& s) {
           {"section_searches", s.extend.section_searches},
           {"section_rescues", s.extend.section_rescues},
           {"edge_failures", s.extend.edge_failures},
+          {"eager_edges", s.extend.eager_edges},
           {"edges_checked", s.extend.edges.edges},
           {"edge_oracle_checks", s.extend.edges.checks},
           {"oracle_queries", s.extend.oracle_queries},

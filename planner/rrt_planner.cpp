@@ -114,8 +114,17 @@ void children_of(const std::vector<int>& parent, std::vector<int>& offsets,
     if (parent[i] >= 0) children[fill[parent[i]]++] = static_cast<int>(i);
 }
 
-/// Node order in which every parent precedes its children (breadth-first from the root, node 0).
+/// Node order in which every parent precedes its children: insertion order when it already is
+/// one, otherwise breadth-first from the root (node 0).
 std::vector<int> parents_first_order(const std::vector<int>& parent) {
+  bool in_order = true;
+  for (std::size_t i = 0; i < parent.size() && in_order; ++i)
+    in_order = parent[i] < static_cast<int>(i);
+  if (in_order) {
+    std::vector<int> identity(parent.size());
+    for (std::size_t i = 0; i < identity.size(); ++i) identity[i] = static_cast<int>(i);
+    return identity;
+  }
   std::vector<int> offsets, children, order{0};
   children_of(parent, offsets, children);
   for (std::size_t i = 0; i < order.size(); ++i)
