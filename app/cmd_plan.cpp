@@ -435,9 +435,9 @@ Runner register_plan(CLI::App& root) {
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--lazy-edges", c.lazy_edges,
-                  "certify a tree edge only when a path to the goal uses it (a failing edge cuts "
-                  "its subtree off); the path is certified edge by edge before it counts "
-                  "(true/false)")
+                  "certify a tree edge only when a path to the goal uses it (a failing edge is "
+                  "repaired, see --lazy-repair-depth, or else its subtree is cut off); the path is "
+                  "certified edge by edge before it counts (true/false)")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--lazy-repair-depth", c.lazy_repair_depth,

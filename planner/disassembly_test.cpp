@@ -39,8 +39,8 @@ struct PosedPoints {
 void support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
   const auto& o = *static_cast<const PosedPoints*>(obj);
   // Search in the points' own frame: d_local = R^T d.
-  const Eigen::Vector3d d = o.pose.linear().transpose() *
-                            Eigen::Vector3d(ccdVec3X(dir), ccdVec3Y(dir), ccdVec3Z(dir));
+  const Eigen::Vector3d d =
+      o.pose.linear().transpose() * Eigen::Vector3d(ccdVec3X(dir), ccdVec3Y(dir), ccdVec3Z(dir));
   double best = -std::numeric_limits<double>::infinity();
   const Eigen::Vector3d* arg = &o.points->front();
   for (const auto& p : *o.points) {
