@@ -84,7 +84,7 @@ struct ExtendStats {
   std::uint64_t section_searches = 0;  ///< failed retractions handed to the section search
   std::uint64_t section_rescues = 0;   ///< ... that it brought to the node margin
   std::uint64_t edge_failures = 0;
-  std::uint64_t eager_edges = 0;  ///< lazy edges: steps certified at once (moved > 1 in the chart)
+  std::uint64_t eager_edges = 0;  ///< lazy: steps certified at once (moved > max(1, 2 eta))
   EdgeCheckStats edges;
   std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)
   std::uint64_t oracle_spheres = 0;  ///< bounding-sphere tests inside those queries

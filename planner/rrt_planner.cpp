@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
 #include "models/error.h"
 #include "planner/edge_repair.h"
@@ -122,7 +123,7 @@ std::vector<int> parents_first_order(const std::vector<int>& parent) {
     in_order = parent[i] < static_cast<int>(i);
   if (in_order) {
     std::vector<int> identity(parent.size());
-    for (std::size_t i = 0; i < identity.size(); ++i) identity[i] = static_cast<int>(i);
+    std::iota(identity.begin(), identity.end(), 0);
     return identity;
   }
   std::vector<int> offsets, children, order{0};
