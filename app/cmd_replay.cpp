@@ -51,6 +51,7 @@ void validate(const sim::ReplayConfig& c) {
   check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0,
         "--speed and --angular-speed must be > 0");
   check(c.threads >= 0, "--threads must be >= 0");
+  check(c.point_depth.area_samples >= 0, "--point-samples must be >= 0");
 }
 
 int run_replay(ReplayOptions o) {
@@ -150,6 +151,11 @@ Runner register_replay(CLI::App& root) {
                   "two checkers disagree when they differ by more than this (normalized)")
       ->capture_default_str();
   sub->add_option("--near", c.near, "values above this are 'clear' and compare equal")
+      ->capture_default_str();
+  sub->add_option("--point-samples", c.point_depth.area_samples,
+                  "area samples per part (plus every vertex) whose exact depth on the meshes "
+                  "judges each pose where a piece depth exceeds delta + bulge: the path fails "
+                  "there only if some point is deeper than delta (0: piece depths fail it alone)")
       ->capture_default_str();
   sub->add_option("--bulge", c.decomposition.max_bulge,
                   "convex pieces may stick out this far beyond the surface (normalized)")

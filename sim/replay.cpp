@@ -87,13 +87,28 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   if (ws->sdf < -r.delta - tiny)
     r.failures.push_back("SDF: F(q) = " + num(ws->sdf) + " at " + where(*ws) +
                          " is below -delta = " + num(-r.delta));
-  // FCL's depth comes from the convex pieces, so the pieces' bulge is allowed on top of delta.
-  if (wf->fcl < -r.allowance_pieces - tiny)
-    r.failures.push_back("FCL: penetration " + num(-wf->fcl) + " at " + where(*wf) +
-                         " exceeds delta + piece bulge = " + num(r.allowance_pieces));
-  if (wm->mujoco < -r.allowance_pieces - tiny)
-    r.failures.push_back("MuJoCo: penetration " + num(-wm->mujoco) + " at " + where(*wm) +
-                         " exceeds delta + piece bulge = " + num(r.allowance_pieces));
+  // FCL's and MuJoCo's depths come from the convex pieces, so the pieces' bulge is allowed on top
+  // of delta. Beyond that, the exact point depth decides (review_piece_depths).
+  const PieceDepthReview& v = r.piece_review;
+  auto piece_depth = [&](const char* who, double depth, const PoseCheck& at) {
+    const std::string s = std::string(who) + ": penetration " + num(depth) + " at " + where(at) +
+                          " exceeds delta + piece bulge = " + num(r.allowance_pieces);
+    if (!v.ran)
+      r.failures.push_back(s);
+    else if (v.confirmed_pose >= 0)
+      r.failures.push_back(s + "; the exact point depth confirms it: " +
+                           num(-r.poses[v.confirmed_pose].point_depth) + " at " +
+                           where(r.poses[v.confirmed_pose]));
+    else
+      r.warnings.push_back(
+          s + ", but at all " + std::to_string(v.flagged) +
+          " such poses the deepest surface point is within delta (exact point "
+          "depth at most " +
+          num(-v.worst_clearance) +
+          "): the pieces' separating translation overstates the point depth there");
+  };
+  if (wf->fcl < -r.allowance_pieces - tiny) piece_depth("FCL", -wf->fcl, *wf);
+  if (wm->mujoco < -r.allowance_pieces - tiny) piece_depth("MuJoCo", -wm->mujoco, *wm);
   const Pose& goal = p.normalized.goal;
   const Pose& last = r.poses.back().pose;
   const double end_error = (last.position - goal.position).norm();
@@ -127,6 +142,40 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                            std::to_string(r.dynamic.contact_overflows) + " steps");
   }
   r.verdict = r.failures.empty() ? "pass" : "fail";
+}
+
+// Exact point depth at the poses whose piece depth exceeds the allowance, deepest first; stops at
+// the first one deeper than delta, which the verdict then reports as confirmed.
+void review_piece_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
+  const double tiny = 1e-12, limit = -r.allowance_pieces - tiny;
+  auto piece = [](const PoseCheck& pc) { return std::min(pc.fcl, pc.mujoco); };
+  std::vector<int> flagged;
+  for (const auto& pc : r.poses)
+    if (piece(pc) < limit) flagged.push_back(pc.index);
+  PieceDepthReview& v = r.piece_review;
+  v.flagged = static_cast<int>(flagged.size());
+  if (flagged.empty() || c.point_depth.area_samples <= 0) return;
+  const auto t0 = clock::now();
+  std::stable_sort(flagged.begin(), flagged.end(),
+                   [&](int a, int b) { return piece(r.poses[a]) < piece(r.poses[b]); });
+  const PointDepth depth(p.normalized.static_part, p.normalized.moving_part, c.point_depth);
+  v.ran = true;
+  v.area_samples = c.point_depth.area_samples;
+  v.points = depth.points();
+  for (const int i : flagged) {
+    PoseCheck& pc = r.poses[i];
+    pc.point_depth = depth.at(pc.pose.isometry(), c.threads).clearance;
+    ++v.examined;
+    if (pc.point_depth < v.worst_clearance) {
+      v.worst_clearance = pc.point_depth;
+      v.worst_pose = i;
+    }
+    if (pc.point_depth < -r.delta - tiny) {
+      v.confirmed_pose = i;
+      break;
+    }
+  }
+  v.seconds = seconds_since(t0);
 }
 
 }  // namespace
@@ -253,6 +302,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                             c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
                             c.dynamic_config);
   }
+  review_piece_depths(r, p, c);
   judge(r, p, c);
   return r;
 }

@@ -4,6 +4,7 @@
 // in which a mocap target drags the part along the path through a weld. All lengths are in
 // normalized units (the planner's, where delta lives) unless a name says otherwise.
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "sim/convex_decomposition.h"
 #include "sim/mjcf.h"
 #include "sim/mujoco_scene.h"
+#include "sim/point_depth.h"
 
 namespace cmg::sim {
 
@@ -32,13 +34,16 @@ struct ReplayConfig {
   DynamicConfig dynamic_config;
   bool dynamic = false;
   Narrowphase narrowphase = Narrowphase::kEpa;  ///< MuJoCo's mesh-mesh collision
-  std::filesystem::path cache_dir;              ///< decomposition cache; empty: none
-  std::filesystem::path mjcf_file;              ///< also write the model here when non-empty
-  double max_step = 0.005;      ///< densify: translation between checked poses (0: as given)
-  double max_rotation = 0.005;  ///< densify: rotation between checked poses (rad)
-  double tolerance = 0.005;     ///< two checkers disagree when they differ by more than this
-  double near = 0.02;           ///< values above are "clear" and compare equal (<= margin)
-  int threads = 0;              ///< 0: all cores
+  /// Judges the poses where a piece depth exceeds delta + bulge (sim/point_depth.h);
+  /// area_samples 0: those depths fail the path by themselves.
+  PointDepthConfig point_depth;
+  std::filesystem::path cache_dir;  ///< decomposition cache; empty: none
+  std::filesystem::path mjcf_file;  ///< also write the model here when non-empty
+  double max_step = 0.005;          ///< densify: translation between checked poses (0: as given)
+  double max_rotation = 0.005;      ///< densify: rotation between checked poses (rad)
+  double tolerance = 0.005;         ///< two checkers disagree when they differ by more than this
+  double near = 0.02;               ///< values above are "clear" and compare equal (<= margin)
+  int threads = 0;                  ///< 0: all cores
   /// The path's end must be the problem's goal pose ("pose") or pass Assemble-Them-All's test
   /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end).
   std::string goal_test = "pose";
@@ -57,6 +62,22 @@ struct PoseCheck {
   bool disagree = false;
   double dynamic_tracking = -1.0;   ///< dynamic: target-to-part translation error here
   double dynamic_min_dist = 1e300;  ///< dynamic: deepest contact since the previous pose
+  /// Exact point depth as a signed clearance (sim/point_depth.h); NaN where not examined.
+  double point_depth = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The exact point depth at the poses whose piece depth (FCL or MuJoCo) exceeds delta + bulge,
+/// deepest piece depth first, until one is deeper than delta (confirmed) or all are examined.
+struct PieceDepthReview {
+  bool ran = false;
+  int area_samples = 0;     ///< per part (plus every vertex)
+  int flagged = 0;          ///< poses beyond the allowance
+  int examined = 0;         ///< of those, looked at (all unless confirmed early)
+  int confirmed_pose = -1;  ///< first examined pose deeper than delta, or -1
+  int worst_pose = -1;      ///< lowest point-depth clearance among the examined
+  double worst_clearance = std::numeric_limits<double>::infinity();
+  std::size_t points = 0;  ///< surface points per pose (both parts)
+  double seconds = 0.0;
 };
 
 /// Agreement of two checkers over the poses where either is below `near`.
@@ -92,6 +113,7 @@ struct ReplayReport {
   double allowance_pieces = 0.0;  ///< delta + both parts' bulge: limit for piece-based depths
   double max_penetration_sdf = 0.0, max_penetration_fcl = 0.0, max_penetration_mujoco = 0.0;
   std::vector<Agreement> agreement;
+  PieceDepthReview piece_review;
   int disagreements = 0;  ///< poses where some pair of checkers disagrees
   PartFidelity static_fidelity, moving_fidelity;
   MjcfScene scene;          ///< xml cleared after use; counts kept

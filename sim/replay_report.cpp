@@ -1,5 +1,6 @@
 // Replay report: JSON (keys documented in docs/replay.md), terminal summary, and the sidecar's
 // set-up object read back into a SetupConfig.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -24,6 +25,7 @@ json pose_json(const PoseCheck& p, bool dynamic) {
             {"mujoco", p.mujoco},
             {"contacts", p.contacts},
             {"disagree", p.disagree}};
+  if (p.point_depth == p.point_depth) j["point_depth"] = p.point_depth;
   if (dynamic) {
     j["dynamic_tracking"] = p.dynamic_tracking >= 0 ? json(p.dynamic_tracking) : json(nullptr);
     j["dynamic_min_dist"] = finite(p.dynamic_min_dist);
@@ -52,6 +54,21 @@ json dynamic_json(const DynamicResult& d, double to_input) {
           {"seconds", d.seconds},
           {"steps_per_second", d.seconds > 0 ? d.steps / d.seconds : 0.0},
           {"contact_overflows", d.contact_overflows}};
+}
+
+json review_json(const PieceDepthReview& v, double to_input) {
+  const bool some = v.worst_pose >= 0;
+  return {{"ran", v.ran},
+          {"area_samples", v.area_samples},
+          {"points", v.points},
+          {"flagged_poses", v.flagged},
+          {"examined_poses", v.examined},
+          {"confirmed_pose", v.confirmed_pose >= 0 ? json(v.confirmed_pose) : json(nullptr)},
+          {"worst_pose", some ? json(v.worst_pose) : json(nullptr)},
+          {"max_point_depth", some ? json(std::max(0.0, -v.worst_clearance)) : json(nullptr)},
+          {"max_point_depth_input_units",
+           some ? json(std::max(0.0, -v.worst_clearance) * to_input) : json(nullptr)},
+          {"seconds", v.seconds}};
 }
 
 template <class T>
@@ -106,6 +123,7 @@ json to_json(const ReplayReport& r) {
             {"disagreements", r.disagreements},
             {"disagreement_poses", flagged},
             {"agreement", agreement},
+            {"piece_depth_review", review_json(r.piece_review, to_input)},
             {"decomposition",
              {{"static", to_json(r.static_fidelity, to_input)},
               {"moving", to_json(r.moving_fidelity, to_input)}}},
@@ -168,6 +186,16 @@ std::string summary(const ReplayReport& r) {
                   d.reached_goal ? "reached the goal" : (d.stuck ? "STUCK" : "missed the goal"),
                   d.final_translation_error, d.max_tracking_translation, d.max_tracking_rotation,
                   d.max_penetration, d.max_contact_force, d.steps, d.seconds);
+    s += b;
+  }
+  const PieceDepthReview& v = r.piece_review;
+  if (v.ran) {
+    std::snprintf(b, sizeof b,
+                  "  piece depth beyond the allowance at %d poses: exact point depth (%zu points) "
+                  "%s, max %.4g over %d examined\n",
+                  v.flagged, v.points,
+                  v.confirmed_pose >= 0 ? "BEYOND delta" : "within delta at every one",
+                  std::max(0.0, -v.worst_clearance), v.examined);
     s += b;
   }
   for (const auto& f : r.failures) s += "  failure: " + f + "\n";

@@ -91,8 +91,16 @@ TEST(SimReplay, PegPushedIntoTheWallFailsEveryChecker) {
       r.poses.begin(), r.poses.end(),
       [](const sim::PoseCheck& a, const sim::PoseCheck& b) { return a.fcl < b.fcl; });
   EXPECT_EQ(deepest->source_index, 2);
+  // The exact point depth on the meshes confirms the piece depth (a face pushed into a wall: the
+  // two coincide), at the deepest pose, first examined.
+  EXPECT_TRUE(r.piece_review.ran);
+  EXPECT_EQ(r.piece_review.confirmed_pose, deepest->index);
+  EXPECT_EQ(r.piece_review.examined, 1);
+  EXPECT_NEAR(r.poses[deepest->index].point_depth, -depth, 1e-7);
+  EXPECT_NE(all.find("the exact point depth confirms it"), std::string::npos) << all;
   const auto j = sim::to_json(r);
   EXPECT_EQ(j["verdict"], "fail");
+  EXPECT_EQ(j["piece_depth_review"]["confirmed_pose"], deepest->index);
   EXPECT_EQ(j["poses"][deepest->index]["fcl_method"], "pieces_epa");
 }
 

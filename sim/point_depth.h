@@ -1,0 +1,52 @@
+#pragma once
+// The deepest surface point of either part inside the other at a pose, on the original meshes
+// (sim::MeshQuery: exact distance, pseudonormal sign), independent of the planner's grid and of
+// its exact-depth code. This is the quantity delta bounds. Replay uses it to judge the poses where
+// a convex-piece depth (FCL's EPA, MuJoCo) exceeds delta + bulge: a piece pair's depth is the
+// shortest translation that separates the two pieces, which can exceed every point's depth: two
+// bars w wide crossing in a w x w x 0.9 w block need a 0.9 w translation, while no point is more
+// than w / 2 deep (tests/test_sim_point_depth.cpp). So it does not fail a path alone
+// (docs/replay.md).
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include "models/mesh.h"
+#include "sim/mesh_query.h"
+
+namespace cmg::sim {
+
+struct PointDepthConfig {
+  int area_samples = 100000;  ///< per part, plus every vertex; 0 = off
+  std::uint64_t seed = 211;   ///< not the planner's sample seeds: other points than its own
+};
+
+struct PointDepthResult {
+  /// Smallest signed distance (negative: the deepest point's depth) over the points inside the
+  /// other part's bounding box (a point outside it is outside the part); +infinity if none.
+  double clearance = 0.0;
+  bool moving_point = true;  ///< the deepest point is on the moving part (else the static one)
+  Eigen::Vector3d world = Eigen::Vector3d::Zero();  ///< where it is at the pose
+  std::size_t inside_box = 0;  ///< points inside the other part's bounding box (measured)
+};
+
+class PointDepth {
+ public:
+  /// Both meshes in the same units; static in the world frame, moving in its own frame.
+  /// Throws InputError for area_samples < 1 or a zero-area mesh.
+  PointDepth(const Mesh& static_mesh, const Mesh& moving_mesh, const PointDepthConfig& config);
+
+  /// Thread-safe; parallel over the points (OpenMP, `threads`, 0 = all cores) when called
+  /// outside a parallel region. The result does not depend on the thread count.
+  PointDepthResult at(const Eigen::Isometry3d& moving_pose, int threads = 0) const;
+
+  std::size_t points() const { return moving_points_.size() + static_points_.size(); }
+
+ private:
+  MeshQuery static_query_, moving_query_;
+  Eigen::AlignedBox3d static_box_, moving_box_;
+  std::vector<Eigen::Vector3d> moving_points_;  ///< moving frame
+  std::vector<Eigen::Vector3d> static_points_;  ///< world frame
+};
+
+}  // namespace cmg::sim
