@@ -229,6 +229,49 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
   }
 }
 
+// The cluster values evaluated at the end of the last motion certified on this thread, per side:
+// an extension's next step starts where the last one ended, so it reads them instead of
+// evaluating them again (the same kernel on the same pose: the same floats).
+struct EndValues {
+  const SampleHierarchy* samples = nullptr;
+  const float* grid = nullptr;
+  Eigen::Matrix3f a = Eigen::Matrix3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  Eigen::Vector3f b = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  std::uint32_t generation = 0;
+  std::vector<std::uint32_t> stamp;  ///< per cluster: == generation iff `values` hold that pose's
+  std::vector<float> values;         ///< kClusterSize per cluster
+  bool holds(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) const {
+    return samples == &s && grid == g.data && a == pose.a && b == pose.b;
+  }
+  // From now on the values of `pose`; returns the generation that held the previous pose's.
+  std::uint32_t start(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
+    const std::size_t n = s.clusters().size();
+    if (stamp.size() != n || samples != &s || grid != g.data) {
+      stamp.assign(n, 0);
+      values.resize(n * SampleHierarchy::kClusterSize);
+      generation = 0;
+    }
+    samples = &s;
+    grid = g.data;
+    a = pose.a;
+    b = pose.b;
+    if (++generation == 0) {  // wrapped: no stamp may match by accident
+      std::fill(stamp.begin(), stamp.end(), 0);
+      generation = 2;
+      return 1;
+    }
+    return generation - 1;
+  }
+  float* slot(int cluster) {
+    return values.data() + std::size_t(cluster) * SampleHierarchy::kClusterSize;
+  }
+};
+
+EndValues& end_values(bool reverse) {
+  thread_local EndValues cache[2];
+  return cache[reverse ? 1 : 0];
+}
+
 bool certify_side(const MotionSide& side, const SdfGrid& sdf,
                   const std::function<Eigen::Isometry3d(double)>& pose_at, double dt, double dtheta,
                   float delta, double resolution) {
@@ -242,6 +285,10 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
     b = b.inverse();
   }
   const IndexPose ia(a, sdf), ib(b, sdf);
+  EndValues& cache = end_values(side.reverse);
+  const bool cached_a = cache.holds(s, g, ia);
+  const std::uint32_t a_generation = cache.start(s, g, ib);
+  const std::uint32_t b_generation = cache.generation;
   const auto& pts = s.points();
   std::vector<PendingPoint> pending;
   const float fdt = static_cast<float>(dt), fdth = static_cast<float>(dtheta);
@@ -271,9 +318,19 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
       const float lba = g.lower_bound(g.value_index(ua), ua, cl.radius);
       const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
       if (segment_lower(lba, lbb, g.lipschitz * (fdt + r * fdth)) > -delta) continue;
-      float values_a[SampleHierarchy::kClusterSize], values_b[SampleHierarchy::kClusterSize];
-      cluster_values(s, cl, ua, ia, g, values_a);
+      float values_a[SampleHierarchy::kClusterSize];
+      float* values_b = cache.slot(c);
+      // Reused values count as points: a hit depends on which thread certified the previous
+      // motion, and the counters drive the refinement schedule, which must not.
+      if (cached_a && cache.stamp[c] == a_generation) {
+        std::copy(values_b, values_b + SampleHierarchy::kClusterSize, values_a);
+        oracle_counters().points += cl.end - cl.begin;
+        oracle_counters().reused_points += cl.end - cl.begin;
+      } else {
+        cluster_values(s, cl, ua, ia, g, values_a);
+      }
       cluster_values(s, cl, ub, ib, g, values_b);
+      cache.stamp[c] = b_generation;
       for (int p = cl.begin; p < cl.end; ++p) {
         const float va = values_a[p - cl.begin], vb = values_b[p - cl.begin];
         if (!(va > -delta) || !(vb > -delta)) return false;

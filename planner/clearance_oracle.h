@@ -97,6 +97,9 @@ struct OracleCounters {
   std::uint64_t sphere_tests = 0;  ///< sphere bounds that read a grid (coarse or fine)
   std::uint64_t box_tests = 0;     ///< sphere-vs-SurfaceBoxes tests (no grid read)
   std::uint64_t points = 0;
+  /// Of `points`, values read back at the start of a motion where the previous one (on this
+  /// thread) ended, not evaluated again (certify_motion).
+  std::uint64_t reused_points = 0;
 };
 OracleCounters& oracle_counters();
 

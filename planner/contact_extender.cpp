@@ -44,6 +44,7 @@ void ExtendStats::add(const ExtendStats& o) {
   oracle_queries += o.oracle_queries;
   oracle_spheres += o.oracle_spheres;
   oracle_points += o.oracle_points;
+  oracle_reused_points += o.oracle_reused_points;
 }
 
 // The least-norm dq with d_i + J_i dq >= target for every contact (a QP in 6 unknowns), by

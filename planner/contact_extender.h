@@ -89,6 +89,7 @@ struct ExtendStats {
   std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)
   std::uint64_t oracle_spheres = 0;  ///< bounding-sphere tests inside those queries
   std::uint64_t oracle_points = 0;   ///< sample evaluations inside those queries
+  std::uint64_t oracle_reused_points = 0;  ///< of which read back from the previous motion's end
   void add(const ExtendStats& o);
 };
 

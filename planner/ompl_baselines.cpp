@@ -320,6 +320,7 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
     st.extend.oracle_queries = after.queries - before.queries;
     st.extend.oracle_spheres = after.sphere_tests - before.sphere_tests;
     st.extend.oracle_points = after.points - before.points;
+    st.extend.oracle_reused_points = after.reused_points - before.reused_points;
 
     ob::PlannerData data(si);
     planner->getPlannerData(data);

@@ -91,6 +91,7 @@ nlohmann::json to_json(const PlanStats& s) {
           {"oracle_queries", s.extend.oracle_queries},
           {"oracle_sphere_tests", s.extend.oracle_spheres},
           {"oracle_points", s.extend.oracle_points},
+          {"oracle_reused_points", s.extend.oracle_reused_points},
           {"levels", levels}};
 }
 

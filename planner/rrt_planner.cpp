@@ -407,6 +407,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       batch_stats[b].oracle_queries = after.queries - before.queries;
       batch_stats[b].oracle_spheres = after.sphere_tests - before.sphere_tests;
       batch_stats[b].oracle_points = after.points - before.points;
+      batch_stats[b].oracle_reused_points = after.reused_points - before.reused_points;
     }
     for (int b = 0; b < config.batch; ++b) {
       st.extend.add(batch_stats[b]);

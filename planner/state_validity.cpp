@@ -53,7 +53,11 @@ bool StateValidity::edge_valid(const Config& a, const Config& b, EdgeCheckStats*
   const Config d = chart_difference(a, b);
   const double dt = d.head<3>().norm();
   const double dtheta = rotation_travel_bound(d[3], d[4], d[5]);
-  auto pose_at = [&](double t) { return oracle_pose(interpolate(a, b, t)); };
+  // The ends exactly (interpolate's wrapping can move them by an ulp): the next step's edge then
+  // starts at the very pose this one ends at, and the oracle reuses its values there.
+  auto pose_at = [&](double t) {
+    return oracle_pose(t <= 0.0 ? a : t >= 1.0 ? b : interpolate(a, b, t));
+  };
   const std::uint64_t before = oracle_counters().queries;
   bool ok = true;
   // Long edges (most are goal connections through the other part) are probed first: single

@@ -575,5 +575,53 @@ TEST(StateValidity, CertifiedEdgesNeverCrossTheSlab) {
   EXPECT_FALSE(sv.edge_valid(a, b));
 }
 
+// An extension certifies its steps in a chain, each edge starting where the last one ended; the
+// oracle then reads the cluster values at the shared end instead of evaluating them again. The
+// answers must be those of edges certified on their own (an unrelated edge in between empties the
+// reuse), near contact where some edges fail and some pass.
+TEST(StateValidity, ChainedEdgesReuseEndValuesWithTheSameAnswers) {
+  const SlabFixture f;
+  const StateValidity sv(*f.oracle);
+  std::mt19937_64 rng(17);
+  std::vector<Config> chain(1, Config::Zero());
+  chain[0][2] = 0.05;
+  for (int k = 0; k < 400; ++k) {
+    Config q = chain.back();
+    q[0] += 0.004 * (uniform01(rng) - 0.3);
+    q[1] += 0.004 * (uniform01(rng) - 0.5);
+    q[2] = 0.05 + sv.delta() * (2.4 * uniform01(rng) - 0.8);  // from 0.8 delta deep to 1.6 above
+    for (int i = 3; i < 6; ++i) q[i] += 0.01 * (uniform01(rng) - 0.5);
+    chain.push_back(q);
+  }
+  Config far_a = Config::Zero(), far_b = Config::Zero();
+  far_a[2] = far_b[2] = 0.5;
+  far_b[0] = 0.01;
+  std::vector<char> chained, alone;
+  OracleCounters chained_work, alone_work;
+  auto certify = [&](const Config& a, const Config& b, OracleCounters& work) {
+    const OracleCounters before = oracle_counters();
+    const bool ok = sv.edge_valid(a, b);
+    work.points += oracle_counters().points - before.points;
+    work.reused_points += oracle_counters().reused_points - before.reused_points;
+    return ok;
+  };
+  for (std::size_t k = 0; k + 1 < chain.size(); ++k)
+    chained.push_back(certify(chain[k], chain[k + 1], chained_work));
+  for (std::size_t k = 0; k + 1 < chain.size(); ++k) {
+    ASSERT_TRUE(sv.edge_valid(far_a, far_b));
+    alone.push_back(certify(chain[k], chain[k + 1], alone_work));
+  }
+  EXPECT_EQ(chained, alone);
+  const auto passed = std::count(chained.begin(), chained.end(), 1);
+  EXPECT_GT(passed, 50);
+  EXPECT_LT(passed, 350);
+  // Reused values count as points, so both read the same number; measured: 0.40 of the chained
+  // edges' values are reused (284 of the 400 edges pass).
+  EXPECT_EQ(chained_work.points, alone_work.points);
+  EXPECT_EQ(alone_work.reused_points, 0u);
+  EXPECT_GT(chained_work.reused_points, 0.3 * chained_work.points)
+      << chained_work.reused_points << " of " << chained_work.points;
+}
+
 }  // namespace
 }  // namespace cmg
