@@ -229,47 +229,58 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
   }
 }
 
-// The cluster values evaluated at the end of the last motion certified on this thread, per side:
-// an extension's next step starts where the last one ended, so it reads them instead of
-// evaluating them again (the same kernel on the same pose: the same floats).
-struct EndValues {
+// Cluster values at one pose, kept per thread and side so that a later query at exactly that pose
+// (bit for bit) reads them instead of evaluating them again: the same kernel on the same pose gives
+// the same floats. Two are kept: where the last certified motion ended (an extension's next step
+// starts there) and the last contact band (samples_in_band, at the node an extension step just
+// accepted, which its edge then ends at).
+struct PoseValues {
   const SampleHierarchy* samples = nullptr;
   const float* grid = nullptr;
   Eigen::Matrix3f a = Eigen::Matrix3f::Constant(std::numeric_limits<float>::quiet_NaN());
   Eigen::Vector3f b = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-  std::uint32_t generation = 0;
-  std::vector<std::uint32_t> stamp;  ///< per cluster: == generation iff `values` hold that pose's
+  std::uint32_t generation = 1;
+  std::vector<std::uint32_t> stamp;  ///< per cluster: == generation iff `values` hold the pose's
   std::vector<float> values;         ///< kClusterSize per cluster
+
   bool holds(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) const {
     return samples == &s && grid == g.data && a == pose.a && b == pose.b;
   }
-  // From now on the values of `pose`; returns the generation that held the previous pose's.
-  std::uint32_t start(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
+  bool has(int cluster) const { return stamp[cluster] == generation; }
+  float* slot(int cluster) {
+    return values.data() + std::size_t(cluster) * SampleHierarchy::kClusterSize;
+  }
+  // From now on the values at `pose`, none yet.
+  void reset(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
     const std::size_t n = s.clusters().size();
     if (stamp.size() != n || samples != &s || grid != g.data) {
       stamp.assign(n, 0);
       values.resize(n * SampleHierarchy::kClusterSize);
-      generation = 0;
     }
     samples = &s;
     grid = g.data;
     a = pose.a;
     b = pose.b;
-    if (++generation == 0) {  // wrapped: no stamp may match by accident
+    if (++generation == 0) {  // wrapped: no old stamp may match by accident
       std::fill(stamp.begin(), stamp.end(), 0);
-      generation = 2;
-      return 1;
+      generation = 1;
     }
-    return generation - 1;
-  }
-  float* slot(int cluster) {
-    return values.data() + std::size_t(cluster) * SampleHierarchy::kClusterSize;
   }
 };
 
-EndValues& end_values(bool reverse) {
-  thread_local EndValues cache[2];
-  return cache[reverse ? 1 : 0];
+enum class Kept { kMotionEnd, kBand };
+PoseValues& kept_values(Kept which, bool reverse) {
+  thread_local PoseValues kept[2][2];
+  return kept[which == Kept::kBand ? 1 : 0][reverse ? 1 : 0];
+}
+
+// Reads a reused cluster's values, counted as points: whether a value is reused depends on which
+// thread ran the previous query, and the counted work drives the refinement schedule, which
+// must not.
+void reuse(const float* from, int count, float* to) {
+  std::copy(from, from + SampleHierarchy::kClusterSize, to);
+  oracle_counters().points += count;
+  oracle_counters().reused_points += count;
 }
 
 bool certify_side(const MotionSide& side, const SdfGrid& sdf,
@@ -285,10 +296,14 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
     b = b.inverse();
   }
   const IndexPose ia(a, sdf), ib(b, sdf);
-  EndValues& cache = end_values(side.reverse);
-  const bool cached_a = cache.holds(s, g, ia);
-  const std::uint32_t a_generation = cache.start(s, g, ib);
-  const std::uint32_t b_generation = cache.generation;
+  // Values at a: where the last motion ended (read before that is replaced by b) or the last
+  // band; at b: the last band. The values at b are kept as the new motion end.
+  PoseValues& end = kept_values(Kept::kMotionEnd, side.reverse);
+  PoseValues& band = kept_values(Kept::kBand, side.reverse);
+  const bool a_at_end = end.holds(s, g, ia), a_in_band = band.holds(s, g, ia);
+  const bool b_in_band = band.holds(s, g, ib);
+  const std::uint32_t a_generation = end.generation;
+  end.reset(s, g, ib);
   const auto& pts = s.points();
   std::vector<PendingPoint> pending;
   const float fdt = static_cast<float>(dt), fdth = static_cast<float>(dtheta);
@@ -319,18 +334,19 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
       const float lbb = g.lower_bound(g.value_index(ub), ub, cl.radius);
       if (segment_lower(lba, lbb, g.lipschitz * (fdt + r * fdth)) > -delta) continue;
       float values_a[SampleHierarchy::kClusterSize];
-      float* values_b = cache.slot(c);
-      // Reused values count as points: a hit depends on which thread certified the previous
-      // motion, and the counters drive the refinement schedule, which must not.
-      if (cached_a && cache.stamp[c] == a_generation) {
-        std::copy(values_b, values_b + SampleHierarchy::kClusterSize, values_a);
-        oracle_counters().points += cl.end - cl.begin;
-        oracle_counters().reused_points += cl.end - cl.begin;
-      } else {
+      float* values_b = end.slot(c);
+      const int count = cl.end - cl.begin;
+      if (a_at_end && end.stamp[c] == a_generation)
+        reuse(values_b, count, values_a);
+      else if (a_in_band && band.has(c))
+        reuse(band.slot(c), count, values_a);
+      else
         cluster_values(s, cl, ua, ia, g, values_a);
-      }
-      cluster_values(s, cl, ub, ib, g, values_b);
-      cache.stamp[c] = b_generation;
+      if (b_in_band && band.has(c))
+        reuse(band.slot(c), count, values_b);
+      else
+        cluster_values(s, cl, ub, ib, g, values_b);
+      end.stamp[c] = end.generation;
       for (int p = cl.begin; p < cl.end; ++p) {
         const float va = values_a[p - cl.begin], vb = values_b[p - cl.begin];
         if (!(va > -delta) || !(vb > -delta)) return false;
@@ -421,7 +437,10 @@ namespace {
 // differ by float rounding only (~1e-6), far inside the margin.
 template <class Emit>
 void for_each_in_band(const SampleHierarchy& s, const GridContext& g, const IndexPose& index_pose,
-                      const Eigen::Isometry3d& to_grid, float lo, float hi, Emit&& emit) {
+                      const Eigen::Isometry3d& to_grid, float lo, float hi, bool reverse,
+                      Emit&& emit) {
+  PoseValues& kept = kept_values(Kept::kBand, reverse);
+  kept.reset(s, g, index_pose);
   const Eigen::Matrix3f rot = to_grid.rotation().cast<float>();
   const Eigen::Vector3f trans = to_grid.translation().cast<float>();
   const auto& points = s.points();
@@ -432,8 +451,10 @@ void for_each_in_band(const SampleHierarchy& s, const GridContext& g, const Inde
     const float center = g.value_index(u);
     const float reach = center - g.lower_bound(center, u, cl.radius);
     if (center - reach >= hi || center + reach <= lo) continue;  // nothing in the band inside
-    alignas(32) float values[SampleHierarchy::kClusterSize];
+    const int c = static_cast<int>(&cl - s.clusters().data());
+    float* values = kept.slot(c);
     cluster_values(s, cl, u, index_pose, g, values);
+    kept.stamp[c] = kept.generation;
     constexpr float kMargin = 1e-4f;
     for (int p = cl.begin; p < cl.end; ++p) {
       const float v = values[p - cl.begin];
@@ -465,7 +486,7 @@ std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contac
   const auto& points = moving_.points();
   for_each_in_band(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
                    IndexPose(iso, *static_sdf_), iso, static_cast<float>(low),
-                   static_cast<float>(high),
+                   static_cast<float>(high), false,
                    [&](int p, float d, const Eigen::Vector3f& x, const Eigen::Vector3f& g) {
                      Contact c;
                      c.sample = p;
@@ -495,7 +516,7 @@ std::size_t ClearanceOracle::append_reverse_in_band(const Config& q, std::vector
   const auto& points = reverse_.points();
   for_each_in_band(
       reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
-      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low), static_cast<float>(high),
+      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low), static_cast<float>(high), true,
       [&](int p, float d, const Eigen::Vector3f&, const Eigen::Vector3f& g) {
         const Eigen::Vector3d gd = g.cast<double>();
         const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world

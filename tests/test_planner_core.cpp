@@ -612,6 +612,18 @@ TEST(StateValidity, ChainedEdgesReuseEndValuesWithTheSameAnswers) {
     alone.push_back(certify(chain[k], chain[k + 1], alone_work));
   }
   EXPECT_EQ(chained, alone);
+  // As in an extension: the contact band at each new node, then its edge; the edge reads the
+  // band's values at its end.
+  std::vector<char> banded;
+  OracleCounters banded_work;
+  std::vector<Contact> contacts;
+  for (std::size_t k = 0; k + 1 < chain.size(); ++k) {
+    sv.oracle_samples_below(chain[k + 1], sv.delta(), contacts, true);
+    banded.push_back(certify(chain[k], chain[k + 1], banded_work));
+  }
+  EXPECT_EQ(banded, alone);
+  EXPECT_EQ(banded_work.points, alone_work.points);
+  EXPECT_GT(banded_work.reused_points, chained_work.reused_points);
   const auto passed = std::count(chained.begin(), chained.end(), 1);
   EXPECT_GT(passed, 50);
   EXPECT_LT(passed, 350);
