@@ -235,7 +235,7 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
 // starts there) and the last contact band (samples_in_band, at the node an extension step just
 // accepted, which its edge then ends at).
 struct PoseValues {
-  const SampleHierarchy* samples = nullptr;
+  std::uint64_t samples = 0;  ///< SampleHierarchy::id()
   const float* grid = nullptr;
   Eigen::Matrix3f a = Eigen::Matrix3f::Constant(std::numeric_limits<float>::quiet_NaN());
   Eigen::Vector3f b = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
@@ -244,7 +244,7 @@ struct PoseValues {
   std::vector<float> values;         ///< kClusterSize per cluster
 
   bool holds(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) const {
-    return samples == &s && grid == g.data && a == pose.a && b == pose.b;
+    return samples == s.id() && grid == g.data && a == pose.a && b == pose.b;
   }
   bool has(int cluster) const { return stamp[cluster] == generation; }
   float* slot(int cluster) {
@@ -253,11 +253,11 @@ struct PoseValues {
   // From now on the values at `pose`, none yet.
   void reset(const SampleHierarchy& s, const GridContext& g, const IndexPose& pose) {
     const std::size_t n = s.clusters().size();
-    if (stamp.size() != n || samples != &s || grid != g.data) {
+    if (stamp.size() != n || samples != s.id() || grid != g.data) {
       stamp.assign(n, 0);
       values.resize(n * SampleHierarchy::kClusterSize);
     }
-    samples = &s;
+    samples = s.id();
     grid = g.data;
     a = pose.a;
     b = pose.b;

@@ -80,8 +80,13 @@ class SampleHierarchy {
     Eigen::Vector3f half = Eigen::Vector3f::Zero();      ///< half extents along the columns
   };
   const Box& box() const { return box_; }
+  /// Unique per construction (copies share it): with the grid's address it keys the values the
+  /// oracle keeps per thread, so a new sample set at a freed set's address is never mistaken
+  /// for it.
+  std::uint64_t id() const { return id_; }
 
  private:
+  std::uint64_t id_ = 0;
   std::vector<Eigen::Vector3f> points_;
   std::vector<float> xs_, ys_, zs_;
   std::vector<Sphere> clusters_;

@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -164,6 +165,8 @@ CoarseGrid::CoarseGrid(const SdfGrid& fine) {
 }
 
 SampleHierarchy::SampleHierarchy(const std::vector<Eigen::Vector3f>& input) {
+  static std::atomic<std::uint64_t> next_id{1};
+  id_ = next_id++;
   if (input.empty()) return;
   // Groups are runs of kGroupSize clusters and clusters runs of kClusterSize points: split for
   // groups first, then inside each group for its clusters.
