@@ -21,7 +21,10 @@ std::vector<Eigen::Vector3d> surface_points(const Mesh& mesh, int area_samples,
 struct Deepest {
   double value = std::numeric_limits<double>::infinity();
   std::size_t index = 0;  ///< moving points first, then static ones
-  std::size_t inside_box = 0;
+  // Lower value, ties to the lower index: the result does not depend on the thread count.
+  bool beats(const Deepest& o) const {
+    return value < o.value || (value == o.value && index < o.index);
+  }
 };
 
 }  // namespace
@@ -55,22 +58,14 @@ PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose, int threads) cons
       const Eigen::Vector3d p = placed(k);
       const bool moving = k < nm;
       if (!(moving ? static_box_ : moving_box_).contains(p)) continue;
-      ++mine.inside_box;
       const double d = (moving ? static_query_ : moving_query_).signed_distance(p);
-      if (d < mine.value || (d == mine.value && k < mine.index)) mine = {d, k, mine.inside_box};
+      if (const Deepest here{d, k}; here.beats(mine)) mine = here;
     }
 #pragma omp critical
-    {
-      best.inside_box += mine.inside_box;
-      if (mine.value < best.value || (mine.value == best.value && mine.index < best.index)) {
-        best.value = mine.value;
-        best.index = mine.index;
-      }
-    }
+    if (mine.beats(best)) best = mine;
   }
   PointDepthResult r;
   r.clearance = best.value;
-  r.inside_box = best.inside_box;
   if (best.value < std::numeric_limits<double>::infinity()) {
     r.moving_point = best.index < nm;
     r.world = r.moving_point ? placed(best.index) : static_points_[best.index - nm];

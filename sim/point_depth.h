@@ -27,7 +27,6 @@ struct PointDepthResult {
   double clearance = 0.0;
   bool moving_point = true;  ///< the deepest point is on the moving part (else the static one)
   Eigen::Vector3d world = Eigen::Vector3d::Zero();  ///< where it is at the pose
-  std::size_t inside_box = 0;  ///< points inside the other part's bounding box (measured)
 };
 
 class PointDepth {
