@@ -52,8 +52,8 @@ void ExtendStats::add(const ExtendStats& o) {
 // samples already above the target only become active if the correction would push them in.
 // Sets `feasible` when the sweeps converged. On an infeasible system the result is capped at
 // 4x the deepest violation, so a failed retraction cannot throw q far away.
-Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible) {
-  constexpr int kSweeps = 40;
+Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible,
+                             int sweeps) {
   const std::size_t n = contacts.size();
   feasible = true;
   double deepest = 0.0;
@@ -66,7 +66,7 @@ Config least_norm_correction(const std::vector<Contact>& contacts, double target
   for (std::size_t i = 0; i < n; ++i) norm2[i] = std::max(1e-12, contacts[i].row.squaredNorm());
   Config dq = Config::Zero();
   feasible = false;
-  for (int sweep = 0; sweep < kSweeps && !feasible; ++sweep) {
+  for (int sweep = 0; sweep < sweeps && !feasible; ++sweep) {
     double worst = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       const ConstraintRow& row = contacts[i].row;

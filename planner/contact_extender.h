@@ -67,8 +67,11 @@ struct ExtendConfig {
 
 /// The least-norm dq with d_i + row_i . dq >= target for every contact (a QP in 6 unknowns,
 /// Hildreth's dual ascent). Sets `feasible` when it converged; otherwise the result is capped at
-/// 4x the deepest violation. Used by the projection retraction and the exact repair.
-Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible);
+/// 4x the deepest violation. Used by the projection retraction and the exact repair; `sweeps`
+/// bounds the dual ascent (the repair's few hundred near-parallel rows need far more than the
+/// retraction's default: with 40, a correction lifts such a pose by ~0.003 delta).
+Config least_norm_correction(const std::vector<Contact>& contacts, double target, bool& feasible,
+                             int sweeps = 40);
 
 const char* to_string(ExtendConfig::Retraction r);
 /// "gauss-newton" | "projection" | "adam"; anything else is an InputError naming the value.
@@ -86,9 +89,9 @@ struct ExtendStats {
   std::uint64_t edge_failures = 0;
   std::uint64_t eager_edges = 0;  ///< lazy: steps certified at once (moved > max(1, 2 eta))
   EdgeCheckStats edges;
-  std::uint64_t oracle_queries = 0;  ///< threshold/min queries (each direction counts once)
-  std::uint64_t oracle_spheres = 0;  ///< bounding-sphere tests inside those queries
-  std::uint64_t oracle_points = 0;   ///< sample evaluations inside those queries
+  std::uint64_t oracle_queries = 0;        ///< threshold/min queries (each direction counts once)
+  std::uint64_t oracle_spheres = 0;        ///< bounding-sphere tests inside those queries
+  std::uint64_t oracle_points = 0;         ///< sample evaluations inside those queries
   std::uint64_t oracle_reused_points = 0;  ///< of which read back from the previous motion's end
   void add(const ExtendStats& o);
 };

@@ -23,17 +23,25 @@ struct ExactRepairConfig {
   /// (Hildreth's budget), so each correction lifts it only part of the way: 8 left 6 of 07631
   /// seed 2's 106 flagged poses at up to 1.2 delta; 32 repairs them all (docs/planner.md).
   int iterations = 32;
+  /// Dual-ascent sweeps per correction (least_norm_correction). 40, the retraction's, leaves
+  /// each correction of a pose with a few hundred exact contacts far from converged.
+  int sweeps = 400;
+  /// Passes over the poses still below the limit, each continuing from the last one's poses.
+  int passes = 3;
   /// Which poses are measured and with how many points (the exact check's settings; the repair's
   /// own points use seeds 201/202, not the check's).
   ExactPathConfig measure;
 };
 
 struct ExactRepairStats {
-  std::size_t poses_checked = 0;   ///< measured exactly
-  std::size_t flagged = 0;         ///< deeper than target x delta
+  std::size_t poses_checked = 0;  ///< measured exactly
+  std::size_t flagged = 0;        ///< deeper than target x delta
+  // Every flagged pose ends in exactly one of these four (after the last pass).
   std::size_t repaired = 0;        ///< moved to above it, edges still certified
-  std::size_t unconverged = 0;     ///< flagged, but the corrections did not get above it
-  std::size_t edges_rejected = 0;  ///< moved above it, but an edge to a neighbour failed
+  std::size_t improved = 0;        ///< moved to a shallower pose, still below it
+  std::size_t unconverged = 0;     ///< not moved: no shallower pose, or its edges failed
+  std::size_t edges_rejected = 0;  ///< not moved: its move got above it, but an edge failed
+  int passes = 0;                  ///< passes run
   double worst_before = INFINITY;  ///< lowest exact depth over the checked poses (normalized)
   double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
   double seconds = 0.0;

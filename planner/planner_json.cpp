@@ -118,10 +118,12 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"poses_checked", s.poses_checked},
           {"flagged", s.flagged},
           {"repaired", s.repaired},
+          {"improved", s.improved},
           {"unconverged", s.unconverged},
           {"edges_rejected", s.edges_rejected},
           {"worst_before", depth(s.worst_before)},
           {"worst_after", depth(s.worst_after)},
+          {"passes", s.passes},
           {"area_samples", config.measure.area_samples},
           {"seconds", s.seconds}};
 }

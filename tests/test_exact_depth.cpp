@@ -219,7 +219,8 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   ASSERT_TRUE(sv.edge_valid(a, b) && sv.edge_valid(b, c));
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
-  const DensePoints check = dense_points(pp, rc.measure.area_samples);  // not the repair's own points
+  const DensePoints check =
+      dense_points(pp, rc.measure.area_samples);  // not the repair's own points
   ASSERT_LT(exact_depth(pp, check, b).depth, -0.95 * delta);
   std::vector<Config> path{a, b, c};
   // A target beyond the pose's depth flags nothing.
@@ -248,6 +249,50 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   EXPECT_EQ(s.repaired, 0u);
   EXPECT_EQ(s.unconverged, 1u);
   EXPECT_EQ(path[1], b);
+}
+
+// A pose that cannot get above the target is still moved to the shallowest pose the corrections
+// reach (counted as improved), rather than left where it was: the moving box (0.2 long in x) in a
+// slot 1.85 delta too narrow for it, off-centre so one wall is 1.3 delta deep. No pose is within
+// 0.9 delta of both walls; the centre is 0.925 delta from each. (The capped corrections of the
+// infeasible QP get to 0.97 delta.)
+TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
+  const double delta = OracleConfig{}.delta;
+  const double inner = 0.1 - 0.925 * delta;  // the walls' inner faces at x = +-inner
+  PreparedProblem pp;
+  pp.normalized.static_part =
+      test::merged_mesh(test::box_mesh({-0.3, -0.3, -0.3}, {-inner, 0.3, 0.3}),
+                        test::box_mesh({inner, -0.3, -0.3}, {0.3, 0.3, 0.3}));
+  pp.normalized.moving_part = test::box_mesh({-0.1, -0.05, -0.05}, {0.1, 0.05, 0.05});
+  SdfGridConfig gc;
+  gc.resolution = 96;
+  gc.padding = 0.1;
+  pp.static_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.static_part, gc));
+  pp.moving_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.moving_part, gc));
+  pp.oracle = std::make_unique<ClearanceOracle>(
+      pp.static_sdf, sample_surface(pp.normalized.moving_part, 3000, 1).points, OracleConfig{},
+      pp.moving_sdf, sample_surface(pp.normalized.static_part, 3000, 2).points);
+  const StateValidity sv(*pp.oracle);
+  Config a, b, c;
+  a << 0.0, -0.02, 0.0, 0.0, 0.0, 0.0;
+  b << -0.375 * delta, 0.0, 0.0, 0.0, 0.0, 0.0;
+  c << 0.0, 0.02, 0.0, 0.0, 0.0, 0.0;
+  ExactRepairConfig rc;
+  rc.measure.area_samples = 5000;
+  const DensePoints check = dense_points(pp, rc.measure.area_samples);
+  const double depth_b = exact_depth(pp, check, b).depth;
+  ASSERT_LT(depth_b, -1.25 * delta);
+  std::vector<Config> path{a, b, c};
+  const ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.flagged, 1u);
+  EXPECT_EQ(s.repaired, 0u);
+  ASSERT_EQ(s.improved, 1u);
+  const double moved = exact_depth(pp, check, path[1]).depth;
+  EXPECT_GT(moved, depth_b + 0.25 * delta);  // 1.3 -> 0.97 delta
+  EXPECT_LT(moved, -0.9 * delta);            // the target is out of reach
+  EXPECT_TRUE(sv.edge_valid(path[0], path[1]) && sv.edge_valid(path[1], path[2]));
+  EXPECT_EQ(path[0], a);
+  EXPECT_EQ(path[2], c);
 }
 }  // namespace
 }  // namespace cmg
