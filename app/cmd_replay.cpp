@@ -52,6 +52,8 @@ void validate(const sim::ReplayConfig& c) {
         "--speed and --angular-speed must be > 0");
   check(c.threads >= 0, "--threads must be >= 0");
   check(c.point_depth.area_samples >= 0, "--point-samples must be >= 0");
+  check(c.point_check_below >= 0 && c.point_check_below <= 1,
+        "--point-check-below must be in [0, 1]");
 }
 
 int run_replay(ReplayOptions o) {
@@ -153,9 +155,14 @@ Runner register_replay(CLI::App& root) {
   sub->add_option("--near", c.near, "values above this are 'clear' and compare equal")
       ->capture_default_str();
   sub->add_option("--point-samples", c.point_depth.area_samples,
-                  "area samples per part (plus every vertex) whose exact depth on the meshes "
-                  "judges each pose where a piece depth exceeds delta + bulge: the path fails "
-                  "there only if some point is deeper than delta (0: piece depths fail it alone)")
+                  "area samples per part (plus every vertex) whose exact depth on the meshes is "
+                  "measured at every pose some checker reads deeper than --point-check-below x "
+                  "delta: a pose beyond delta fails the path, and a piece depth beyond delta + "
+                  "bulge fails it only if its pose does (0: off; piece depths then fail it alone)")
+      ->capture_default_str();
+  sub->add_option("--point-check-below", c.point_check_below,
+                  "fraction of delta: poses where the SDF, FCL or MuJoCo read deeper than this get "
+                  "the exact point depth")
       ->capture_default_str();
   sub->add_option("--bulge", c.decomposition.max_bulge,
                   "convex pieces may stick out this far beyond the surface (normalized)")

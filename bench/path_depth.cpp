@@ -9,12 +9,15 @@
 //   PATH's sidecar names the problem and the set-up, as for `cmg replay`.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <numeric>
 
 #include "models/path.h"
 #include "models/problem.h"
 #include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
+#include "sim/point_depth.h"
 #include "sim/replay.h"
 
 int main(int argc, char** argv) {
@@ -22,7 +25,8 @@ int main(int argc, char** argv) {
   std::string path_file;
   std::vector<int> poses;
   int worst = 10, samples = 200000, resolution = 0;
-  double window = 0.0025, below = INFINITY;
+  double window = 0.0025, below = INFINITY, repair = 0.0;
+  bool replay_speed = false;
   CLI::App app{"Planner clearance vs exact point depth along a path"};
   app.add_option("path", path_file, "path file with its sidecar")
       ->required()
@@ -41,6 +45,15 @@ int main(int argc, char** argv) {
   app.add_option("--window", window,
                  "exact distances only for points within this of the grid minimum")
       ->capture_default_str();
+  app.add_option("--repair", repair,
+                 "first run the planner's exact repair at this target (0.9: cmg plan's default) "
+                 "on the path's poses and print its statistics; the depths below are then those "
+                 "of the repaired poses")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--replay-depth-speed", replay_speed,
+               "also time replay's exact point depth (sim/point_depth.h) at the chosen poses: "
+               "branch and bound against the scan of every point, 1 thread each, and check "
+               "that they agree");
   CLI11_PARSE(app, argc, argv);
   try {
     const Path path = read_path(path_file);
@@ -56,6 +69,20 @@ int main(int argc, char** argv) {
     for (const Pose& p : path.poses) {
       qs.push_back(pose_to_config(norm.to_normalized(p)));
       f.push_back(pp.oracle->combined_clearance(config_to_isometry(qs.back())));
+    }
+    if (repair > 0) {
+      ExactRepairConfig rc;
+      rc.target = repair;
+      rc.measure.area_samples = samples;
+      const StateValidity sv(*pp.oracle);
+      const ExactRepairStats rs = repair_exact_depth(pp, sv, qs, rc);
+      std::printf(
+          "# repair %.2f: %zu checked, %zu flagged, %zu repaired, %zu improved, %zu unconverged, "
+          "%zu edges rejected, %d passes, worst %.5f -> %.5f, %.1f s\n",
+          repair, rs.poses_checked, rs.flagged, rs.repaired, rs.improved, rs.unconverged,
+          rs.edges_rejected, rs.passes, rs.worst_before, rs.worst_after, rs.seconds);
+      for (std::size_t i = 0; i < qs.size(); ++i)
+        f[i] = pp.oracle->combined_clearance(config_to_isometry(qs[i]));
     }
     if (poses.empty()) {
       std::vector<int> order(qs.size());
@@ -93,6 +120,30 @@ int main(int argc, char** argv) {
                   e.grid_dense, e.depth, e.depth - f[i], e.moving_point ? "moving" : "static",
                   vertex ? "vertex" : "area", vertex ? e.index - dense.area_samples : e.index,
                   e.world.x(), e.world.y(), e.world.z());
+    }
+    if (replay_speed) {
+      using clock = std::chrono::steady_clock;
+      const sim::PointDepth pd(pp.normalized.static_part, pp.normalized.moving_part,
+                               {samples, 211});
+      double t_bb = 0.0, t_scan = 0.0;
+      int differ = 0;
+      for (int i : poses) {
+        const Eigen::Isometry3d x = config_to_isometry(qs[i]);
+        const auto t0 = clock::now();
+        const sim::PointDepthResult a = pd.at(x);
+        const auto t1 = clock::now();
+        const sim::PointDepthResult b = pd.brute_force(x, 1);
+        const auto t2 = clock::now();
+        t_bb += std::chrono::duration<double>(t1 - t0).count();
+        t_scan += std::chrono::duration<double>(t2 - t1).count();
+        differ += !(a.clearance == b.clearance && a.world == b.world);
+      }
+      const double n = std::max<std::size_t>(1, poses.size());
+      std::printf(
+          "# replay point depth over %zu poses, %zu points: branch and bound %.2f ms per pose, "
+          "scan %.2f ms (%.1fx), %d results differ\n",
+          poses.size(), pd.points(), 1e3 * t_bb / n, 1e3 * t_scan / n,
+          t_scan / std::max(1e-12, t_bb), differ);
     }
     std::printf(
         "# summary: planner min F %.5f, exact min %.5f (%s delta), planner above exact by up "

@@ -35,17 +35,39 @@ class PointDepth {
   /// Throws InputError for area_samples < 1 or a zero-area mesh.
   PointDepth(const Mesh& static_mesh, const Mesh& moving_mesh, const PointDepthConfig& config);
 
-  /// Thread-safe; parallel over the points (OpenMP, `threads`, 0 = all cores) when called
-  /// outside a parallel region. The result does not depend on the thread count.
-  PointDepthResult at(const Eigen::Isometry3d& moving_pose, int threads = 0) const;
+  /// Branch and bound over spheres of points: a sphere of radius r whose centre has signed
+  /// distance s holds no point below s - r (the signed distance to a closed surface is
+  /// 1-Lipschitz), so spheres are opened lowest bound first and the rest are skipped once their
+  /// bound exceeds the deepest point found. Exact: the same result as brute_force() (tested) for
+  /// closed meshes, at a small share of its queries on a pose in contact. Thread-safe, one thread.
+  PointDepthResult at(const Eigen::Isometry3d& moving_pose) const;
+  /// Every in-box point queried (OpenMP over the points, `threads`, 0 = all cores, when called
+  /// outside a parallel region); the reference at() is tested against.
+  PointDepthResult brute_force(const Eigen::Isometry3d& moving_pose, int threads = 0) const;
 
   std::size_t points() const { return moving_points_.size() + static_points_.size(); }
 
  private:
+  /// A binary tree over one part's points (median splits, leaves of at most 32), each node a
+  /// contiguous range of `points` with a bounding sphere.
+  struct PointTree {
+    struct Node {
+      Eigen::Vector3d centre;
+      double radius = 0.0;
+      int begin = 0, end = 0;  ///< range of points
+      int left = -1, right = -1;
+    };
+    std::vector<Node> nodes;
+    std::vector<Eigen::Vector3d> points;  ///< reordered
+    std::vector<std::size_t> index;       ///< each point's result index (moving first, then static)
+  };
+  static PointTree build_tree(const std::vector<Eigen::Vector3d>& points, std::size_t offset);
+
   MeshQuery static_query_, moving_query_;
   Eigen::AlignedBox3d static_box_, moving_box_;
   std::vector<Eigen::Vector3d> moving_points_;  ///< moving frame
   std::vector<Eigen::Vector3d> static_points_;  ///< world frame
+  PointTree moving_tree_, static_tree_;
 };
 
 }  // namespace cmg::sim

@@ -89,7 +89,12 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                          " is below -delta = " + num(-r.delta));
   // FCL's and MuJoCo's depths come from the convex pieces, so the pieces' bulge is allowed on top
   // of delta. Beyond that, the exact point depth decides (review_piece_depths).
-  const PieceDepthReview& v = r.piece_review;
+  const PointDepthReview& v = r.point_review;
+  if (v.beyond_delta > 0)
+    r.failures.push_back("exact point depth " + num(-v.worst_clearance) + " at " +
+                         where(r.poses[v.worst_pose]) + " exceeds delta = " + num(r.delta) + " (" +
+                         std::to_string(v.beyond_delta) + " of " + std::to_string(v.examined) +
+                         " examined poses beyond delta)");
   auto piece_depth = [&](const char* who, double depth, const PoseCheck& at) {
     const std::string s = std::string(who) + ": penetration " + num(depth) + " at " + where(at) +
                           " exceeds delta + piece bulge = " + num(r.allowance_pieces);
@@ -101,11 +106,9 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                            where(r.poses[v.confirmed_pose]));
     else
       r.warnings.push_back(
-          s + ", but at all " + std::to_string(v.flagged) +
-          " such poses the deepest surface point is within delta (exact point "
-          "depth at most " +
-          num(-v.worst_clearance) +
-          "): the pieces' separating translation overstates the point depth there");
+          s + ", but at all " + std::to_string(v.piece_flagged) +
+          " such poses the deepest surface point is within delta: the pieces' separating "
+          "translation overstates the point depth there");
   };
   if (wf->fcl < -r.allowance_pieces - tiny) piece_depth("FCL", -wf->fcl, *wf);
   if (wm->mujoco < -r.allowance_pieces - tiny) piece_depth("MuJoCo", -wm->mujoco, *wm);
@@ -144,35 +147,45 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   r.verdict = r.failures.empty() ? "pass" : "fail";
 }
 
-// Exact point depth at the poses whose piece depth exceeds the allowance, deepest first; stops at
-// the first one deeper than delta, which the verdict then reports as confirmed.
-void review_piece_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
-  const double tiny = 1e-12, limit = -r.allowance_pieces - tiny;
+// Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
+// the piece-flagged poses are among them, since the allowance exceeds delta.
+void review_point_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
+  const double tiny = 1e-12, piece_limit = -r.allowance_pieces - tiny;
+  const double examine = -c.point_check_below * r.delta;
   auto piece = [](const PoseCheck& pc) { return std::min(pc.fcl, pc.mujoco); };
-  std::vector<int> flagged;
-  for (const auto& pc : r.poses)
-    if (piece(pc) < limit) flagged.push_back(pc.index);
-  PieceDepthReview& v = r.piece_review;
-  v.flagged = static_cast<int>(flagged.size());
-  if (flagged.empty() || c.point_depth.area_samples <= 0) return;
+  PointDepthReview& v = r.point_review;
+  v.below = c.point_check_below;
+  std::vector<int> todo;
+  for (const auto& pc : r.poses) {
+    v.piece_flagged += piece(pc) < piece_limit;
+    if (std::min(pc.sdf, piece(pc)) < examine || piece(pc) < piece_limit) todo.push_back(pc.index);
+  }
+  if (c.point_depth.area_samples <= 0 || todo.empty()) return;
   const auto t0 = clock::now();
-  std::stable_sort(flagged.begin(), flagged.end(),
-                   [&](int a, int b) { return piece(r.poses[a]) < piece(r.poses[b]); });
   const PointDepth depth(p.normalized.static_part, p.normalized.moving_part, c.point_depth);
   v.ran = true;
   v.area_samples = c.point_depth.area_samples;
   v.points = depth.points();
-  for (const int i : flagged) {
-    PoseCheck& pc = r.poses[i];
-    pc.point_depth = depth.at(pc.pose.isometry(), c.threads).clearance;
-    ++v.examined;
+  const int n = static_cast<int>(todo.size());
+#pragma omp parallel for schedule(dynamic, 4) \
+    num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
+  for (int k = 0; k < n; ++k) {
+    PoseCheck& pc = r.poses[todo[k]];
+    pc.point_depth = depth.at(pc.pose.isometry()).clearance;
+  }
+  v.examined = n;
+  double deepest_piece = 0.0;
+  for (const int i : todo) {
+    const PoseCheck& pc = r.poses[i];
     if (pc.point_depth < v.worst_clearance) {
       v.worst_clearance = pc.point_depth;
       v.worst_pose = i;
     }
-    if (pc.point_depth < -r.delta - tiny) {
+    const bool beyond = pc.point_depth < -r.delta - tiny;
+    v.beyond_delta += beyond;
+    if (beyond && piece(pc) < piece_limit && piece(pc) < deepest_piece) {
+      deepest_piece = piece(pc);
       v.confirmed_pose = i;
-      break;
     }
   }
   v.seconds = seconds_since(t0);
@@ -302,7 +315,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                             c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
                             c.dynamic_config);
   }
-  review_piece_depths(r, p, c);
+  review_point_depths(r, p, c);
   judge(r, p, c);
   return r;
 }

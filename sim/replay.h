@@ -34,9 +34,11 @@ struct ReplayConfig {
   DynamicConfig dynamic_config;
   bool dynamic = false;
   Narrowphase narrowphase = Narrowphase::kEpa;  ///< MuJoCo's mesh-mesh collision
-  /// Judges the poses where a piece depth exceeds delta + bulge (sim/point_depth.h);
-  /// area_samples 0: those depths fail the path by themselves.
+  /// Exact point depth at the poses some checker reads deeper than point_check_below x delta
+  /// (PointDepthReview); area_samples 0: off, and a piece depth beyond delta + bulge fails the
+  /// path by itself.
   PointDepthConfig point_depth;
+  double point_check_below = 0.8;
   std::filesystem::path cache_dir;  ///< decomposition cache; empty: none
   std::filesystem::path mjcf_file;  ///< also write the model here when non-empty
   double max_step = 0.005;          ///< densify: translation between checked poses (0: as given)
@@ -66,14 +68,18 @@ struct PoseCheck {
   double point_depth = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// The exact point depth at the poses whose piece depth (FCL or MuJoCo) exceeds delta + bulge,
-/// deepest piece depth first, until one is deeper than delta (confirmed) or all are examined.
-struct PieceDepthReview {
+/// The exact point depth (sim/point_depth.h) at every pose where some checker (SDF, FCL or MuJoCo)
+/// reads deeper than `below` x delta. That is the quantity delta bounds, measured on the meshes:
+/// a pose beyond delta fails the path, and a piece depth beyond delta + bulge fails it only if
+/// its pose is (the pieces' separating translation can exceed every point's depth).
+struct PointDepthReview {
   bool ran = false;
   int area_samples = 0;     ///< per part (plus every vertex)
-  int flagged = 0;          ///< poses beyond the allowance
-  int examined = 0;         ///< of those, looked at (all unless confirmed early)
-  int confirmed_pose = -1;  ///< first examined pose deeper than delta, or -1
+  double below = 0.0;       ///< examined: some checker deeper than below x delta
+  int examined = 0;         ///< poses measured
+  int piece_flagged = 0;    ///< poses whose piece depth exceeds delta + bulge (all examined)
+  int beyond_delta = 0;     ///< examined poses whose deepest point is deeper than delta
+  int confirmed_pose = -1;  ///< the piece-flagged pose with the deepest piece depth beyond delta
   int worst_pose = -1;      ///< lowest point-depth clearance among the examined
   double worst_clearance = std::numeric_limits<double>::infinity();
   std::size_t points = 0;  ///< surface points per pose (both parts)
@@ -113,7 +119,7 @@ struct ReplayReport {
   double allowance_pieces = 0.0;  ///< delta + both parts' bulge: limit for piece-based depths
   double max_penetration_sdf = 0.0, max_penetration_fcl = 0.0, max_penetration_mujoco = 0.0;
   std::vector<Agreement> agreement;
-  PieceDepthReview piece_review;
+  PointDepthReview point_review;
   int disagreements = 0;  ///< poses where some pair of checkers disagrees
   PartFidelity static_fidelity, moving_fidelity;
   MjcfScene scene;          ///< xml cleared after use; counts kept

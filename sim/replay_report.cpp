@@ -56,13 +56,15 @@ json dynamic_json(const DynamicResult& d, double to_input) {
           {"contact_overflows", d.contact_overflows}};
 }
 
-json review_json(const PieceDepthReview& v, double to_input) {
+json review_json(const PointDepthReview& v, double to_input) {
   const bool some = v.worst_pose >= 0;
   return {{"ran", v.ran},
           {"area_samples", v.area_samples},
           {"points", v.points},
-          {"flagged_poses", v.flagged},
+          {"below", v.below},
           {"examined_poses", v.examined},
+          {"piece_flagged_poses", v.piece_flagged},
+          {"beyond_delta_poses", v.beyond_delta},
           {"confirmed_pose", v.confirmed_pose >= 0 ? json(v.confirmed_pose) : json(nullptr)},
           {"worst_pose", some ? json(v.worst_pose) : json(nullptr)},
           {"max_point_depth", some ? json(std::max(0.0, -v.worst_clearance)) : json(nullptr)},
@@ -123,7 +125,7 @@ json to_json(const ReplayReport& r) {
             {"disagreements", r.disagreements},
             {"disagreement_poses", flagged},
             {"agreement", agreement},
-            {"piece_depth_review", review_json(r.piece_review, to_input)},
+            {"point_depth_review", review_json(r.point_review, to_input)},
             {"decomposition",
              {{"static", to_json(r.static_fidelity, to_input)},
               {"moving", to_json(r.moving_fidelity, to_input)}}},
@@ -188,14 +190,13 @@ std::string summary(const ReplayReport& r) {
                   d.max_penetration, d.max_contact_force, d.steps, d.seconds);
     s += b;
   }
-  const PieceDepthReview& v = r.piece_review;
+  const PointDepthReview& v = r.point_review;
   if (v.ran) {
     std::snprintf(b, sizeof b,
-                  "  piece depth beyond the allowance at %d poses: exact point depth (%zu points) "
-                  "%s, max %.4g over %d examined\n",
-                  v.flagged, v.points,
-                  v.confirmed_pose >= 0 ? "BEYOND delta" : "within delta at every one",
-                  std::max(0.0, -v.worst_clearance), v.examined);
+                  "  exact point depth (%zu points) at the %d poses some checker puts beyond %.2g "
+                  "delta: max %.4g, %d beyond delta; %d with a piece depth beyond the allowance\n",
+                  v.points, v.examined, v.below, std::max(0.0, -v.worst_clearance), v.beyond_delta,
+                  v.piece_flagged);
     s += b;
   }
   for (const auto& f : r.failures) s += "  failure: " + f + "\n";

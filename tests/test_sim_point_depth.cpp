@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "models/error.h"
 #include "models/problem.h"
@@ -61,6 +62,31 @@ TEST(SimPointDepth, BoxPushedIntoABoxReadsTheOverlap) {
   EXPECT_LT(r.clearance, -0.12);
   EXPECT_TRUE(r.moving_point);
   EXPECT_THROW(sim::PointDepth(big, small, {0, 1}), InputError);
+}
+
+// The branch and bound against every point: random poses of a torus around and through a
+// rod (deep, shallow and apart), the same deepest value and point.
+TEST(SimPointDepth, BranchAndBoundEqualsBruteForce) {
+  const Mesh rod = test::box_mesh({-0.06, -0.06, -1.0}, {0.06, 0.06, 1.0});
+  const Mesh ring = test::torus_mesh(0.3, 0.08);
+  const sim::PointDepth depth(rod, ring, {20000, 7});
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int inside = 0, apart = 0;
+  for (int k = 0; k < 60; ++k) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(3.2 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized())
+                        .toRotationMatrix();
+    pose.translation() = Vector3d(0.3 * u(rng), 0.3 * u(rng), 0.5 * u(rng));
+    const sim::PointDepthResult a = depth.at(pose), b = depth.brute_force(pose, 2);
+    ASSERT_EQ(a.clearance, b.clearance) << "pose " << k;
+    EXPECT_EQ(a.moving_point, b.moving_point) << "pose " << k;
+    EXPECT_EQ(a.world, b.world) << "pose " << k;
+    inside += a.clearance < 0;
+    apart += a.clearance > 0;
+  }
+  EXPECT_GT(inside, 10);  // both kinds of pose were drawn
+  EXPECT_GT(apart, 5);
 }
 
 // Bar A along x, bar B along y, both w wide and w tall; B is lifted by 0.1 w, so they overlap in
@@ -125,25 +151,28 @@ TEST(SimPointDepth, ReplayWarnsInsteadOfFailingOnCrossingPieces) {
   const Path path{{b.prepared.problem.start, b.prepared.problem.goal}};
   const sim::ReplayReport r = sim::replay_path(b.prepared, path, replay_config(100000));
   EXPECT_GT(r.max_penetration_fcl, r.allowance_pieces);
-  EXPECT_TRUE(r.piece_review.ran);
-  EXPECT_GT(r.piece_review.flagged, 0);
-  EXPECT_EQ(r.piece_review.examined, r.piece_review.flagged);
-  EXPECT_EQ(r.piece_review.confirmed_pose, -1);
-  EXPECT_EQ(r.piece_review.worst_pose, 0);  // the start: deepest for the pieces and the points
-  EXPECT_LE(-r.piece_review.worst_clearance, 0.5 * CrossingBars::w * b.scale + 1e-7);
-  EXPECT_GT(-r.piece_review.worst_clearance, 0.4 * CrossingBars::w * b.scale);
+  const sim::PointDepthReview& v = r.point_review;
+  EXPECT_TRUE(v.ran);
+  EXPECT_GT(v.piece_flagged, 0);
+  EXPECT_GE(v.examined, v.piece_flagged);
+  EXPECT_EQ(v.beyond_delta, 0);
+  EXPECT_EQ(v.confirmed_pose, -1);
+  EXPECT_EQ(v.worst_pose, 0);  // the start: deepest for the pieces and the points
+  EXPECT_LE(-v.worst_clearance, 0.5 * CrossingBars::w * b.scale + 1e-7);
+  EXPECT_GT(-v.worst_clearance, 0.4 * CrossingBars::w * b.scale);
   EXPECT_FALSE(mentions(r.failures, "FCL", "piece bulge")) << sim::summary(r);
   EXPECT_FALSE(mentions(r.failures, "MuJoCo", "piece bulge")) << sim::summary(r);
   EXPECT_TRUE(mentions(r.warnings, "FCL", "within delta")) << sim::summary(r);
   EXPECT_TRUE(mentions(r.warnings, "MuJoCo", "within delta")) << sim::summary(r);
   EXPECT_TRUE(std::isnan(r.poses.back().point_depth));  // apart: not examined
   const auto j = sim::to_json(r);
-  EXPECT_EQ(j["piece_depth_review"]["flagged_poses"], r.piece_review.flagged);
-  EXPECT_TRUE(j["piece_depth_review"]["confirmed_pose"].is_null());
+  EXPECT_EQ(j["point_depth_review"]["piece_flagged_poses"], v.piece_flagged);
+  EXPECT_EQ(j["point_depth_review"]["examined_poses"], v.examined);
+  EXPECT_TRUE(j["point_depth_review"]["confirmed_pose"].is_null());
   EXPECT_TRUE(j["poses"][0].contains("point_depth"));
   // Without the review the piece depths fail the path by themselves, as before.
   const sim::ReplayReport off = sim::replay_path(b.prepared, path, replay_config(0));
-  EXPECT_FALSE(off.piece_review.ran);
+  EXPECT_FALSE(off.point_review.ran);
   EXPECT_EQ(off.verdict, "fail");
   EXPECT_TRUE(mentions(off.failures, "FCL", "piece bulge"));
 }

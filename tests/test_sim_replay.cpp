@@ -92,16 +92,53 @@ TEST(SimReplay, PegPushedIntoTheWallFailsEveryChecker) {
       [](const sim::PoseCheck& a, const sim::PoseCheck& b) { return a.fcl < b.fcl; });
   EXPECT_EQ(deepest->source_index, 2);
   // The exact point depth on the meshes confirms the piece depth (a face pushed into a wall: the
-  // two coincide), at the deepest pose, first examined.
-  EXPECT_TRUE(r.piece_review.ran);
-  EXPECT_EQ(r.piece_review.confirmed_pose, deepest->index);
-  EXPECT_EQ(r.piece_review.examined, 1);
+  // two coincide), at the deepest pose.
+  EXPECT_TRUE(r.point_review.ran);
+  EXPECT_EQ(r.point_review.confirmed_pose, deepest->index);
+  EXPECT_GT(r.point_review.beyond_delta, 0);
+  EXPECT_GE(r.point_review.examined, r.point_review.beyond_delta);
   EXPECT_NEAR(r.poses[deepest->index].point_depth, -depth, 1e-7);
   EXPECT_NE(all.find("the exact point depth confirms it"), std::string::npos) << all;
+  EXPECT_NE(all.find("exact point depth"), std::string::npos) << all;
   const auto j = sim::to_json(r);
   EXPECT_EQ(j["verdict"], "fail");
-  EXPECT_EQ(j["piece_depth_review"]["confirmed_pose"], deepest->index);
+  EXPECT_EQ(j["point_depth_review"]["confirmed_pose"], deepest->index);
   EXPECT_EQ(j["poses"][deepest->index]["fcl_method"], "pieces_epa");
+}
+
+// Poses some checker puts deeper than 0.8 delta get the exact point depth: at 0.9 delta into the
+// wall the path passes with those poses measured; at 1.1 delta the exact depth fails it (the
+// peg's pieces are its exact boxes, so FCL, the SDF and the review all see it).
+TEST(SimReplay, PosesNearTheLimitGetTheExactPointDepth) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const double delta_input = p.oracle->config().delta / p.normalized.normalization.scale;
+  const Pose up = moved(p.problem.start, {0, 0, 0.3});
+  for (const double push : {0.9, 1.1}) {
+    const Path path{
+        {p.problem.start, up, moved(up, {0.01 + push * delta_input, 0, 0}), up, p.problem.goal}};
+    const sim::ReplayReport r = sim::replay_path(p, path, config());
+    std::string all;
+    for (const auto& f : r.failures) all += f + "\n";
+    const sim::PointDepthReview& v = r.point_review;
+    EXPECT_TRUE(v.ran) << push;
+    EXPECT_GT(v.examined, 0) << push;
+    EXPECT_NEAR(-v.worst_clearance, push * r.delta, 1e-6) << push;
+    int measured = 0;
+    for (const auto& pc : r.poses) {
+      const bool near = std::min({pc.sdf, pc.fcl, pc.mujoco}) < -0.8 * r.delta;
+      EXPECT_EQ(near, !std::isnan(pc.point_depth)) << "pose " << pc.index;
+      measured += near;
+    }
+    EXPECT_EQ(measured, v.examined);
+    if (push > 1) {
+      EXPECT_EQ(r.verdict, "fail");
+      EXPECT_EQ(v.beyond_delta, v.piece_flagged);
+      EXPECT_NE(all.find("exact point depth"), std::string::npos) << all;
+    } else {
+      EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
+      EXPECT_EQ(v.beyond_delta, 0);
+    }
+  }
 }
 
 TEST(SimReplay, DynamicCleanPathReachesTheGoal) {
