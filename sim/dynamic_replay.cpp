@@ -80,6 +80,7 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   const double end = t.back() + c.settle_time;
   std::size_t seg = 0, next_pose = 1;
   double interval_min = 1e300;
+  Pose interval_deepest;
   poses.front().dynamic_tracking = 0.0;
   while (d->time < end) {
     const double now = d->time + dt;
@@ -94,6 +95,8 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
     const ContactSummary cs = summarize_contacts(model, d);
     r.contact_overflows += cs.overflow;
     if (cs.contacts) {
+      // The body pose after mj_step is the one its contacts were found at (before integration).
+      if (cs.min_dist < interval_min) interval_deepest = body_pose();
       interval_min = std::min(interval_min, cs.min_dist);
       r.max_penetration = std::max(r.max_penetration, -cs.min_dist);
     }
@@ -111,6 +114,7 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
     while (next_pose < poses.size() && t[next_pose] <= d->time) {
       poses[next_pose].dynamic_tracking = lag;
       poses[next_pose].dynamic_min_dist = interval_min;
+      poses[next_pose].dynamic_deepest = interval_deepest;
       interval_min = 1e300;
       ++next_pose;
     }

@@ -137,9 +137,21 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                                      std::to_string(r.dynamic.stuck_pose)
                                : "dynamic: the part ended " +
                                      num(r.dynamic.final_translation_error) + " from the goal");
-    if (r.dynamic.max_penetration > r.allowance_pieces + tiny)
-      r.failures.push_back("dynamic: penetration " + num(r.dynamic.max_penetration) +
-                           " exceeds delta + piece bulge = " + num(r.allowance_pieces));
+    if (r.dynamic.max_penetration > r.allowance_pieces + tiny) {
+      const std::string s = "dynamic: penetration " + num(r.dynamic.max_penetration) +
+                            " exceeds delta + piece bulge = " + num(r.allowance_pieces);
+      if (!v.ran || v.dynamic_flagged == 0)
+        r.failures.push_back(s);
+      else if (v.dynamic_beyond_delta > 0)
+        r.failures.push_back(
+            s + "; the exact point depth confirms it: " + num(-v.dynamic_worst_clearance) +
+            " before " + where(r.poses[v.dynamic_worst_pose]));
+      else
+        r.warnings.push_back(s + ", but at the part's pose of all " +
+                             std::to_string(v.dynamic_flagged) +
+                             " such contacts the deepest surface point is within delta (at most " +
+                             num(-v.dynamic_worst_clearance) + ")");
+    }
     if (r.dynamic.contact_overflows)
       r.warnings.push_back("dynamic: MuJoCo's contact buffer overflowed in " +
                            std::to_string(r.dynamic.contact_overflows) + " steps");
@@ -160,20 +172,40 @@ void review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
     v.piece_flagged += piece(pc) < piece_limit;
     if (std::min(pc.sdf, piece(pc)) < examine || piece(pc) < piece_limit) todo.push_back(pc.index);
   }
-  if (c.point_depth.area_samples <= 0 || todo.empty()) return;
+  std::vector<int> dyn;  // dynamic intervals whose contact is beyond the allowance
+  if (r.dynamic.ran)
+    for (const auto& pc : r.poses)
+      if (pc.dynamic_min_dist < piece_limit) dyn.push_back(pc.index);
+  v.dynamic_flagged = static_cast<int>(dyn.size());
+  if (c.point_depth.area_samples <= 0 || (todo.empty() && dyn.empty())) return;
   const auto t0 = clock::now();
   const PointDepth depth(p.normalized.static_part, p.normalized.moving_part, c.point_depth);
   v.ran = true;
   v.area_samples = c.point_depth.area_samples;
   v.points = depth.points();
-  const int n = static_cast<int>(todo.size());
+  // Kinematic poses first, then the dynamic run's: one parallel loop over both.
+  std::vector<std::pair<int, bool>> jobs;
+  for (const int i : todo) jobs.emplace_back(i, false);
+  for (const int i : dyn) jobs.emplace_back(i, true);
+  const int n = static_cast<int>(jobs.size());
 #pragma omp parallel for schedule(dynamic, 4) \
     num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
   for (int k = 0; k < n; ++k) {
-    PoseCheck& pc = r.poses[todo[k]];
-    pc.point_depth = depth.at(pc.pose.isometry()).clearance;
+    PoseCheck& pc = r.poses[jobs[k].first];
+    if (jobs[k].second)
+      pc.dynamic_point_depth = depth.at(pc.dynamic_deepest.isometry()).clearance;
+    else
+      pc.point_depth = depth.at(pc.pose.isometry()).clearance;
   }
-  v.examined = n;
+  v.examined = static_cast<int>(todo.size());
+  for (const int i : dyn) {
+    const double d = r.poses[i].dynamic_point_depth;
+    v.dynamic_beyond_delta += d < -r.delta - tiny;
+    if (d < v.dynamic_worst_clearance) {
+      v.dynamic_worst_clearance = d;
+      v.dynamic_worst_pose = i;
+    }
+  }
   double deepest_piece = 0.0;
   for (const int i : todo) {
     const PoseCheck& pc = r.poses[i];

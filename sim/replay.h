@@ -64,8 +64,11 @@ struct PoseCheck {
   bool disagree = false;
   double dynamic_tracking = -1.0;   ///< dynamic: target-to-part translation error here
   double dynamic_min_dist = 1e300;  ///< dynamic: deepest contact since the previous pose
+  Pose dynamic_deepest;             ///< dynamic: the part's pose at that contact (normalized)
   /// Exact point depth as a signed clearance (sim/point_depth.h); NaN where not examined.
   double point_depth = std::numeric_limits<double>::quiet_NaN();
+  /// The same at dynamic_deepest, where the dynamic run's contact is beyond delta + bulge.
+  double dynamic_point_depth = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The exact point depth (sim/point_depth.h) at every pose where some checker (SDF, FCL or MuJoCo)
@@ -82,6 +85,12 @@ struct PointDepthReview {
   int confirmed_pose = -1;  ///< the piece-flagged pose with the deepest piece depth beyond delta
   int worst_pose = -1;      ///< lowest point-depth clearance among the examined
   double worst_clearance = std::numeric_limits<double>::infinity();
+  /// Dynamic run: the intervals whose deepest contact is beyond delta + bulge, each measured at
+  /// the part's pose there; the penetration fails the path only if one is deeper than delta.
+  int dynamic_flagged = 0;
+  int dynamic_beyond_delta = 0;
+  int dynamic_worst_pose = -1;  ///< the pose whose interval it is
+  double dynamic_worst_clearance = std::numeric_limits<double>::infinity();
   std::size_t points = 0;  ///< surface points per pose (both parts)
   double seconds = 0.0;
 };

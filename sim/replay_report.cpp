@@ -26,6 +26,8 @@ json pose_json(const PoseCheck& p, bool dynamic) {
             {"contacts", p.contacts},
             {"disagree", p.disagree}};
   if (p.point_depth == p.point_depth) j["point_depth"] = p.point_depth;
+  if (p.dynamic_point_depth == p.dynamic_point_depth)
+    j["dynamic_point_depth"] = p.dynamic_point_depth;
   if (dynamic) {
     j["dynamic_tracking"] = p.dynamic_tracking >= 0 ? json(p.dynamic_tracking) : json(nullptr);
     j["dynamic_min_dist"] = finite(p.dynamic_min_dist);
@@ -58,19 +60,26 @@ json dynamic_json(const DynamicResult& d, double to_input) {
 
 json review_json(const PointDepthReview& v, double to_input) {
   const bool some = v.worst_pose >= 0;
-  return {{"ran", v.ran},
-          {"area_samples", v.area_samples},
-          {"points", v.points},
-          {"below", v.below},
-          {"examined_poses", v.examined},
-          {"piece_flagged_poses", v.piece_flagged},
-          {"beyond_delta_poses", v.beyond_delta},
-          {"confirmed_pose", v.confirmed_pose >= 0 ? json(v.confirmed_pose) : json(nullptr)},
-          {"worst_pose", some ? json(v.worst_pose) : json(nullptr)},
-          {"max_point_depth", some ? json(std::max(0.0, -v.worst_clearance)) : json(nullptr)},
-          {"max_point_depth_input_units",
-           some ? json(std::max(0.0, -v.worst_clearance) * to_input) : json(nullptr)},
-          {"seconds", v.seconds}};
+  return {
+      {"ran", v.ran},
+      {"area_samples", v.area_samples},
+      {"points", v.points},
+      {"below", v.below},
+      {"examined_poses", v.examined},
+      {"piece_flagged_poses", v.piece_flagged},
+      {"beyond_delta_poses", v.beyond_delta},
+      {"confirmed_pose", v.confirmed_pose >= 0 ? json(v.confirmed_pose) : json(nullptr)},
+      {"worst_pose", some ? json(v.worst_pose) : json(nullptr)},
+      {"max_point_depth", some ? json(std::max(0.0, -v.worst_clearance)) : json(nullptr)},
+      {"max_point_depth_input_units",
+       some ? json(std::max(0.0, -v.worst_clearance) * to_input) : json(nullptr)},
+      {"dynamic_flagged_poses", v.dynamic_flagged},
+      {"dynamic_beyond_delta_poses", v.dynamic_beyond_delta},
+      {"dynamic_worst_pose",
+       v.dynamic_worst_pose >= 0 ? json(v.dynamic_worst_pose) : json(nullptr)},
+      {"dynamic_max_point_depth",
+       v.dynamic_worst_pose >= 0 ? json(std::max(0.0, -v.dynamic_worst_clearance)) : json(nullptr)},
+      {"seconds", v.seconds}};
 }
 
 template <class T>

@@ -170,6 +170,22 @@ TEST(SimPointDepth, ReplayWarnsInsteadOfFailingOnCrossingPieces) {
   EXPECT_EQ(j["point_depth_review"]["examined_poses"], v.examined);
   EXPECT_TRUE(j["point_depth_review"]["confirmed_pose"].is_null());
   EXPECT_TRUE(j["poses"][0].contains("point_depth"));
+  // The dynamic run starts in the same crossing: its contacts are as deep as the pieces, and the
+  // exact depth at the part's pose there turns that into a warning too.
+  sim::ReplayConfig dc = replay_config(100000);
+  dc.dynamic = true;
+  const sim::ReplayReport dr = sim::replay_path(b.prepared, path, dc);
+  ASSERT_TRUE(dr.dynamic.ran);
+  EXPECT_GT(dr.dynamic.max_penetration, dr.allowance_pieces) << sim::summary(dr);
+  EXPECT_GT(dr.point_review.dynamic_flagged, 0);
+  EXPECT_EQ(dr.point_review.dynamic_beyond_delta, 0);
+  EXPECT_LE(-dr.point_review.dynamic_worst_clearance, 0.5 * CrossingBars::w * b.scale + 1e-7);
+  EXPECT_FALSE(mentions(dr.failures, "dynamic: penetration", "piece bulge")) << sim::summary(dr);
+  EXPECT_TRUE(mentions(dr.warnings, "dynamic: penetration", "within delta")) << sim::summary(dr);
+  dc.point_depth.area_samples = 0;
+  const sim::ReplayReport dr_off = sim::replay_path(b.prepared, path, dc);
+  EXPECT_TRUE(mentions(dr_off.failures, "dynamic: penetration", "piece bulge"))
+      << sim::summary(dr_off);
   // Without the review the piece depths fail the path by themselves, as before.
   const sim::ReplayReport off = sim::replay_path(b.prepared, path, replay_config(0));
   EXPECT_FALSE(off.point_review.ran);
