@@ -60,6 +60,109 @@ PoseRepair repair_pose(const PreparedProblem& pp, const DensePoints& dense, Conf
   return best;
 }
 
+enum class Outcome { kRepaired, kImproved, kUnconverged, kEdgeRejected };
+
+struct RepairContext {
+  const PreparedProblem& pp;
+  const StateValidity& validity;
+  const DensePoints& dense;
+  const ExactRepairConfig& config;
+  double limit, delta;
+  int threads;
+};
+
+// Repairs path[at[k]] for every k with depth[k] < limit, in passes; each pass works on the poses
+// still below the limit, from where the last pass left them: a move whose edge failed may certify
+// once its neighbour has moved, and an unconverged pose continues from its shallowest iterate.
+// Updates depth[] to the poses' final depths and returns each one's outcome; counts the passes.
+std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& path,
+                                  const std::vector<std::size_t>& at, std::vector<double>& depth,
+                                  int& passes) {
+  const int n = static_cast<int>(at.size());
+  std::vector<Outcome> outcome(n, Outcome::kUnconverged);
+  std::vector<int> flagged;
+  for (int k = 0; k < n; ++k)
+    if (depth[k] < x.limit) flagged.push_back(k);
+  for (int pass = 0; pass < std::max(1, x.config.passes) && !flagged.empty(); ++pass) {
+    passes = std::max(passes, pass + 1);
+    const int m = static_cast<int>(flagged.size());
+    std::vector<Config> moved(m);
+    std::vector<PoseRepair> result(m);
+#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
+    for (int j = 0; j < m; ++j) {
+      moved[j] = path[at[flagged[j]]];
+      result[j] = repair_pose(x.pp, x.dense, moved[j], x.limit, x.delta, x.config.iterations,
+                              x.config.sweeps);
+    }
+    // In path order, so each pose is checked against its final predecessor.
+    std::vector<int> still;
+    for (int j = 0; j < m; ++j) {
+      const int k = flagged[j];
+      const std::size_t i = at[k];
+      // Keep a move that gets above the limit, or that at least makes the pose shallower.
+      const bool better = result[j].converged || result[j].depth > depth[k];
+      if (better && x.validity.edge_valid(path[i - 1], moved[j]) &&
+          x.validity.edge_valid(moved[j], path[i + 1])) {
+        path[i] = moved[j];
+        depth[k] = result[j].depth;
+        outcome[k] = result[j].converged ? Outcome::kRepaired : Outcome::kImproved;
+      } else if (outcome[k] != Outcome::kImproved) {  // an earlier pass's move stays
+        outcome[k] = result[j].converged ? Outcome::kEdgeRejected : Outcome::kUnconverged;
+      }
+      // A pose the corrections could not make shallower would only repeat itself.
+      if (outcome[k] != Outcome::kRepaired && better) still.push_back(k);
+    }
+    flagged = std::move(still);
+  }
+  return outcome;
+}
+
+// Inserts the midpoint of every edge with a deep end whose exact depth is below the limit, and
+// repairs those; returns how many were inserted. `deep[i]`: pose i is deep on the grid (updated).
+std::size_t repair_midpoints(const RepairContext& x, std::vector<Config>& path,
+                             std::vector<char>& deep, ExactRepairStats& s) {
+  std::vector<std::size_t> edges;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    if (deep[i] || deep[i + 1]) edges.push_back(i);
+  const int ne = static_cast<int>(edges.size());
+  std::vector<Config> mid(ne);
+  std::vector<double> mid_depth(ne);
+#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
+  for (int e = 0; e < ne; ++e) {
+    mid[e] = interpolate(path[edges[e]], path[edges[e] + 1], 0.5);
+    mid_depth[e] = exact_depth(x.pp, x.dense, mid[e]).depth;
+  }
+  s.midpoints_checked += edges.size();
+  std::vector<Config> out;
+  std::vector<char> out_deep;
+  std::vector<std::size_t> at;
+  std::vector<double> depth;
+  for (std::size_t i = 0, e = 0; i < path.size(); ++i) {
+    out.push_back(path[i]);
+    out_deep.push_back(deep[i]);
+    if (e < edges.size() && edges[e] == i) {
+      if (mid_depth[e] < x.limit) {
+        at.push_back(out.size());
+        depth.push_back(mid_depth[e]);
+        out.push_back(mid[e]);
+        out_deep.push_back(1);
+      }
+      ++e;
+    }
+  }
+  if (at.empty()) return 0;
+  path = std::move(out);
+  deep = std::move(out_deep);
+  s.midpoints_inserted += at.size();
+  for (const double d : depth) s.worst_before = std::min(s.worst_before, d);
+  const std::vector<Outcome> outcome = repair_poses(x, path, at, depth, s.passes);
+  for (std::size_t k = 0; k < at.size(); ++k) {
+    s.midpoints_repaired += outcome[k] == Outcome::kRepaired;
+    s.worst_after = std::min(s.worst_after, depth[k]);
+  }
+  return at.size();
+}
+
 }  // namespace
 
 ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
@@ -70,62 +173,36 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
   if (!(config.target > 0) || config.measure.area_samples <= 0 || path.size() < 3) return s;
   const double delta = validity.delta(), limit = -config.target * delta;
   std::vector<std::size_t> todo;
+  std::vector<char> deep(path.size(), 0);
   for (std::size_t i = 1; i + 1 < path.size(); ++i)
-    if (validity.clearance(path[i]) < -config.measure.check_below * delta) todo.push_back(i);
+    if (validity.clearance(path[i]) < -config.measure.check_below * delta) {
+      todo.push_back(i);
+      deep[i] = 1;
+    }
   s.poses_checked = todo.size();
   if (todo.empty()) return s;
   const DensePoints dense = dense_points(pp, config.measure.area_samples, 201);
+  const RepairContext x{
+      pp, validity, dense, config, limit, delta, threads > 0 ? threads : omp_get_max_threads()};
   const int n = static_cast<int>(todo.size());
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
-  std::vector<double> before(n);
-#pragma omp parallel for schedule(dynamic) num_threads(nt)
-  for (int k = 0; k < n; ++k) before[k] = exact_depth(pp, dense, path[todo[k]]).depth;
-  std::vector<int> flagged;
+  std::vector<double> depth(n);
+#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
+  for (int k = 0; k < n; ++k) depth[k] = exact_depth(pp, dense, path[todo[k]]).depth;
+  const std::vector<double> before = depth;
   for (int k = 0; k < n; ++k) {
     s.worst_before = std::min(s.worst_before, before[k]);
-    if (before[k] < limit) flagged.push_back(k);
+    s.flagged += before[k] < limit;
   }
-  s.flagged = flagged.size();
-  // Each pass works on the poses still below the limit, from where the last pass left them: a
-  // move whose edge failed may certify once its neighbour has moved, and an unconverged pose
-  // continues from its shallowest iterate.
-  std::vector<double> after = before;
-  enum class Outcome { kRepaired, kImproved, kUnconverged, kEdgeRejected };  // order of `counts`
-  std::vector<Outcome> outcome(n, Outcome::kUnconverged);
-  for (int pass = 0; pass < std::max(1, config.passes) && !flagged.empty(); ++pass) {
-    ++s.passes;
-    const int m = static_cast<int>(flagged.size());
-    std::vector<Config> moved(m);
-    std::vector<PoseRepair> result(m);
-#pragma omp parallel for schedule(dynamic) num_threads(nt)
-    for (int j = 0; j < m; ++j) {
-      moved[j] = path[todo[flagged[j]]];
-      result[j] = repair_pose(pp, dense, moved[j], limit, delta, config.iterations, config.sweeps);
-    }
-    // In path order, so each pose is checked against its final predecessor.
-    std::vector<int> still;
-    for (int j = 0; j < m; ++j) {
-      const int k = flagged[j];
-      const std::size_t i = todo[k];
-      // Keep a move that gets above the limit, or that at least makes the pose shallower.
-      const bool better = result[j].converged || result[j].depth > after[k];
-      if (better && validity.edge_valid(path[i - 1], moved[j]) &&
-          validity.edge_valid(moved[j], path[i + 1])) {
-        path[i] = moved[j];
-        after[k] = result[j].depth;
-        outcome[k] = result[j].converged ? Outcome::kRepaired : Outcome::kImproved;
-      } else if (outcome[k] != Outcome::kImproved) {  // an earlier pass's move stays
-        outcome[k] = result[j].converged ? Outcome::kEdgeRejected : Outcome::kUnconverged;
-      }
-      // A pose the corrections could not make shallower would only repeat itself.
-      if (outcome[k] != Outcome::kRepaired && better) still.push_back(k);
-    }
-    flagged = std::move(still);
-  }
+  const std::vector<Outcome> outcome = repair_poses(x, path, todo, depth, s.passes);
   std::size_t* const counts[] = {&s.repaired, &s.improved, &s.unconverged, &s.edges_rejected};
   for (int k = 0; k < n; ++k)
     if (before[k] < limit) ++*counts[static_cast<int>(outcome[k])];
-  for (double a : after) s.worst_after = std::min(s.worst_after, a);
+  for (const double d : depth) s.worst_after = std::min(s.worst_after, d);
+  // The interpolation between two poses within the limit can still dip below it where the grid
+  // reads shallow (11356: 1.08 delta between poses at 0.85 and 0.89); midpoints of the deep
+  // edges are measured, and the deep ones become poses of their own and are repaired.
+  for (int round = 0; round < config.midpoint_rounds; ++round)
+    if (repair_midpoints(x, path, deep, s) == 0) break;
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;
 }

@@ -28,6 +28,9 @@ struct ExactRepairConfig {
   int sweeps = 400;
   /// Passes over the poses still below the limit, each continuing from the last one's poses.
   int passes = 3;
+  /// Rounds of midpoints: the middle of every edge with a deep end is measured, and one below
+  /// the limit is inserted into the path as a pose of its own and repaired. 0 = off.
+  int midpoint_rounds = 2;
   /// Which poses are measured and with how many points (the exact check's settings; the repair's
   /// own points use seeds 201/202, not the check's).
   ExactPathConfig measure;
@@ -37,13 +40,16 @@ struct ExactRepairStats {
   std::size_t poses_checked = 0;  ///< measured exactly
   std::size_t flagged = 0;        ///< deeper than target x delta
   // Every flagged pose ends in exactly one of these four (after the last pass).
-  std::size_t repaired = 0;        ///< moved to above it, edges still certified
-  std::size_t improved = 0;        ///< moved to a shallower pose, still below it
-  std::size_t unconverged = 0;     ///< not moved: no shallower pose, or its edges failed
-  std::size_t edges_rejected = 0;  ///< not moved: its move got above it, but an edge failed
-  int passes = 0;                  ///< passes run
-  double worst_before = INFINITY;  ///< lowest exact depth over the checked poses (normalized)
-  double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
+  std::size_t repaired = 0;            ///< moved to above it, edges still certified
+  std::size_t improved = 0;            ///< moved to a shallower pose, still below it
+  std::size_t unconverged = 0;         ///< not moved: no shallower pose, or its edges failed
+  std::size_t edges_rejected = 0;      ///< not moved: its move got above it, but an edge failed
+  int passes = 0;                      ///< passes run (the most of any group of poses)
+  std::size_t midpoints_checked = 0;   ///< edge midpoints measured, over all rounds
+  std::size_t midpoints_inserted = 0;  ///< of those, below the limit: inserted and repaired
+  std::size_t midpoints_repaired = 0;  ///< of those, moved above the limit
+  double worst_before = INFINITY;      ///< lowest exact depth over the checked poses and midpoints
+  double worst_after = INFINITY;       ///< the same after the repair (repair's own points)
   double seconds = 0.0;
 };
 

@@ -124,6 +124,9 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"worst_before", depth(s.worst_before)},
           {"worst_after", depth(s.worst_after)},
           {"passes", s.passes},
+          {"midpoints_checked", s.midpoints_checked},
+          {"midpoints_inserted", s.midpoints_inserted},
+          {"midpoints_repaired", s.midpoints_repaired},
           {"area_samples", config.measure.area_samples},
           {"seconds", s.seconds}};
 }

@@ -204,11 +204,16 @@ TEST(ExactDepth, ContactRowsMatchFiniteDifferences) {
   EXPECT_GT(checked, 20);
 }
 
-TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
-  PreparedProblem pp = two_boxes();
+// The planner's oracle over the problem's grids, both directions, 3,000 samples per part.
+void add_oracle(PreparedProblem& pp) {
   pp.oracle = std::make_unique<ClearanceOracle>(
       pp.static_sdf, sample_surface(pp.normalized.moving_part, 3000, 1).points, OracleConfig{},
       pp.moving_sdf, sample_surface(pp.normalized.static_part, 3000, 2).points);
+}
+
+TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
+  PreparedProblem pp = two_boxes();
+  add_oracle(pp);
   const StateValidity sv(*pp.oracle);
   const double delta = sv.delta();
   // Apart, then the moving box's -x face 0.96 delta inside the +x face, then apart again.
@@ -269,9 +274,7 @@ TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
   gc.padding = 0.1;
   pp.static_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.static_part, gc));
   pp.moving_sdf = std::make_shared<const SdfGrid>(SdfGrid::build(pp.normalized.moving_part, gc));
-  pp.oracle = std::make_unique<ClearanceOracle>(
-      pp.static_sdf, sample_surface(pp.normalized.moving_part, 3000, 1).points, OracleConfig{},
-      pp.moving_sdf, sample_surface(pp.normalized.static_part, 3000, 2).points);
+  add_oracle(pp);
   const StateValidity sv(*pp.oracle);
   Config a, b, c;
   a << 0.0, -0.02, 0.0, 0.0, 0.0, 0.0;
@@ -279,6 +282,7 @@ TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
   c << 0.0, 0.02, 0.0, 0.0, 0.0, 0.0;
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
+  rc.midpoint_rounds = 0;  // the midpoints in the slot are as deep: InsertsTheDeepMidpointOfAnEdge
   const DensePoints check = dense_points(pp, rc.measure.area_samples);
   const double depth_b = exact_depth(pp, check, b).depth;
   ASSERT_LT(depth_b, -1.25 * delta);
@@ -293,6 +297,53 @@ TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
   EXPECT_TRUE(sv.edge_valid(path[0], path[1]) && sv.edge_valid(path[1], path[2]));
   EXPECT_EQ(path[0], a);
   EXPECT_EQ(path[2], c);
+}
+// The middle of an edge can be deeper than both its ends: b on the static box's +x face and c on
+// its +y face, turned a quarter about z, both 0.8 delta deep (below the 0.9 target); the straight
+// edge between them cuts through the corner. Its midpoint is measured and inserted between b and
+// c (here far too deep to repair with valid edges, so it stays on the segment); a second round
+// inserts the midpoints of the two new edges.
+TEST(ExactRepair, InsertsTheDeepMidpointOfAnEdge) {
+  PreparedProblem pp = two_boxes();
+  add_oracle(pp);
+  const StateValidity sv(*pp.oracle);
+  const double delta = sv.delta();
+  Config a, b, c;
+  a << 0.6, 0.2, 0.0, 0.0, 0.0, 0.0;
+  b << 0.4 - 0.8 * delta, 0.2, 0.0, 0.0, 0.0, 0.0;
+  c << 0.2, 0.4 - 0.8 * delta, 0.0, 0.0, 0.0, 1.5707963267948966;
+  ExactRepairConfig rc;
+  rc.measure.area_samples = 5000;
+  const DensePoints check = dense_points(pp, rc.measure.area_samples);
+  ASSERT_GT(exact_depth(pp, check, b).depth, -0.85 * delta);
+  ASSERT_GT(exact_depth(pp, check, c).depth, -0.85 * delta);
+  const Config mid = interpolate(b, c, 0.5);
+  ASSERT_LT(exact_depth(pp, check, mid).depth, -delta);
+  std::vector<Config> path{a, b, c};
+  rc.midpoint_rounds = 1;
+  ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.flagged, 0u);
+  EXPECT_EQ(s.midpoints_checked, 2u);  // (a, b) and (b, c): both have a deep end
+  EXPECT_EQ(s.midpoints_inserted, 1u);
+  EXPECT_EQ(s.midpoints_repaired, 0u);
+  ASSERT_EQ(path.size(), 4u);
+  EXPECT_EQ(path[1], b);
+  EXPECT_EQ(path[2], mid);
+  EXPECT_EQ(path[3], c);
+  EXPECT_LT(s.worst_before, -delta);
+  path = {a, b, c};
+  rc.midpoint_rounds = 2;
+  s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.midpoints_inserted, 3u);
+  ASSERT_EQ(path.size(), 6u);
+  EXPECT_EQ(path[3], mid);
+  EXPECT_EQ(path[2], interpolate(b, mid, 0.5));
+  // Off: the path is left as it was.
+  path = {a, b, c};
+  rc.midpoint_rounds = 0;
+  s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.midpoints_checked, 0u);
+  EXPECT_EQ(path.size(), 3u);
 }
 }  // namespace
 }  // namespace cmg
