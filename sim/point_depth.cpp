@@ -109,8 +109,10 @@ PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose) const {
     if (boxes[part]->exteriorDistance(c) > n.radius) return std::numeric_limits<double>::infinity();
     return queries[part]->signed_distance(c) - n.radius;
   };
+  constexpr double kNone = std::numeric_limits<double>::infinity();  // no point in the box
   for (int part = 0; part < 2; ++part)
-    if (!trees[part]->nodes.empty()) open.push({bound(part, 0), part, 0});
+    if (!trees[part]->nodes.empty())
+      if (const double b = bound(part, 0); b < kNone) open.push({b, part, 0});
   // Rounding slack on the bound: a node is skipped only when clearly above the best.
   constexpr double kSlack = 1e-12;
   Deepest best;
@@ -132,7 +134,7 @@ PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose) const {
     }
     for (const int child : {n.left, n.right}) {
       const double b = bound(it.part, child);
-      if (b <= best.value + kSlack) open.push({b, it.part, child});
+      if (b < kNone && b <= best.value + kSlack) open.push({b, it.part, child});
     }
   }
   PointDepthResult r;

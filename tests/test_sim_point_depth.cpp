@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "models/error.h"
@@ -87,6 +88,10 @@ TEST(SimPointDepth, BranchAndBoundEqualsBruteForce) {
   }
   EXPECT_GT(inside, 10);  // both kinds of pose were drawn
   EXPECT_GT(apart, 5);
+  // Far away: no point lies in the other part's box, so there is no depth at all.
+  const sim::PointDepthResult far = depth.at(shifted({5, 0, 0}));
+  EXPECT_EQ(far.clearance, depth.brute_force(shifted({5, 0, 0}), 2).clearance);
+  EXPECT_EQ(far.clearance, std::numeric_limits<double>::infinity());
 }
 
 // Bar A along x, bar B along y, both w wide and w tall; B is lifted by 0.1 w, so they overlap in
