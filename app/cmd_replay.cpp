@@ -108,6 +108,8 @@ int run_replay(ReplayOptions o) {
                         {"near", c.near},
                         {"dynamic", c.dynamic},
                         {"margin", c.mjcf.margin},
+                        {"point_samples", c.point_depth.area_samples},
+                        {"point_check_below", c.point_check_below},
                         {"decomposition", json(c.decomposition)}};
   for (const char* key : {"planner", "seed", "solved"})
     if (sidecar.contains(key)) j["sidecar"][key] = sidecar[key];
