@@ -84,7 +84,6 @@ PointDepth::PointTree PointDepth::build_tree(const std::vector<Eigen::Vector3d>&
 
 PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose) const {
   const Eigen::Isometry3d inverse = pose.inverse();
-  const std::size_t nm = moving_points_.size();
   // Part 0: moving points in the static part; part 1: static points in the moving part.
   const PointTree* trees[2] = {&moving_tree_, &static_tree_};
   const MeshQuery* queries[2] = {&static_query_, &moving_query_};
@@ -101,15 +100,15 @@ PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose) const {
     }
   };
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  constexpr double kNone = std::numeric_limits<double>::infinity();  // no point in the box
   // Lowest possible signed distance of the node's points, +inf when its sphere misses the box
   // that every counted point lies in.
   auto bound = [&](int part, int node) {
     const auto& n = trees[part]->nodes[node];
     const Eigen::Vector3d c = placed(part, n.centre);
-    if (boxes[part]->exteriorDistance(c) > n.radius) return std::numeric_limits<double>::infinity();
+    if (boxes[part]->exteriorDistance(c) > n.radius) return kNone;
     return queries[part]->signed_distance(c) - n.radius;
   };
-  constexpr double kNone = std::numeric_limits<double>::infinity();  // no point in the box
   for (int part = 0; part < 2; ++part)
     if (!trees[part]->nodes.empty())
       if (const double b = bound(part, 0); b < kNone) open.push({b, part, 0});
@@ -137,14 +136,7 @@ PointDepthResult PointDepth::at(const Eigen::Isometry3d& pose) const {
       if (b < kNone && b <= best.value + kSlack) open.push({b, it.part, child});
     }
   }
-  PointDepthResult r;
-  r.clearance = best.value;
-  if (best.value < std::numeric_limits<double>::infinity()) {
-    r.moving_point = best.index < nm;
-    r.world = r.moving_point ? Eigen::Vector3d(pose * moving_points_[best.index])
-                             : static_points_[best.index - nm];
-  }
-  return r;
+  return result(best.value, best.index, pose);
 }
 
 PointDepthResult PointDepth::brute_force(const Eigen::Isometry3d& pose, int threads) const {
@@ -173,11 +165,18 @@ PointDepthResult PointDepth::brute_force(const Eigen::Isometry3d& pose, int thre
 #pragma omp critical
     if (mine.beats(best)) best = mine;
   }
+  return result(best.value, best.index, pose);
+}
+
+PointDepthResult PointDepth::result(double clearance, std::size_t index,
+                                    const Eigen::Isometry3d& pose) const {
   PointDepthResult r;
-  r.clearance = best.value;
-  if (best.value < std::numeric_limits<double>::infinity()) {
-    r.moving_point = best.index < nm;
-    r.world = r.moving_point ? placed(best.index) : static_points_[best.index - nm];
+  r.clearance = clearance;
+  if (clearance < std::numeric_limits<double>::infinity()) {
+    const std::size_t nm = moving_points_.size();
+    r.moving_point = index < nm;
+    r.world =
+        r.moving_point ? Eigen::Vector3d(pose * moving_points_[index]) : static_points_[index - nm];
   }
   return r;
 }

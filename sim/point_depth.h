@@ -62,6 +62,8 @@ class PointDepth {
     std::vector<std::size_t> index;       ///< each point's result index (moving first, then static)
   };
   static PointTree build_tree(const std::vector<Eigen::Vector3d>& points, std::size_t offset);
+  /// The result for the deepest point `index` (moving first, then static) at `pose`.
+  PointDepthResult result(double clearance, std::size_t index, const Eigen::Isometry3d& pose) const;
 
   MeshQuery static_query_, moving_query_;
   Eigen::AlignedBox3d static_box_, moving_box_;

@@ -160,7 +160,7 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
 }
 
 // Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
-// the piece-flagged poses are among them, since the allowance exceeds delta.
+// the piece-flagged poses are among them, since the allowance (>= delta) exceeds below x delta.
 void review_point_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   const double tiny = 1e-12, piece_limit = -r.allowance_pieces - tiny;
   const double examine = -c.point_check_below * r.delta;
@@ -170,7 +170,7 @@ void review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
   std::vector<int> todo;
   for (const auto& pc : r.poses) {
     v.piece_flagged += piece(pc) < piece_limit;
-    if (std::min(pc.sdf, piece(pc)) < examine || piece(pc) < piece_limit) todo.push_back(pc.index);
+    if (std::min(pc.sdf, piece(pc)) < examine) todo.push_back(pc.index);
   }
   std::vector<int> dyn;  // dynamic intervals whose contact is beyond the allowance
   if (r.dynamic.ran)
