@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -93,6 +94,12 @@ int run_plan(PlanOptions& o) {
   if (!(o.repair.target >= 0 && o.repair.target <= 1))
     throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
                      std::to_string(o.repair.target));
+  if (!(o.repair.max_move > 0) || !std::isfinite(o.repair.max_move))
+    throw InputError("--repair-max-move must be positive, got " +
+                     std::to_string(o.repair.max_move));
+  if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
+    throw InputError("--repair-edge-limit must be in (0, 1], got " +
+                     std::to_string(o.repair.edge_limit));
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -129,6 +136,8 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["exact_samples"] = o.exact.area_samples;
   report["parameters"]["exact_below"] = o.exact.check_below;
   report["parameters"]["exact_repair"] = o.repair.target;
+  report["parameters"]["repair_max_move"] = o.repair.max_move;
+  report["parameters"]["repair_edge_limit"] = o.repair.edge_limit;
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -481,6 +490,17 @@ Runner register_plan(CLI::App& root) {
                   "delta (least-norm corrections on the exact contacts; a moved pose is kept only "
                   "if its edges still certify); 0 = off, else in (0, 1]; uses --exact-samples and "
                   "--exact-below (--exact-samples 0: off)")
+      ->capture_default_str()
+      ->group("Exact check");
+  sub->add_option("--repair-max-move", o->repair.max_move,
+                  "exact repair: a pose moves at most this far from where it was (displacement "
+                  "bound, x delta); > 0")
+      ->capture_default_str()
+      ->group("Exact check");
+  sub->add_option("--repair-edge-limit", o->repair.edge_limit,
+                  "exact repair: the edges with a deep end are bisected until the exact depth's "
+                  "Lipschitz bound keeps them above -this x delta; deeper interpolants become "
+                  "poses and are repaired; in (0, 1]")
       ->capture_default_str()
       ->group("Exact check");
   add_setup_options(*sub, o->setup);

@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
           "%zu edges rejected, %d passes, worst %.5f -> %.5f, %.1f s\n",
           repair, rs.poses_checked, rs.flagged, rs.repaired, rs.improved, rs.unconverged,
           rs.edges_rejected, rs.passes, rs.worst_before, rs.worst_after, rs.seconds);
+      f.resize(qs.size());  // the edge scan inserts poses
       for (std::size_t i = 0; i < qs.size(); ++i)
         f[i] = pp.oracle->combined_clearance(config_to_isometry(qs[i]));
     }

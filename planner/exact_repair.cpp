@@ -20,9 +20,14 @@ struct PoseRepair {
 
 // Moves q until no dense point is deeper than `limit` (< 0), aiming a little above it, and leaves
 // q at the shallowest iterate: a correction on linearized rows can overshoot into a deeper pose,
-// and a pose the corrections lift most of the way is still worth keeping.
-PoseRepair repair_pose(const PreparedProblem& pp, const DensePoints& dense, Config& q, double limit,
-                       double delta, int iterations, int sweeps) {
+// and a pose the corrections lift most of the way is still worth keeping. Iterates farther than
+// `max_move` (displacement) from the original q end the corrections: on 08862 the capped QP
+// sometimes walked a pose 0.07 along the tunnel, leaving grid-certified edges 13 delta long
+// whose interpolants went beyond delta on the meshes.
+PoseRepair repair_pose(const PreparedProblem& pp, const StateValidity& validity,
+                       const DensePoints& dense, Config& q, double limit, double delta,
+                       int iterations, int sweeps, double max_move) {
+  const Config original = q;
   // Constraints: every point below the halfway mark between contact and the limit, so points that
   // are fine now are not pushed in by the correction.
   const double band = 0.6 * limit, aim = limit + 0.05 * delta;
@@ -53,7 +58,9 @@ PoseRepair repair_pose(const PreparedProblem& pp, const DensePoints& dense, Conf
     bool feasible = false;
     const Config dq = least_norm_correction(rows, aim, feasible, sweeps);
     if (!dq.allFinite() || dq.isZero(0.0)) break;
-    q = canonical(q + dq);
+    const Config next = canonical(q + dq);
+    if (validity.displacement(original, next) > max_move) break;
+    q = next;
   }
   q = best_q;
   best.converged = best.depth > limit;
@@ -68,6 +75,7 @@ struct RepairContext {
   const DensePoints& dense;
   const ExactRepairConfig& config;
   double limit, delta;
+  double edge_limit;  ///< -edge_limit x delta
   int threads;
 };
 
@@ -91,8 +99,8 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
     for (int j = 0; j < m; ++j) {
       moved[j] = path[at[flagged[j]]];
-      result[j] = repair_pose(x.pp, x.dense, moved[j], x.limit, x.delta, x.config.iterations,
-                              x.config.sweeps);
+      result[j] = repair_pose(x.pp, x.validity, x.dense, moved[j], x.limit, x.delta,
+                              x.config.iterations, x.config.sweeps, x.config.max_move * x.delta);
     }
     // In path order, so each pose is checked against its final predecessor.
     std::vector<int> still;
@@ -117,50 +125,125 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
   return outcome;
 }
 
-// Inserts the midpoint of every edge with a deep end whose exact depth is below the limit, and
-// repairs those; returns how many were inserted. `deep[i]`: pose i is deep on the grid (updated).
-std::size_t repair_midpoints(const RepairContext& x, std::vector<Config>& path,
-                             std::vector<char>& deep, ExactRepairStats& s) {
-  std::vector<std::size_t> edges;
-  for (std::size_t i = 0; i + 1 < path.size(); ++i)
-    if (deep[i] || deep[i + 1]) edges.push_back(i);
-  const int ne = static_cast<int>(edges.size());
-  std::vector<Config> mid(ne);
-  std::vector<double> mid_depth(ne);
-#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
-  for (int e = 0; e < ne; ++e) {
-    mid[e] = interpolate(path[edges[e]], path[edges[e] + 1], 0.5);
-    mid_depth[e] = exact_depth(x.pp, x.dense, mid[e]).depth;
+struct EdgeScan {
+  std::vector<std::pair<double, double>> deep;  ///< (t, exact depth) of interpolants below limit
+  double bound = INFINITY;  ///< lowest depth bound over the spans left open (INFINITY: certified)
+  std::size_t evaluations = 0;
+};
+
+// Bisects the chart segment a -> b, whose ends have exact depths da and db, until every span is
+// certified above edge_limit or reaches edge_levels. With `stop_at_deep`, a span whose midpoint
+// is below the limit is not bisected further: the midpoint is kept in `deep`, becomes a pose, and
+// its edges are scanned again.
+EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, double da, double db,
+                   bool stop_at_deep) {
+  struct Span {
+    double t0, t1, d0, d1;
+    int level;
+  };
+  EdgeScan s;
+  std::vector<Span> open{{0.0, 1.0, da, db, 0}};
+  while (!open.empty()) {
+    const Span sp = open.back();
+    open.pop_back();
+    // Every dense point's signed distance is 1-Lipschitz in its position, and no point moves
+    // more than L along the span, so depth(t) >= max(d0 - t L, d1 - (1 - t) L) >= the bound.
+    const double L = x.validity.displacement(interpolate(a, b, sp.t0), interpolate(a, b, sp.t1));
+    const double bound = 0.5 * (sp.d0 + sp.d1 - L);
+    if (bound >= x.edge_limit) continue;
+    if (sp.level >= x.config.edge_levels) {
+      s.bound = std::min(s.bound, bound);
+      continue;
+    }
+    const double tm = 0.5 * (sp.t0 + sp.t1);
+    const double dm = exact_depth(x.pp, x.dense, interpolate(a, b, tm)).depth;
+    ++s.evaluations;
+    if (stop_at_deep && dm < x.limit) {
+      s.deep.emplace_back(tm, dm);
+      s.bound = std::min(s.bound, dm);
+      continue;
+    }
+    open.push_back({tm, sp.t1, dm, sp.d1, sp.level + 1});
+    open.push_back({sp.t0, tm, sp.d0, dm, sp.level + 1});
   }
-  s.midpoints_checked += edges.size();
-  std::vector<Config> out;
-  std::vector<char> out_deep;
-  std::vector<std::size_t> at;
-  std::vector<double> depth;
-  for (std::size_t i = 0, e = 0; i < path.size(); ++i) {
-    out.push_back(path[i]);
-    out_deep.push_back(deep[i]);
-    if (e < edges.size() && edges[e] == i) {
-      if (mid_depth[e] < x.limit) {
+  std::sort(s.deep.begin(), s.deep.end());
+  return s;
+}
+
+// The edge scans (ExactRepairConfig::midpoint_rounds). `exact[i]`: pose i's exact depth, NaN
+// where not measured yet; `pending[i]`: edge i -> i + 1 still to be scanned. Each round scans
+// the pending edges, inserts the interpolants found below the limit and repairs them; their
+// edges are pending in the next round. A last scan after the last round only certifies.
+void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<double>& exact,
+                std::vector<char>& pending, ExactRepairStats& s) {
+  std::vector<double> bound(path.size(), INFINITY);  // per edge, of its last scan
+  for (int round = 0; round <= std::max(0, x.config.midpoint_rounds); ++round) {
+    std::vector<std::size_t> edges;
+    for (std::size_t i = 0; i + 1 < path.size(); ++i)
+      if (pending[i]) edges.push_back(i);
+    if (edges.empty()) break;
+    const int ne = static_cast<int>(edges.size());
+    // Ends not measured yet (a shallow neighbour of a deep pose).
+    std::vector<std::size_t> ends;
+    for (const std::size_t i : edges)
+      for (const std::size_t j : {i, i + 1})
+        if (std::isnan(exact[j]) && (ends.empty() || ends.back() != j)) ends.push_back(j);
+    const int nj = static_cast<int>(ends.size());
+#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
+    for (int k = 0; k < nj; ++k) exact[ends[k]] = exact_depth(x.pp, x.dense, path[ends[k]]).depth;
+    const bool insert = round < x.config.midpoint_rounds;
+    std::vector<EdgeScan> scan(ne);
+#pragma omp parallel for schedule(dynamic) num_threads(x.threads)
+    for (int e = 0; e < ne; ++e) {
+      const std::size_t i = edges[e];
+      scan[e] = scan_edge(x, path[i], path[i + 1], exact[i], exact[i + 1], insert);
+    }
+    s.edges_scanned += edges.size();
+    s.midpoints_checked += nj;
+    for (const EdgeScan& sc : scan) s.midpoints_checked += sc.evaluations;
+    std::vector<Config> out;
+    std::vector<double> out_exact, out_bound;
+    std::vector<char> out_pending;
+    std::vector<std::size_t> at;
+    std::vector<double> depth;
+    for (std::size_t i = 0, e = 0; i < path.size(); ++i) {
+      out.push_back(path[i]);
+      out_exact.push_back(exact[i]);
+      out_pending.push_back(0);
+      out_bound.push_back(bound[i]);
+      if (e >= edges.size() || edges[e] != i) continue;
+      const EdgeScan& sc = scan[e++];
+      out_bound.back() = sc.bound;
+      if (!insert || sc.deep.empty()) continue;
+      out_pending.back() = 1;
+      for (const auto& [t, d] : sc.deep) {
         at.push_back(out.size());
-        depth.push_back(mid_depth[e]);
-        out.push_back(mid[e]);
-        out_deep.push_back(1);
+        depth.push_back(d);
+        out.push_back(interpolate(path[i], path[i + 1], t));
+        out_exact.push_back(d);
+        out_pending.push_back(1);
+        out_bound.push_back(INFINITY);
       }
-      ++e;
+    }
+    path = std::move(out);
+    exact = std::move(out_exact);
+    pending = std::move(out_pending);
+    bound = std::move(out_bound);
+    if (at.empty()) break;
+    s.midpoints_inserted += at.size();
+    for (const double d : depth) s.worst_before = std::min(s.worst_before, d);
+    const std::vector<Outcome> outcome = repair_poses(x, path, at, depth, s.passes);
+    for (std::size_t k = 0; k < at.size(); ++k) {
+      s.midpoints_repaired += outcome[k] == Outcome::kRepaired;
+      s.worst_after = std::min(s.worst_after, depth[k]);
+      exact[at[k]] = depth[k];
     }
   }
-  if (at.empty()) return 0;
-  path = std::move(out);
-  deep = std::move(out_deep);
-  s.midpoints_inserted += at.size();
-  for (const double d : depth) s.worst_before = std::min(s.worst_before, d);
-  const std::vector<Outcome> outcome = repair_poses(x, path, at, depth, s.passes);
-  for (std::size_t k = 0; k < at.size(); ++k) {
-    s.midpoints_repaired += outcome[k] == Outcome::kRepaired;
-    s.worst_after = std::min(s.worst_after, depth[k]);
-  }
-  return at.size();
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    if (std::isfinite(bound[i])) {
+      ++s.edges_uncertified;
+      s.edge_bound = std::min(s.edge_bound, bound[i]);
+    }
 }
 
 }  // namespace
@@ -182,8 +265,14 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
   s.poses_checked = todo.size();
   if (todo.empty()) return s;
   const DensePoints dense = dense_points(pp, config.measure.area_samples, 201);
-  const RepairContext x{
-      pp, validity, dense, config, limit, delta, threads > 0 ? threads : omp_get_max_threads()};
+  const RepairContext x{pp,
+                        validity,
+                        dense,
+                        config,
+                        limit,
+                        delta,
+                        -config.edge_limit * delta,
+                        threads > 0 ? threads : omp_get_max_threads()};
   const int n = static_cast<int>(todo.size());
   std::vector<double> depth(n);
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
@@ -199,10 +288,13 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
     if (before[k] < limit) ++*counts[static_cast<int>(outcome[k])];
   for (const double d : depth) s.worst_after = std::min(s.worst_after, d);
   // The interpolation between two poses within the limit can still dip below it where the grid
-  // reads shallow (11356: 1.08 delta between poses at 0.85 and 0.89); midpoints of the deep
-  // edges are measured, and the deep ones become poses of their own and are repaired.
-  for (int round = 0; round < config.midpoint_rounds; ++round)
-    if (repair_midpoints(x, path, deep, s) == 0) break;
+  // reads shallow (11356: 1.08 delta between poses at 0.85 and 0.89): the edges with a deep end
+  // are scanned, and the deep interpolants become poses of their own and are repaired.
+  std::vector<double> exact(path.size(), NAN);
+  for (int k = 0; k < n; ++k) exact[todo[k]] = depth[k];
+  std::vector<char> pending(path.size(), 0);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) pending[i] = deep[i] || deep[i + 1];
+  scan_edges(x, path, exact, pending, s);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;
 }

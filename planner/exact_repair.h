@@ -26,11 +26,23 @@ struct ExactRepairConfig {
   /// Dual-ascent sweeps per correction (least_norm_correction). 40, the retraction's, leaves
   /// each correction of a pose with a few hundred exact contacts far from converged.
   int sweeps = 400;
+  /// How far a pose may move (displacement bound from where it was, x delta): a correction
+  /// is a small lift, and a long move stretches the pose's edges beyond the output resolution
+  /// (2 x delta is the default output resolution). Measured on 08862 (docs/planner.md).
+  double max_move = 2.0;
   /// Passes over the poses still below the limit, each continuing from the last one's poses.
   int passes = 3;
-  /// Rounds of midpoints: the middle of every edge with a deep end is measured, and one below
-  /// the limit is inserted into the path as a pose of its own and repaired. 0 = off.
-  int midpoint_rounds = 2;
+  /// Rounds of edge scans: every edge with a deep end is bisected until the exact depth's
+  /// Lipschitz bound keeps it above edge_limit x delta; an interpolant found below the limit is
+  /// inserted into the path as a pose of its own and repaired, and the next round scans its
+  /// edges. 0 = off.
+  int midpoint_rounds = 3;
+  /// Bisection levels per edge and round (2^levels sub-edges at most); an edge still above
+  /// its bound then stays uncertified (counted, not an error: the grid certified it).
+  int edge_levels = 6;
+  /// The exact depth the edge scan certifies against, x delta. Below 1 leaves room for the
+  /// replay's own point samples and its slerp interpolation between the written poses.
+  double edge_limit = 0.98;
   /// Which poses are measured and with how many points (the exact check's settings; the repair's
   /// own points use seeds 201/202, not the check's).
   ExactPathConfig measure;
@@ -45,11 +57,16 @@ struct ExactRepairStats {
   std::size_t unconverged = 0;         ///< not moved: no shallower pose, or its edges failed
   std::size_t edges_rejected = 0;      ///< not moved: its move got above it, but an edge failed
   int passes = 0;                      ///< passes run (the most of any group of poses)
-  std::size_t midpoints_checked = 0;   ///< edge midpoints measured, over all rounds
+  std::size_t midpoints_checked = 0;   ///< interpolants measured by the edge scans, all rounds
   std::size_t midpoints_inserted = 0;  ///< of those, below the limit: inserted and repaired
   std::size_t midpoints_repaired = 0;  ///< of those, moved above the limit
-  double worst_before = INFINITY;      ///< lowest exact depth over the checked poses and midpoints
-  double worst_after = INFINITY;       ///< the same after the repair (repair's own points)
+  std::size_t edges_scanned = 0;       ///< edge scans, over all rounds
+  /// Edges of the final path with a deep end that the last scan left uncertified, and the
+  /// lowest exact-depth bound over them (normalized; INFINITY if none).
+  std::size_t edges_uncertified = 0;
+  double edge_bound = INFINITY;
+  double worst_before = INFINITY;  ///< lowest exact depth over the checked poses and midpoints
+  double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
   double seconds = 0.0;
 };
 

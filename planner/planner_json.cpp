@@ -127,6 +127,12 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"midpoints_checked", s.midpoints_checked},
           {"midpoints_inserted", s.midpoints_inserted},
           {"midpoints_repaired", s.midpoints_repaired},
+          {"edges_scanned", s.edges_scanned},
+          {"edges_uncertified", s.edges_uncertified},
+          {"edge_bound", depth(s.edge_bound)},
+          {"edge_limit", config.edge_limit},
+          {"edge_levels", config.edge_levels},
+          {"max_move", config.max_move},
           {"area_samples", config.measure.area_samples},
           {"seconds", s.seconds}};
 }

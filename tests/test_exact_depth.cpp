@@ -3,6 +3,7 @@
 // down) must give the brute-force minimum over the same dense points, and known depths on boxes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -300,9 +301,9 @@ TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
 }
 // The middle of an edge can be deeper than both its ends: b on the static box's +x face and c on
 // its +y face, turned a quarter about z, both 0.8 delta deep (below the 0.9 target); the straight
-// edge between them cuts through the corner. Its midpoint is measured and inserted between b and
-// c (here far too deep to repair with valid edges, so it stays on the segment); a second round
-// inserts the midpoints of the two new edges.
+// edge between them cuts through the corner. The edge scan finds its midpoint below the limit and
+// inserts it between b and c (here far too deep to repair with valid edges, so it stays on the
+// segment); a second round inserts what the scans of the two new edges find.
 TEST(ExactRepair, InsertsTheDeepMidpointOfAnEdge) {
   PreparedProblem pp = two_boxes();
   add_oracle(pp);
@@ -323,7 +324,6 @@ TEST(ExactRepair, InsertsTheDeepMidpointOfAnEdge) {
   rc.midpoint_rounds = 1;
   ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2);
   EXPECT_EQ(s.flagged, 0u);
-  EXPECT_EQ(s.midpoints_checked, 2u);  // (a, b) and (b, c): both have a deep end
   EXPECT_EQ(s.midpoints_inserted, 1u);
   EXPECT_EQ(s.midpoints_repaired, 0u);
   ASSERT_EQ(path.size(), 4u);
@@ -331,19 +331,72 @@ TEST(ExactRepair, InsertsTheDeepMidpointOfAnEdge) {
   EXPECT_EQ(path[2], mid);
   EXPECT_EQ(path[3], c);
   EXPECT_LT(s.worst_before, -delta);
+  // The last scan leaves both halves uncertified: their ends include the deep midpoint.
+  EXPECT_EQ(s.edges_uncertified, 2u);
+  EXPECT_LT(s.edge_bound, -delta);
   path = {a, b, c};
   rc.midpoint_rounds = 2;
   s = repair_exact_depth(pp, sv, path, rc, 2);
-  EXPECT_EQ(s.midpoints_inserted, 3u);
-  ASSERT_EQ(path.size(), 6u);
-  EXPECT_EQ(path[3], mid);
-  EXPECT_EQ(path[2], interpolate(b, mid, 0.5));
-  // Off: the path is left as it was.
+  EXPECT_GE(s.midpoints_inserted, 3u);
+  ASSERT_EQ(path.size(), 3 + s.midpoints_inserted);
+  EXPECT_NE(std::find(path.begin(), path.end(), mid), path.end());
+  // Scan only: nothing inserted, the corner edge reported.
   path = {a, b, c};
   rc.midpoint_rounds = 0;
   s = repair_exact_depth(pp, sv, path, rc, 2);
-  EXPECT_EQ(s.midpoints_checked, 0u);
+  EXPECT_EQ(s.midpoints_inserted, 0u);
   EXPECT_EQ(path.size(), 3u);
+  EXPECT_EQ(s.edges_uncertified, 1u);
+  EXPECT_LT(s.edge_bound, -delta);
+}
+
+// Oracle test of the edge certificate: edges from the static box's +x face to its +y face across
+// the corner of the configuration obstacle (unturned: depth min(0.4 - x, 0.35 - y) inside), ends
+// 0.5-0.85 delta deep (not flagged) and 0.6-1.8 delta from the corner, so some dip beyond delta in
+// the middle and some do not. Scans only (no insertion); an edge the scan certifies has no
+// interpolant, of 400, deeper than edge_limit x delta on the repair's own points (seed 201), and
+// an edge that has one is reported.
+TEST(ExactRepair, CertifiedEdgesHoldAtEveryInterpolant) {
+  PreparedProblem pp = two_boxes();
+  add_oracle(pp);
+  const StateValidity sv(*pp.oracle);
+  const double delta = sv.delta();
+  ExactRepairConfig rc;
+  rc.measure.area_samples = 5000;
+  rc.midpoint_rounds = 0;
+  const DensePoints own = dense_points(pp, rc.measure.area_samples, 201);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> end_depth(0.5, 0.85), corner(0.6, 1.8);
+  int certified = 0, reported = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const double ua = end_depth(rng), ra = corner(rng), ub = end_depth(rng), rb = corner(rng);
+    Config p0, a, b, p3;
+    p0 << 0.4 + 2.0 * delta, 0.35 - ra * delta, 0.0, 0.0, 0.0, 0.0;
+    a << 0.4 - ua * delta, 0.35 - ra * delta, 0.0, 0.0, 0.0, 0.0;
+    b << 0.4 - rb * delta, 0.35 - ub * delta, 0.0, 0.0, 0.0, 0.0;
+    p3 << 0.4 - rb * delta, 0.35 + 2.0 * delta, 0.0, 0.0, 0.0, 0.0;
+    std::vector<Config> path{p0, a, b, p3};
+    const ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2);
+    ASSERT_EQ(s.poses_checked, 2u) << "trial " << trial;
+    ASSERT_EQ(s.flagged, 0u) << "trial " << trial;
+    EXPECT_EQ(path.size(), 4u);
+    double lowest = INFINITY;
+    for (int k = 0; k <= 400; ++k)
+      lowest = std::min(lowest, exact_depth(pp, own, interpolate(a, b, k / 400.0)).depth);
+    if (s.edges_uncertified == 0) {
+      ++certified;
+      EXPECT_GE(lowest, -rc.edge_limit * delta) << "trial " << trial << " certified wrongly";
+    } else {
+      ++reported;
+      EXPECT_LT(s.edge_bound, -rc.edge_limit * delta);
+    }
+    if (lowest < -delta) {
+      EXPECT_GT(s.edges_uncertified, 0u) << "trial " << trial;
+    }
+  }
+  // Both verdicts occur, so neither half of the check is vacuous.
+  EXPECT_GE(certified, 4);
+  EXPECT_GE(reported, 4);
 }
 }  // namespace
 }  // namespace cmg
