@@ -94,8 +94,8 @@ int run_plan(PlanOptions& o) {
   if (!(o.repair.target >= 0 && o.repair.target <= 1))
     throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
                      std::to_string(o.repair.target));
-  if (!(o.repair.max_move > 0) || !std::isfinite(o.repair.max_move))
-    throw InputError("--repair-max-move must be positive, got " +
+  if (!(o.repair.max_move >= 0) || !std::isfinite(o.repair.max_move))
+    throw InputError("--repair-max-move must be >= 0 (0 = no limit), got " +
                      std::to_string(o.repair.max_move));
   if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
     throw InputError("--repair-edge-limit must be in (0, 1], got " +
@@ -198,6 +198,7 @@ int run_plan(PlanOptions& o) {
     if (o.repair.target > 0 && o.exact.area_samples > 0) {
       ExactRepairConfig rc = o.repair;
       rc.measure = o.exact;
+      rc.max_edge = o.output_resolution;
       repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
     }
     std::vector<Pose> normalized;
@@ -494,7 +495,7 @@ Runner register_plan(CLI::App& root) {
       ->group("Exact check");
   sub->add_option("--repair-max-move", o->repair.max_move,
                   "exact repair: a pose moves at most this far from where it was (displacement "
-                  "bound, x delta); > 0")
+                  "bound, x delta); 0 = no limit (edges longer than --output-resolution are split)")
       ->capture_default_str()
       ->group("Exact check");
   sub->add_option("--repair-edge-limit", o->repair.edge_limit,

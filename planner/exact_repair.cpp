@@ -59,13 +59,16 @@ PoseRepair repair_pose(const PreparedProblem& pp, const StateValidity& validity,
     const Config dq = least_norm_correction(rows, aim, feasible, sweeps);
     if (!dq.allFinite() || dq.isZero(0.0)) break;
     const Config next = canonical(q + dq);
-    if (validity.displacement(original, next) > max_move) break;
+    if (max_move > 0 && validity.displacement(original, next) > max_move) break;
     q = next;
   }
   q = best_q;
   best.converged = best.depth > limit;
   return best;
 }
+
+// Bisection levels that split a span longer than ExactRepairConfig::max_edge (2^16 pieces).
+constexpr int kMaxSplitLevels = 16;
 
 enum class Outcome { kRepaired, kImproved, kUnconverged, kEdgeRejected };
 
@@ -83,9 +86,13 @@ struct RepairContext {
 // still below the limit, from where the last pass left them: a move whose edge failed may certify
 // once its neighbour has moved, and an unconverged pose continues from its shallowest iterate.
 // Updates depth[] to the poses' final depths and returns each one's outcome; counts the passes.
+// `max_edge` > 0 also rejects a move that stretches an edge beyond it (displacement).
 std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& path,
                                   const std::vector<std::size_t>& at, std::vector<double>& depth,
-                                  int& passes) {
+                                  int& passes, double max_edge = 0.0) {
+  auto short_enough = [&](const Config& a, const Config& b) {
+    return !(max_edge > 0) || x.validity.displacement(a, b) <= max_edge;
+  };
   const int n = static_cast<int>(at.size());
   std::vector<Outcome> outcome(n, Outcome::kUnconverged);
   std::vector<int> flagged;
@@ -109,7 +116,8 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
       const std::size_t i = at[k];
       // Keep a move that gets above the limit, or that at least makes the pose shallower.
       const bool better = result[j].converged || result[j].depth > depth[k];
-      if (better && x.validity.edge_valid(path[i - 1], moved[j]) &&
+      if (better && short_enough(path[i - 1], moved[j]) && short_enough(moved[j], path[i + 1]) &&
+          x.validity.edge_valid(path[i - 1], moved[j]) &&
           x.validity.edge_valid(moved[j], path[i + 1])) {
         path[i] = moved[j];
         depth[k] = result[j].depth;
@@ -126,17 +134,19 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
 }
 
 struct EdgeScan {
-  std::vector<std::pair<double, double>> deep;  ///< (t, exact depth) of interpolants below limit
+  std::vector<std::pair<double, double>> inserts;  ///< (t, exact depth) of interpolants to insert
   double bound = INFINITY;  ///< lowest depth bound over the spans left open (INFINITY: certified)
   std::size_t evaluations = 0;
 };
 
 // Bisects the chart segment a -> b, whose ends have exact depths da and db, until every span is
-// certified above edge_limit or reaches edge_levels. With `stop_at_deep`, a span whose midpoint
-// is below the limit is not bisected further: the midpoint is kept in `deep`, becomes a pose, and
-// its edges are scanned again.
+// certified above edge_limit or reaches edge_levels (insert_levels with `insert`, a round that
+// inserts poses). With `insert`, a span whose midpoint is
+// below the limit is not bisected further: the midpoint becomes a pose and its edges are scanned
+// again; and the midpoint of a span longer than max_edge always becomes a pose, so that the
+// repaired path keeps the output resolution (a pose the repair moved far stretches its edges).
 EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, double da, double db,
-                   bool stop_at_deep) {
+                   bool insert) {
   struct Span {
     double t0, t1, d0, d1;
     int level;
@@ -150,23 +160,27 @@ EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, dou
     // more than L along the span, so depth(t) >= max(d0 - t L, d1 - (1 - t) L) >= the bound.
     const double L = x.validity.displacement(interpolate(a, b, sp.t0), interpolate(a, b, sp.t1));
     const double bound = 0.5 * (sp.d0 + sp.d1 - L);
-    if (bound >= x.edge_limit) continue;
-    if (sp.level >= x.config.edge_levels) {
+    const bool too_long =
+        insert && x.config.max_edge > 0 && L > x.config.max_edge && sp.level < kMaxSplitLevels;
+    if (!too_long && bound >= x.edge_limit) continue;
+    if (!too_long && sp.level >= (insert ? x.config.insert_levels : x.config.edge_levels)) {
       s.bound = std::min(s.bound, bound);
       continue;
     }
     const double tm = 0.5 * (sp.t0 + sp.t1);
     const double dm = exact_depth(x.pp, x.dense, interpolate(a, b, tm)).depth;
     ++s.evaluations;
-    if (stop_at_deep && dm < x.limit) {
-      s.deep.emplace_back(tm, dm);
+    if (too_long) {
+      s.inserts.emplace_back(tm, dm);
+    } else if (insert && dm < x.limit) {
+      s.inserts.emplace_back(tm, dm);
       s.bound = std::min(s.bound, dm);
       continue;
     }
     open.push_back({tm, sp.t1, dm, sp.d1, sp.level + 1});
     open.push_back({sp.t0, tm, sp.d0, dm, sp.level + 1});
   }
-  std::sort(s.deep.begin(), s.deep.end());
+  std::sort(s.inserts.begin(), s.inserts.end());
   return s;
 }
 
@@ -214,9 +228,9 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
       if (e >= edges.size() || edges[e] != i) continue;
       const EdgeScan& sc = scan[e++];
       out_bound.back() = sc.bound;
-      if (!insert || sc.deep.empty()) continue;
+      if (!insert || sc.inserts.empty()) continue;
       out_pending.back() = 1;
-      for (const auto& [t, d] : sc.deep) {
+      for (const auto& [t, d] : sc.inserts) {
         at.push_back(out.size());
         depth.push_back(d);
         out.push_back(interpolate(path[i], path[i + 1], t));
@@ -230,13 +244,21 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
     pending = std::move(out_pending);
     bound = std::move(out_bound);
     if (at.empty()) break;
-    s.midpoints_inserted += at.size();
-    for (const double d : depth) s.worst_before = std::min(s.worst_before, d);
-    const std::vector<Outcome> outcome = repair_poses(x, path, at, depth, s.passes);
+    const std::vector<double> before = depth;
+    // The last round's moves are not scanned again for splits: they must keep the edges short.
+    const bool last = round + 1 == x.config.midpoint_rounds;
+    const std::vector<Outcome> outcome =
+        repair_poses(x, path, at, depth, s.passes, last ? 2.0 * x.config.max_edge : 0.0);
     for (std::size_t k = 0; k < at.size(); ++k) {
+      exact[at[k]] = depth[k];
+      if (!(before[k] < x.limit)) {  // inserted for the output resolution only
+        ++s.resolution_inserted;
+        continue;
+      }
+      ++s.midpoints_inserted;
+      s.worst_before = std::min(s.worst_before, before[k]);
       s.midpoints_repaired += outcome[k] == Outcome::kRepaired;
       s.worst_after = std::min(s.worst_after, depth[k]);
-      exact[at[k]] = depth[k];
     }
   }
   for (std::size_t i = 0; i + 1 < path.size(); ++i)

@@ -26,19 +26,28 @@ struct ExactRepairConfig {
   /// Dual-ascent sweeps per correction (least_norm_correction). 40, the retraction's, leaves
   /// each correction of a pose with a few hundred exact contacts far from converged.
   int sweeps = 400;
-  /// How far a pose may move (displacement bound from where it was, x delta): a correction
-  /// is a small lift, and a long move stretches the pose's edges beyond the output resolution
-  /// (2 x delta is the default output resolution). Measured on 08862 (docs/planner.md).
-  double max_move = 2.0;
+  /// How far a pose may move (displacement bound from where it was, x delta; 0 = no limit).
+  /// Off by default: on 08862 a 2 delta cap left poses beyond delta that longer moves lift
+  /// (docs/planner.md); the stretched edges are split instead (max_edge).
+  double max_move = 0.0;
+  /// The output resolution (max displacement between poses, normalized; 0 = none): the edge
+  /// scan splits longer edges, which poses the repair moved far leave behind. `cmg plan` sets
+  /// it to --output-resolution.
+  double max_edge = 0.01;
   /// Passes over the poses still below the limit, each continuing from the last one's poses.
   int passes = 3;
-  /// Rounds of edge scans: every edge with a deep end is bisected until the exact depth's
-  /// Lipschitz bound keeps it above edge_limit x delta; an interpolant found below the limit is
-  /// inserted into the path as a pose of its own and repaired, and the next round scans its
-  /// edges. 0 = off.
-  int midpoint_rounds = 3;
-  /// Bisection levels per edge and round (2^levels sub-edges at most); an edge still above
-  /// its bound then stays uncertified (counted, not an error: the grid certified it).
+  /// Rounds of edge scans that insert poses: every edge with a deep end is bisected to
+  /// insert_levels, an interpolant found below the limit is inserted into the path as a pose of
+  /// its own and repaired, an edge longer than max_edge is split, and the next round scans the
+  /// new poses' edges. A last scan, to edge_levels, only certifies. In the last round a move must
+  /// keep both its edges within 2 x max_edge, since nothing splits them afterwards. 0 = scan only.
+  int midpoint_rounds = 2;
+  /// Bisection levels of a round that inserts: 1 = each edge's midpoint (session 16's rule).
+  /// Deeper scans insert many more deep interpolants, and moving them makes new dips: on 08862
+  /// 6 rounds of 6-level scans failed replay on 3 of 6 paths, each at one pose by 0.2-0.7 %.
+  int insert_levels = 1;
+  /// Bisection levels of the final, certifying scan per edge (2^levels spans at most); an edge
+  /// still above its bound then stays uncertified (counted, not an error: the grid certified it).
   int edge_levels = 6;
   /// The exact depth the edge scan certifies against, x delta. Below 1 leaves room for the
   /// replay's own point samples and its slerp interpolation between the written poses.
@@ -52,15 +61,16 @@ struct ExactRepairStats {
   std::size_t poses_checked = 0;  ///< measured exactly
   std::size_t flagged = 0;        ///< deeper than target x delta
   // Every flagged pose ends in exactly one of these four (after the last pass).
-  std::size_t repaired = 0;            ///< moved to above it, edges still certified
-  std::size_t improved = 0;            ///< moved to a shallower pose, still below it
-  std::size_t unconverged = 0;         ///< not moved: no shallower pose, or its edges failed
-  std::size_t edges_rejected = 0;      ///< not moved: its move got above it, but an edge failed
-  int passes = 0;                      ///< passes run (the most of any group of poses)
-  std::size_t midpoints_checked = 0;   ///< interpolants measured by the edge scans, all rounds
-  std::size_t midpoints_inserted = 0;  ///< of those, below the limit: inserted and repaired
-  std::size_t midpoints_repaired = 0;  ///< of those, moved above the limit
-  std::size_t edges_scanned = 0;       ///< edge scans, over all rounds
+  std::size_t repaired = 0;             ///< moved to above it, edges still certified
+  std::size_t improved = 0;             ///< moved to a shallower pose, still below it
+  std::size_t unconverged = 0;          ///< not moved: no shallower pose, or its edges failed
+  std::size_t edges_rejected = 0;       ///< not moved: its move got above it, but an edge failed
+  int passes = 0;                       ///< passes run (the most of any group of poses)
+  std::size_t midpoints_checked = 0;    ///< interpolants measured by the edge scans, all rounds
+  std::size_t midpoints_inserted = 0;   ///< of those, below the limit: inserted and repaired
+  std::size_t midpoints_repaired = 0;   ///< of those, moved above the limit
+  std::size_t resolution_inserted = 0;  ///< interpolants inserted to split edges over max_edge
+  std::size_t edges_scanned = 0;        ///< edge scans, over all rounds
   /// Edges of the final path with a deep end that the last scan left uncertified, and the
   /// lowest exact-depth bound over them (normalized; INFINITY if none).
   std::size_t edges_uncertified = 0;

@@ -127,6 +127,8 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"midpoints_checked", s.midpoints_checked},
           {"midpoints_inserted", s.midpoints_inserted},
           {"midpoints_repaired", s.midpoints_repaired},
+          {"resolution_inserted", s.resolution_inserted},
+          {"max_edge_normalized", config.max_edge},
           {"edges_scanned", s.edges_scanned},
           {"edges_uncertified", s.edges_uncertified},
           {"edge_bound", depth(s.edge_bound)},

@@ -225,6 +225,7 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   ASSERT_TRUE(sv.edge_valid(a, b) && sv.edge_valid(b, c));
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
+  rc.max_edge = 0.0;  // no splits of these long edges (tested at the end of LiftsAPose...)
   const DensePoints check =
       dense_points(pp, rc.measure.area_samples);  // not the repair's own points
   ASSERT_LT(exact_depth(pp, check, b).depth, -0.95 * delta);
@@ -255,6 +256,19 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
   EXPECT_EQ(s.repaired, 0u);
   EXPECT_EQ(s.unconverged, 1u);
   EXPECT_EQ(path[1], b);
+  // At an output resolution of 0.01 the scans split the 0.02-0.03 long edges into pieces no
+  // longer than that (the inserted poses lie on the edges, none needs repair).
+  path = {a, b, c};
+  rc.iterations = 32;
+  rc.max_edge = 0.01;
+  s = repair_exact_depth(pp, sv, path, rc, 2);
+  EXPECT_EQ(s.repaired, 1u);
+  EXPECT_GE(s.resolution_inserted, 4u);
+  EXPECT_EQ(path.size(), 3 + s.resolution_inserted + s.midpoints_inserted);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    EXPECT_LE(sv.displacement(path[i], path[i + 1]), rc.max_edge) << "edge " << i;
+  EXPECT_EQ(path.front(), a);
+  EXPECT_EQ(path.back(), c);
 }
 
 // A pose that cannot get above the target is still moved to the shallowest pose the corrections
@@ -283,6 +297,7 @@ TEST(ExactRepair, MovesAnUnrepairablePoseToTheShallowestCorrection) {
   c << 0.0, 0.02, 0.0, 0.0, 0.0, 0.0;
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
+  rc.max_edge = 0.0;       // these edges are 0.02-0.5 long: no splits (but see the end of Lifts...)
   rc.midpoint_rounds = 0;  // the midpoints in the slot are as deep: InsertsTheDeepMidpointOfAnEdge
   const DensePoints check = dense_points(pp, rc.measure.area_samples);
   const double depth_b = exact_depth(pp, check, b).depth;
@@ -315,6 +330,7 @@ TEST(ExactRepair, InsertsTheDeepMidpointOfAnEdge) {
   c << 0.2, 0.4 - 0.8 * delta, 0.0, 0.0, 0.0, 1.5707963267948966;
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
+  rc.max_edge = 0.0;  // no splits of these long edges (tested at the end of LiftsAPose...)
   const DensePoints check = dense_points(pp, rc.measure.area_samples);
   ASSERT_GT(exact_depth(pp, check, b).depth, -0.85 * delta);
   ASSERT_GT(exact_depth(pp, check, c).depth, -0.85 * delta);
@@ -363,6 +379,7 @@ TEST(ExactRepair, CertifiedEdgesHoldAtEveryInterpolant) {
   const double delta = sv.delta();
   ExactRepairConfig rc;
   rc.measure.area_samples = 5000;
+  rc.max_edge = 0.0;  // no splits of these long edges (tested at the end of LiftsAPose...)
   rc.midpoint_rounds = 0;
   const DensePoints own = dense_points(pp, rc.measure.area_samples, 201);
   std::mt19937_64 rng(17);
