@@ -20,10 +20,10 @@ struct PoseRepair {
 
 // Moves q until no dense point is deeper than `limit` (< 0), aiming a little above it, and leaves
 // q at the shallowest iterate: a correction on linearized rows can overshoot into a deeper pose,
-// and a pose the corrections lift most of the way is still worth keeping. Iterates farther than
-// `max_move` (displacement) from the original q end the corrections: on 08862 the capped QP
-// sometimes walked a pose 0.07 along the tunnel, leaving grid-certified edges 13 delta long
-// whose interpolants went beyond delta on the meshes.
+// and a pose the corrections lift most of the way is still worth keeping. With `max_move` > 0,
+// an iterate farther than that (displacement) from the original q ends the corrections (off by
+// default: the capped QP can walk a pose 0.07 along 08862's tunnel, but capping it left other
+// poses beyond delta; the long edges it leaves are split instead, docs/planner.md).
 PoseRepair repair_pose(const PreparedProblem& pp, const StateValidity& validity,
                        const DensePoints& dense, Config& q, double limit, double delta,
                        int iterations, int sweeps, double max_move) {
@@ -141,10 +141,10 @@ struct EdgeScan {
 
 // Bisects the chart segment a -> b, whose ends have exact depths da and db, until every span is
 // certified above edge_limit or reaches edge_levels (insert_levels with `insert`, a round that
-// inserts poses). With `insert`, a span whose midpoint is
-// below the limit is not bisected further: the midpoint becomes a pose and its edges are scanned
-// again; and the midpoint of a span longer than max_edge always becomes a pose, so that the
-// repaired path keeps the output resolution (a pose the repair moved far stretches its edges).
+// inserts poses). With `insert`, a span whose midpoint is below the limit is not bisected
+// further: the midpoint becomes a pose and its edges are scanned again; and the midpoint of a
+// span longer than max_edge always becomes a pose, so that the repaired path keeps the output
+// resolution (a pose the repair moved far stretches its edges).
 EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, double da, double db,
                    bool insert) {
   struct Span {
