@@ -173,8 +173,7 @@ EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, dou
     if (too_long) {
       s.inserts.emplace_back(tm, dm);
     } else if (insert && dm < x.limit) {
-      s.inserts.emplace_back(tm, dm);
-      s.bound = std::min(s.bound, dm);
+      s.inserts.emplace_back(tm, dm);  // its edges are scanned again, so no bound here
       continue;
     }
     open.push_back({tm, sp.t1, dm, sp.d1, sp.level + 1});
@@ -186,8 +185,9 @@ EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, dou
 
 // The edge scans (ExactRepairConfig::midpoint_rounds). `exact[i]`: pose i's exact depth, NaN
 // where not measured yet; `pending[i]`: edge i -> i + 1 still to be scanned. Each round scans
-// the pending edges, inserts the interpolants found below the limit and repairs them; their
-// edges are pending in the next round. A last scan after the last round only certifies.
+// the pending edges, inserts the interpolants found below the limit and the pieces of edges
+// longer than max_edge, and repairs the deep ones; their edges are pending in the next round. A
+// last scan after the last round only certifies.
 void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<double>& exact,
                 std::vector<char>& pending, ExactRepairStats& s) {
   std::vector<double> bound(path.size(), INFINITY);  // per edge, of its last scan
