@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   std::vector<int> poses;
   int worst = 10, samples = 200000, resolution = 0;
   double window = 0.0025, below = INFINITY, repair = 0.0;
+  int lift = 0;
   bool replay_speed = false;
   CLI::App app{"Planner clearance vs exact point depth along a path"};
   app.add_option("path", path_file, "path file with its sidecar")
@@ -50,6 +51,11 @@ int main(int argc, char** argv) {
                  "on the path's poses and print its statistics; the depths below are then those "
                  "of the repaired poses")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--lift", lift,
+                 "also lift each chosen pose by a compass search of this many exact depths "
+                 "(lift_exact_depth), with the grid kept above -0.98 delta "
+                 "and without that constraint, and print how high each gets")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--replay-depth-speed", replay_speed,
                "also time replay's exact point depth (sim/point_depth.h) at the chosen poses: "
                "branch and bound against the scan of every point, 1 thread each, and check "
@@ -121,6 +127,17 @@ int main(int argc, char** argv) {
                   e.grid_dense, e.depth, e.depth - f[i], e.moving_point ? "moving" : "static",
                   vertex ? "vertex" : "area", vertex ? e.index - dense.area_samples : e.index,
                   e.world.x(), e.world.y(), e.world.z());
+      if (lift > 0) {
+        const StateValidity sv(*pp.oracle);
+        const double delta = pp.oracle->config().delta;
+        for (const double floor : {-0.98 * delta, -double(INFINITY)}) {
+          Config q = qs[i];
+          const double d =
+              lift_exact_depth(pp, sv, dense, q, e.depth, 0.0, lift, floor, 0.0, qs[i]);
+          std::printf("      lift (grid floor %+.5f): exact %+.5f, grid %+.5f, moved %.5f\n", floor,
+                      d, sv.clearance(q), sv.displacement(qs[i], q));
+        }
+      }
     }
     if (replay_speed) {
       using clock = std::chrono::steady_clock;

@@ -270,6 +270,32 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
 
 }  // namespace
 
+double lift_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
+                        const DensePoints& dense, Config& q, double depth, double limit,
+                        int evaluations, double grid_floor, double max_move, const Config& origin) {
+  const double delta = validity.delta();
+  int used = 0;
+  for (double h = 2.0 * delta; h >= delta / 64 && used < evaluations && !(depth > limit);) {
+    bool moved = false;
+    for (int k = 0; k < 12 && used < evaluations && !(depth > limit); ++k) {
+      Config c = q;
+      c[k / 2] += (k % 2 ? -h : h);
+      c = canonical(c);
+      if (max_move > 0 && validity.displacement(origin, c) > max_move) continue;
+      if (!(validity.clearance(c) > grid_floor)) continue;
+      ++used;
+      const double d = exact_depth(pp, dense, c).depth;
+      if (d > depth) {
+        depth = d;
+        q = c;
+        moved = true;
+      }
+    }
+    if (!moved) h *= 0.5;
+  }
+  return depth;
+}
+
 ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
                                     std::vector<Config>& path, const ExactRepairConfig& config,
                                     int threads) {

@@ -80,6 +80,18 @@ struct ExactRepairStats {
   double seconds = 0.0;
 };
 
+/// Derivative-free ascent of the exact depth from q, whose depth is `depth`: compass steps along
+/// the six chart axes of 2 delta (translation; radians for the rotations, the moving part being
+/// of radius about 1 in normalized units), halved down to delta / 64, until the depth exceeds
+/// `limit` or `evaluations` exact depths are spent. Only poses whose grid clearance exceeds
+/// `grid_floor` are evaluated, and with `max_move` > 0 only poses within that displacement of
+/// `origin`. Leaves q at the best pose found and returns its depth. A diagnostic (bench_path_depth
+/// --lift: how far a deep pose is from a shallower one); the repair does not use it, since in a
+/// squeeze the lifts it finds are too far to keep the neighbouring edges (docs/planner.md).
+double lift_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
+                        const DensePoints& dense, Config& q, double depth, double limit,
+                        int evaluations, double grid_floor, double max_move, const Config& origin);
+
 /// Repairs `path` (chart configurations in the frame of `validity`, which must be the oracle's
 /// own, i.e. identity) in place. The first and last poses are never moved. Parallel over poses
 /// (OpenMP, `threads`; 0 = all cores); the result does not depend on the thread count.

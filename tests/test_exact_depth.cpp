@@ -415,5 +415,38 @@ TEST(ExactRepair, CertifiedEdgesHoldAtEveryInterpolant) {
   EXPECT_GE(certified, 4);
   EXPECT_GE(reported, 4);
 }
+// Oracle test of the compass lift: the moving box's -x face 1.3 delta inside the static box's +x
+// face (depth 0.4 - x there). The search climbs above the limit by moving out along +x, returns
+// the depth of the pose it leaves, and honours the grid floor and the move bound.
+TEST(ExactRepair, CompassLiftClimbsOutOfAFaceAndHonoursItsBounds) {
+  PreparedProblem pp = two_boxes();
+  add_oracle(pp);
+  const StateValidity sv(*pp.oracle);
+  const double delta = sv.delta();
+  const DensePoints dense = dense_points(pp, 5000, 201);
+  Config q;
+  q << 0.4 - 1.3 * delta, 0.02, 0.0, 0.0, 0.0, 0.0;
+  const double d0 = exact_depth(pp, dense, q).depth;
+  ASSERT_LT(d0, -1.25 * delta);
+  const double limit = -0.5 * delta, no_floor = -INFINITY;
+  Config lifted = q;
+  const double d = lift_exact_depth(pp, sv, dense, lifted, d0, limit, 200, no_floor, 0.0, q);
+  EXPECT_GT(d, limit);
+  EXPECT_EQ(d, exact_depth(pp, dense, lifted).depth);
+  EXPECT_GT(lifted[0], q[0]);
+  // Steps of 2 delta halved: it stops at the first pose above the limit, within 2 delta.
+  EXPECT_LE(sv.displacement(q, lifted), 2.0 * delta * (1 + 1e-9));
+  // A floor no pose within the steps reaches on the grid: nothing is evaluated, q stays.
+  Config held = q;
+  EXPECT_EQ(lift_exact_depth(pp, sv, dense, held, d0, limit, 200, 5.0 * delta, 0.0, q), d0);
+  EXPECT_EQ(held, q);
+  // A move bound: the pose improves but stays within it, below the limit.
+  Config bounded = q;
+  const double db =
+      lift_exact_depth(pp, sv, dense, bounded, d0, limit, 200, no_floor, 0.3 * delta, q);
+  EXPECT_GT(db, d0 + 0.1 * delta);
+  EXPECT_LT(db, limit);
+  EXPECT_LE(sv.displacement(q, bounded), 0.3 * delta);
+}
 }  // namespace
 }  // namespace cmg
