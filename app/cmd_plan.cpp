@@ -55,6 +55,7 @@ struct PlanOptions {
   double validation_resolution = 0.001;
   ExactPathConfig exact;     ///< exact point depth of the written path's deep poses
   ExactRepairConfig repair;  ///< moves poses the exact depth puts beyond target x delta
+  int exact_retries = 2;     ///< new searches when the exact check puts the path beyond delta
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
@@ -65,6 +66,30 @@ json normalization_json(const Normalization& n) {
   return {{"scale", n.scale},
           {"center", {n.center.x(), n.center.y(), n.center.z()}},
           {"moving_offset", {n.moving_offset.x(), n.moving_offset.y(), n.moving_offset.z()}}};
+}
+
+// One search's post-processed path and its checks (cmg plan's report keys).
+struct Processed {
+  bool solved = false;       ///< the dense re-validation passed
+  bool exact_within = true;  ///< the exact check is within delta (or off)
+  double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
+  double max_penetration = 0.0;
+  double seconds = 0.0;  ///< post-processing and checks
+  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr, repair_json = nullptr;
+  Path path;
+  std::string message;
+};
+
+json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
+  return {{"seed", seed},
+          {"status", to_string(r.status)},
+          {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
+          {"postprocess_s", p.seconds},
+          {"iterations", r.stats.iterations},
+          {"solved", p.solved},
+          {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
+          {"exact_max_penetration_normalized",
+           p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
 }
 
 int run_plan(PlanOptions& o) {
@@ -100,6 +125,8 @@ int run_plan(PlanOptions& o) {
   if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
     throw InputError("--repair-edge-limit must be in (0, 1], got " +
                      std::to_string(o.repair.edge_limit));
+  if (o.exact_retries < 0)
+    throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -138,6 +165,7 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["exact_repair"] = o.repair.target;
   report["parameters"]["repair_max_move"] = o.repair.max_move;
   report["parameters"]["repair_edge_limit"] = o.repair.edge_limit;
+  report["parameters"]["exact_retries"] = o.exact_retries;
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -173,65 +201,109 @@ int run_plan(PlanOptions& o) {
   if (pc.goal_test == "disassembled")
     disassembly =
         std::make_unique<DisassemblyTest>(p.normalized.static_part, p.normalized.moving_part);
-  PlanResult result;
+  auto search = [&](const PlannerConfig& c) {
 #ifdef CMG_HAVE_OMPL
-  if (use_ompl)
-    result = plan_ompl(*p.oracle, start, goal, pc, &g_interrupt);
-  else
+    if (use_ompl) return plan_ompl(*p.oracle, start, goal, c, &g_interrupt);
 #endif
-    result = plan_rrt(*p.oracle, start, goal, pc, &g_interrupt, progress, disassembly.get());
-  if (tty && !o.quiet) std::fprintf(stderr, "\n");
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-
-  // Post-processing and the independent dense re-validation.
-  const auto t_post = clock::now();
+    return plan_rrt(*p.oracle, start, goal, c, &g_interrupt, progress, disassembly.get());
+  };
   StateValidity sv(*p.oracle);
-  bool solved = false;
-  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr, repair_json = nullptr;
-  double max_penetration = 0;
-  if (result.status == PlanStatus::kExactSolution) {
-    std::vector<Config> path = result.path;
+  // Post-processing and the independent dense re-validation of one search's path.
+  auto process = [&](const PlanResult& r, std::uint64_t seed) {
+    const auto t_post = clock::now();
+    Processed out;
+    std::vector<Config> path = r.path;
     const std::size_t raw = path.size();
-    const int shortcuts = shortcut(path, sv, o.shortcut_attempts, pc.seed ^ 0xabcdefULL);
+    const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
     path = densify_chart(path, sv, o.output_resolution);
     if (o.repair.target > 0 && o.exact.area_samples > 0) {
       ExactRepairConfig rc = o.repair;
       rc.measure = o.exact;
       rc.max_edge = o.output_resolution;
-      repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
+      out.repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
     }
     std::vector<Pose> normalized;
     for (const auto& q : path) normalized.push_back(config_to_pose(q));
     normalized.front() = p.normalized.start;
     if (!disassembly) normalized.back() = p.normalized.goal;
     const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
-    max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
-    reval_json = {{"valid", rv.valid},
-                  {"min_clearance", rv.min_clearance / norm.scale},
-                  {"min_clearance_normalized", rv.min_clearance},
-                  {"worst_pose", rv.worst_pose},
-                  {"checks", rv.checks},
-                  {"resolution_normalized", rv.resolution}};
-    if (o.exact.area_samples > 0)
-      exact_json = to_json(exact_path_check(p, normalized, o.exact, pc.threads), o.exact,
-                           p.oracle->config().delta, norm.scale);
-    Path out;
-    for (const auto& q : normalized) out.poses.push_back(norm.to_world(q));
-    double translation = 0;
-    for (std::size_t i = 1; i < out.poses.size(); ++i)
-      translation += (out.poses[i].position - out.poses[i - 1].position).norm();
-    path_json = {{"poses", out.poses.size()},
-                 {"planner_configurations", raw},
-                 {"shortcuts", shortcuts},
-                 {"length_chart_normalized", chart_length(path)},
-                 {"length_translation", translation}};
-    solved = rv.valid;
-    if (!rv.valid) {
-      result.message = "the path failed dense re-validation (min clearance " +
-                       std::to_string(rv.min_clearance) + " normalized)";
+    out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
+    out.reval_json = {{"valid", rv.valid},
+                      {"min_clearance", rv.min_clearance / norm.scale},
+                      {"min_clearance_normalized", rv.min_clearance},
+                      {"worst_pose", rv.worst_pose},
+                      {"checks", rv.checks},
+                      {"resolution_normalized", rv.resolution}};
+    if (o.exact.area_samples > 0) {
+      const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
+      out.exact_json = to_json(ec, o.exact, p.oracle->config().delta, norm.scale);
+      out.exact_within = out.exact_json["within_delta"].get<bool>();
+      out.exact_depth = out.exact_json["max_penetration_normalized"].get<double>();
     }
-    write_path(out, path_file);
+    for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
+    double translation = 0;
+    for (std::size_t i = 1; i < out.path.poses.size(); ++i)
+      translation += (out.path.poses[i].position - out.path.poses[i - 1].position).norm();
+    out.path_json = {{"poses", out.path.poses.size()},
+                     {"planner_configurations", raw},
+                     {"shortcuts", shortcuts},
+                     {"length_chart_normalized", chart_length(path)},
+                     {"length_translation", translation}};
+    out.solved = rv.valid;
+    if (!rv.valid)
+      out.message = "the path failed dense re-validation (min clearance " +
+                    std::to_string(rv.min_clearance) + " normalized)";
+    out.seconds = since(t_post);
+    return out;
+  };
+
+  PlanResult result = search(pc);
+  double refine_s = result.stats.refine_seconds, search_s = result.stats.search_seconds;
+  double planning_s = refine_s + search_s, post_s = 0;
+  Processed best;
+  json attempts = json::array();
+  if (result.status == PlanStatus::kExactSolution) best = process(result, pc.seed);
+  post_s += best.seconds;
+  attempts.push_back(attempt_json(pc.seed, result, best));
+  // A path the exact check puts beyond delta is replaced by a new search's, if one is within it
+  // (or shallower) in the time left; the time includes the post-processing that decided it.
+  for (int a = 1; a <= o.exact_retries && best.solved && !best.exact_within && !g_interrupt; ++a) {
+    PlannerConfig retry = pc;
+    retry.seed = pc.seed + static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL;
+    retry.time_limit = pc.time_limit - planning_s - post_s;
+    if (!(retry.time_limit > 0)) break;
+    if (!o.quiet)
+      std::fprintf(stderr,
+                   "exact check: max penetration %.4g, beyond delta (%.4g input units); "
+                   "searching again with seed %llu (retry %d of %d, %.1f s left)\n",
+                   best.exact_depth / norm.scale, p.oracle->config().delta / norm.scale,
+                   static_cast<unsigned long long>(retry.seed), a, o.exact_retries,
+                   retry.time_limit);
+    PlanResult r = search(retry);
+    refine_s += r.stats.refine_seconds;
+    search_s += r.stats.search_seconds;
+    planning_s += r.stats.refine_seconds + r.stats.search_seconds;
+    Processed pr;
+    if (r.status == PlanStatus::kExactSolution) pr = process(r, retry.seed);
+    post_s += pr.seconds;
+    attempts.push_back(attempt_json(retry.seed, r, pr));
+    if (pr.solved && (pr.exact_within || pr.exact_depth < best.exact_depth)) {
+      planning_s += best.seconds;  // the replaced path's post-processing was search time
+      post_s -= best.seconds;
+      best = std::move(pr);
+      result = std::move(r);
+    } else {
+      planning_s += pr.seconds;
+      post_s -= pr.seconds;
+    }
+  }
+  if (tty && !o.quiet) std::fprintf(stderr, "\n");
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  const bool solved = best.solved;
+  if (result.status == PlanStatus::kExactSolution) {
+    if (!best.message.empty()) result.message = best.message;
+    write_path(best.path, path_file);
   }
   if (o.tree && !result.tree.empty()) {
     // One node per line, "parent x y z qx qy qz qw" in input units and frame (docs/formats.md).
@@ -248,26 +320,25 @@ int run_plan(PlanOptions& o) {
     write_file_atomic(out_dir / (stem + ".tree"), text);
     report["tree_file"] = std::filesystem::absolute(out_dir / (stem + ".tree")).string();
   }
-  const double post_s = since(t_post);
-
   report["solved"] = solved;
   report["status"] = to_string(result.status);
   report["status_code"] = static_cast<int>(result.status);
   report["message"] = result.message;
-  report["planning_time_s"] = result.stats.refine_seconds + result.stats.search_seconds;
+  report["planning_time_s"] = planning_s;
+  report["attempts"] = attempts;
   report["path_file"] =
       result.status == PlanStatus::kExactSolution ? json(path_file.string()) : json(nullptr);
   report["max_penetration"] =
-      result.status == PlanStatus::kExactSolution ? json(max_penetration) : json(nullptr);
-  report["path"] = path_json;
-  report["revalidation"] = reval_json;
-  report["exact_check"] = exact_json;
-  report["exact_repair"] = repair_json;
+      result.status == PlanStatus::kExactSolution ? json(best.max_penetration) : json(nullptr);
+  report["path"] = best.path_json;
+  report["revalidation"] = best.reval_json;
+  report["exact_check"] = best.exact_json;
+  report["exact_repair"] = best.repair_json;
   report["times"] = {{"load_s", load_s},
                      {"setup_s", setup_s},
                      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
-                     {"refine_s", result.stats.refine_seconds},
-                     {"search_s", result.stats.search_seconds},
+                     {"refine_s", refine_s},
+                     {"search_s", search_s},
                      {"postprocess_s", post_s},
                      {"total_s", since(t0)}};
   report["counts"] = to_json(result.stats);
@@ -306,10 +377,12 @@ int run_plan(PlanOptions& o) {
               static_cast<unsigned long long>(result.stats.iterations),
               static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
   std::printf("  %s\n", result.message.c_str());
+  const json& path_json = best.path_json;
+  const json& exact_json = best.exact_json;
   if (!path_json.is_null())
     std::printf("  path %s: %zu poses, max penetration %.4g (input units), re-validation %s\n",
-                path_file.string().c_str(), path_json["poses"].get<std::size_t>(), max_penetration,
-                solved ? "passed" : "FAILED");
+                path_file.string().c_str(), path_json["poses"].get<std::size_t>(),
+                best.max_penetration, solved ? "passed" : "FAILED");
   if (!exact_json.is_null())
     std::printf(
         "  exact point depth: max penetration %.4g (input units) over %zu deep poses, %s "
@@ -502,6 +575,12 @@ Runner register_plan(CLI::App& root) {
                   "exact repair: the edges with a deep end are bisected until the exact depth's "
                   "Lipschitz bound keeps them above -this x delta; deeper interpolants become "
                   "poses and are repaired; in (0, 1]")
+      ->capture_default_str()
+      ->group("Exact check");
+  sub->add_option("--exact-retries", o->exact_retries,
+                  "when the exact check puts the path beyond delta, search again with derived "
+                  "seeds up to this many times in the time left, and keep the first path within "
+                  "delta (else the shallowest); 0 = off")
       ->capture_default_str()
       ->group("Exact check");
   add_setup_options(*sub, o->setup);

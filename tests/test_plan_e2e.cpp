@@ -263,6 +263,64 @@ TEST(PlanE2E, InterruptStillWritesTheReport) {
   }
 }
 
+// A coarse sample set (500 per part, no crease samples) lets the planner's grid check miss points
+// between samples, so its first ring_on_rod path is beyond delta by the exact check (1.07 delta,
+// repair off). `--exact-retries` then searches again with derived seeds: the report lists every
+// attempt, keeps the first path within delta or else the shallowest, and counts the replaced
+// attempts' post-processing as planning time.
+TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const std::string coarse =
+      " --feature-samples false --sdf-resolution 64 --no-cache --quiet "
+      "--exact-repair 0 --time-limit 60 --threads 2 --seed 1";
+  auto plan = [&](const std::string& name, const std::string& extra) {
+    const auto dir = test::scratch_dir("plan_retry_" + name);
+    EXPECT_EQ(run("plan " + problem + coarse + extra + " --out " + dir.string()), 0) << name;
+    return nlohmann::json::parse(slurp(sidecar_file(dir / "ring_on_rod.path")));
+  };
+  auto sum = [](const nlohmann::json& attempts, std::size_t kept) {
+    double t = 0;
+    for (std::size_t i = 0; i < attempts.size(); ++i)
+      t += attempts[i]["search_s"].get<double>() +
+           (i == kept ? 0.0 : attempts[i]["postprocess_s"].get<double>());
+    return t;
+  };
+  // No retries: the one path, beyond delta.
+  const auto once = plan("off", " --exact-retries 0 --samples 500");
+  ASSERT_EQ(once["attempts"].size(), 1u);
+  EXPECT_FALSE(once["exact_check"]["within_delta"].get<bool>());
+  EXPECT_TRUE(once["solved"].get<bool>());  // still a valid path on the planner's grid
+  // Two allowed: the first retry is within delta and is kept.
+  const auto again = plan("on", " --exact-retries 2 --samples 500");
+  const auto& a = again["attempts"];
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a[0]["seed"].get<std::uint64_t>(), 1u);
+  EXPECT_FALSE(a[0]["exact_within_delta"].get<bool>());
+  EXPECT_EQ(a[0]["exact_max_penetration_normalized"],
+            once["exact_check"]["max_penetration_normalized"]);  // the same first search
+  EXPECT_NE(a[1]["seed"].get<std::uint64_t>(), 1u);
+  EXPECT_TRUE(a[1]["exact_within_delta"].get<bool>());
+  EXPECT_TRUE(again["exact_check"]["within_delta"].get<bool>());
+  EXPECT_EQ(again["exact_check"]["max_penetration_normalized"],
+            a[1]["exact_max_penetration_normalized"]);
+  EXPECT_EQ(again["seed"].get<std::uint64_t>(), 1u);  // the user's seed
+  EXPECT_NEAR(again["planning_time_s"].get<double>(), sum(a, 1), 1e-6);
+  // A sparser sample set: every attempt beyond delta, the shallowest kept.
+  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200");
+  const auto& b = sparse["attempts"];
+  ASSERT_EQ(b.size(), 3u);
+  std::size_t shallowest = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    EXPECT_FALSE(b[i]["exact_within_delta"].get<bool>()) << i;
+    if (b[i]["exact_max_penetration_normalized"].get<double>() <
+        b[shallowest]["exact_max_penetration_normalized"].get<double>())
+      shallowest = i;
+  }
+  EXPECT_EQ(sparse["exact_check"]["max_penetration_normalized"],
+            b[shallowest]["exact_max_penetration_normalized"]);
+  EXPECT_NEAR(sparse["planning_time_s"].get<double>(), sum(b, shallowest), 1e-6);
+}
+
 TEST(PlanE2E, BadParametersAreRejected) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
   EXPECT_EQ(run("plan " + problem + " --planner nope"), 2);
@@ -290,6 +348,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --lazy-edges maybe"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth 9"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-retries -1"), 2);
 }
 
 }  // namespace
