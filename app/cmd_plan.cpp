@@ -178,9 +178,9 @@ int run_plan(PlanOptions& o) {
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
   const bool tty = isatty(STDERR_FILENO);
+  double last_line = -100;  // elapsed time of the last progress line (each search restarts it)
   auto progress = [&](const PlanProgress& pr) {
     if (o.quiet) return;
-    static double last_line = -100;
     if (!tty && pr.elapsed - last_line < 10) return;
     last_line = pr.elapsed;
     const PlanStats& s = *pr.stats;
@@ -279,6 +279,7 @@ int run_plan(PlanOptions& o) {
                    best.exact_depth / norm.scale, p.oracle->config().delta / norm.scale,
                    static_cast<unsigned long long>(retry.seed), a, o.exact_retries,
                    retry.time_limit);
+    last_line = -100;
     PlanResult r = search(retry);
     refine_s += r.stats.refine_seconds;
     search_s += r.stats.search_seconds;
