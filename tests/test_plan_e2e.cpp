@@ -272,7 +272,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const std::string coarse =
       " --feature-samples false --sdf-resolution 64 --no-cache --quiet "
-      "--exact-repair 0 --time-limit 60 --threads 2 --seed 1";
+      "--exact-repair 0 --time-limit 60 --threads 2";
   auto plan = [&](const std::string& name, const std::string& extra) {
     const auto dir = test::scratch_dir("plan_retry_" + name);
     EXPECT_EQ(run("plan " + problem + coarse + extra + " --out " + dir.string()), 0) << name;
@@ -286,12 +286,12 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
     return t;
   };
   // No retries: the one path, beyond delta.
-  const auto once = plan("off", " --exact-retries 0 --samples 500");
+  const auto once = plan("off", " --exact-retries 0 --samples 500 --seed 1");
   ASSERT_EQ(once["attempts"].size(), 1u);
   EXPECT_FALSE(once["exact_check"]["within_delta"].get<bool>());
   EXPECT_TRUE(once["solved"].get<bool>());  // still a valid path on the planner's grid
   // Two allowed: the first retry is within delta and is kept.
-  const auto again = plan("on", " --exact-retries 2 --samples 500");
+  const auto again = plan("on", " --exact-retries 2 --samples 500 --seed 1");
   const auto& a = again["attempts"];
   ASSERT_EQ(a.size(), 2u);
   EXPECT_EQ(a[0]["seed"].get<std::uint64_t>(), 1u);
@@ -305,8 +305,9 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
             a[1]["exact_max_penetration_normalized"]);
   EXPECT_EQ(again["seed"].get<std::uint64_t>(), 1u);  // the user's seed
   EXPECT_NEAR(again["planning_time_s"].get<double>(), sum(a, 1), 1e-6);
-  // A sparser sample set: every attempt beyond delta, the shallowest kept.
-  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200");
+  // A sparser sample set: every attempt beyond delta, the shallowest kept (here the middle one, so
+  // a shallower retry replaces the first path and a deeper one does not replace it).
+  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 3");
   const auto& b = sparse["attempts"];
   ASSERT_EQ(b.size(), 3u);
   std::size_t shallowest = 0;
@@ -316,6 +317,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
         b[shallowest]["exact_max_penetration_normalized"].get<double>())
       shallowest = i;
   }
+  EXPECT_EQ(shallowest, 1u);
   EXPECT_EQ(sparse["exact_check"]["max_penetration_normalized"],
             b[shallowest]["exact_max_penetration_normalized"]);
   EXPECT_NEAR(sparse["planning_time_s"].get<double>(), sum(b, shallowest), 1e-6);
