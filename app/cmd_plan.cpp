@@ -258,19 +258,21 @@ int run_plan(PlanOptions& o) {
   };
 
   PlanResult result = search(pc);
+  // Refine + search and post-processing over every attempt; the kept path's post-processing is
+  // not planning time, the others' is (it decided to search again).
   double refine_s = result.stats.refine_seconds, search_s = result.stats.search_seconds;
-  double planning_s = refine_s + search_s, post_s = 0;
+  double post_all = 0;
   Processed best;
   json attempts = json::array();
   if (result.status == PlanStatus::kExactSolution) best = process(result, pc.seed);
-  post_s += best.seconds;
+  post_all += best.seconds;
   attempts.push_back(attempt_json(pc.seed, result, best));
   // A path the exact check puts beyond delta is replaced by a new search's, if one is within it
-  // (or shallower) in the time left; the time includes the post-processing that decided it.
+  // (or shallower), in the time left.
   for (int a = 1; a <= o.exact_retries && best.solved && !best.exact_within && !g_interrupt; ++a) {
     PlannerConfig retry = pc;
     retry.seed = pc.seed + static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL;
-    retry.time_limit = pc.time_limit - planning_s - post_s;
+    retry.time_limit = pc.time_limit - (refine_s + search_s + post_all);
     if (!(retry.time_limit > 0)) break;
     if (!o.quiet)
       std::fprintf(stderr,
@@ -283,21 +285,17 @@ int run_plan(PlanOptions& o) {
     PlanResult r = search(retry);
     refine_s += r.stats.refine_seconds;
     search_s += r.stats.search_seconds;
-    planning_s += r.stats.refine_seconds + r.stats.search_seconds;
     Processed pr;
     if (r.status == PlanStatus::kExactSolution) pr = process(r, retry.seed);
-    post_s += pr.seconds;
+    post_all += pr.seconds;
     attempts.push_back(attempt_json(retry.seed, r, pr));
     if (pr.solved && (pr.exact_within || pr.exact_depth < best.exact_depth)) {
-      planning_s += best.seconds;  // the replaced path's post-processing was search time
-      post_s -= best.seconds;
       best = std::move(pr);
       result = std::move(r);
-    } else {
-      planning_s += pr.seconds;
-      post_s -= pr.seconds;
     }
   }
+  const double post_s = best.seconds;
+  const double planning_s = refine_s + search_s + (post_all - post_s);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
