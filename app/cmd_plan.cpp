@@ -53,9 +53,10 @@ struct PlanOptions {
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
-  ExactPathConfig exact;     ///< exact point depth of the written path's deep poses
-  ExactRepairConfig repair;  ///< moves poses the exact depth puts beyond target x delta
-  int exact_retries = 2;     ///< new searches when the exact check puts the path beyond delta
+  ExactPathConfig exact;           ///< exact point depth of the written path's deep poses
+  ExactRepairConfig repair;        ///< moves poses the exact depth puts beyond target x delta
+  int exact_retries = 2;           ///< new searches when the exact check puts the path beyond delta
+  std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
@@ -99,6 +100,19 @@ int run_plan(PlanOptions& o) {
     return std::chrono::duration<double>(clock::now() - t).count();
   };
   PlannerConfig pc = o.planner;
+  const bool auto_ws = o.workspace == "auto";
+  if (!auto_ws) {
+    // The whole string must be a number (std::stod alone accepts "2x").
+    std::size_t used = 0;
+    try {
+      pc.workspace = std::stod(o.workspace, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != o.workspace.size() || !(pc.workspace > 0) || !std::isfinite(pc.workspace))
+      throw InputError("--workspace must be auto or a positive number, got \"" + o.workspace +
+                       "\"");
+  }
   pc.keep_tree = o.tree;
   pc.threads = o.setup.config.sdf.threads;
   if (o.no_tangent_cone) pc.extend.tangent_cone = false;
@@ -145,6 +159,7 @@ int run_plan(PlanOptions& o) {
   const Normalization& norm = p.normalized.normalization;
   const Config start = pose_to_config(p.normalized.start);
   const Config goal = pose_to_config(p.normalized.goal);
+  if (auto_ws) pc.workspace = auto_workspace(start, goal);
 
   json report;
   report["format"] = "cmg-path-1";
@@ -166,6 +181,7 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["repair_max_move"] = o.repair.max_move;
   report["parameters"]["repair_edge_limit"] = o.repair.edge_limit;
   report["parameters"]["exact_retries"] = o.exact_retries;
+  report["parameters"]["workspace_rule"] = auto_ws ? "auto" : "given";
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -491,7 +507,11 @@ Runner register_plan(CLI::App& root) {
                   "extensions between random frame rotations (0 = off)")
       ->capture_default_str()
       ->group("Planner");
-  sub->add_option("--workspace", c.workspace, "translation sampling half-width (normalized)")
+  sub->add_option(
+         "--workspace", o->workspace,
+         "translation sampling half-width (normalized); auto = max(1, largest |x|, |y|, |z| "
+         "of start and goal) + 1: the assembly, start and goal with one radius to "
+         "spare")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--box-measure", c.box_measure,

@@ -23,6 +23,12 @@ std::uint64_t oracle_work(std::uint64_t queries, std::uint64_t sphere_tests, std
   return points + 5 * sphere_tests + 100 * queries;
 }
 
+double auto_workspace(const Config& start, const Config& goal) {
+  return std::max(
+             {1.0, start.head<3>().cwiseAbs().maxCoeff(), goal.head<3>().cwiseAbs().maxCoeff()}) +
+         1.0;
+}
+
 const char* to_string(PlanStatus s) {
   switch (s) {
     case PlanStatus::kUnknown:

@@ -43,8 +43,10 @@ struct PlannerConfig {
   /// cmg: keep a child box iff |F(centre)| < refine_scale * D/2 (1 = the paper's rule; smaller
   /// prunes harder than the Lipschitz-safe bound, concentrating samples near contact).
   double refine_scale = 1.0;
-  int rotation_interval = 100;    ///< N_rot: extensions between random rotations; 0 = off
-  double workspace = 1.0;         ///< translation box half-width (normalized units)
+  int rotation_interval = 100;  ///< N_rot: extensions between random rotations; 0 = off
+  /// Translation box half-width (normalized units) of the samples and of cmg's root box.
+  /// `cmg plan` resolves its default "auto" with auto_workspace().
+  double workspace = 1.0;
   double goal_bias = 0.0;         ///< probability that a sample is the goal itself
   double uniform_fraction = 0.0;  ///< cmg: probability of a uniform instead of a box sample
   /// Probability that an extension starts from a node of a thinly filled translation cell
@@ -131,6 +133,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start, const Co
 /// planner so they refuse the same problems with the same message.
 bool check_endpoints(const StateValidity& validity, const Config& start, const Config& goal,
                      PlanResult& result);
+
+/// The default translation half-width: the smallest origin-centred box that holds the assembly
+/// (the unit sphere), the start and the goal, widened by one assembly radius, i.e.
+/// max(1, |start xyz|_inf, |goal xyz|_inf) + 1. The margin lets samples pull the part clear of
+/// the assembly and past the goal; docs/planner.md, "Workspace", has the measurements.
+double auto_workspace(const Config& start, const Config& goal);
 
 /// Throws InputError for an unknown planner name or impossible parameters.
 void validate(const PlannerConfig& config);

@@ -16,6 +16,7 @@
 #include "models/problem.h"
 #include "planner/path_tools.h"
 #include "planner/problem_setup.h"
+#include "planner/rrt_planner.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -47,6 +48,7 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   EXPECT_EQ(report["path_file"].get<std::string>(), path_file.string());
   EXPECT_GT(report["planning_time_s"].get<double>(), 0.0);
   EXPECT_TRUE(std::filesystem::exists(dir / "config.json"));
+  EXPECT_EQ(report["parameters"]["workspace_rule"], "auto");
 
   // Independent check: reload the problem, read the written path back in input units, and
   // re-validate it at a finer resolution than the planner used.
@@ -56,6 +58,9 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   const Path path = read_path(path_file);
   ASSERT_GE(path.poses.size(), 2u);
   const auto& norm = p.normalized.normalization;
+  EXPECT_DOUBLE_EQ(
+      report["parameters"]["workspace"].get<double>(),
+      auto_workspace(pose_to_config(p.normalized.start), pose_to_config(p.normalized.goal)));
   std::vector<Pose> normalized;
   for (const auto& pose : path.poses) normalized.push_back(norm.to_normalized(pose));
   EXPECT_LT((normalized.front().position - p.normalized.start.position).norm(), 1e-9);
@@ -133,12 +138,12 @@ TEST(PlanE2E, LazyEdgesAreDeterministicForAnyThreadCount) {
 
 TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
   // Straight steps of 0.3 (rrt) check only their end nodes under --lazy-edges, so many tree
-  // edges pass through the rod (measured for this seed: 148 edges certified on candidate paths,
-  // 120 failed, 610 nodes cut off); the path that is finally returned must avoid all of them.
+  // edges pass through the rod (measured for this seed and --workspace 1: 148 edges certified on
+  // candidate paths, 120 failed, 610 nodes cut off); the path finally returned must avoid them.
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const auto dir = test::scratch_dir("plan_lazy_cut");
   ASSERT_EQ(run("plan " + problem + " --planner rrt --eta 0.3 --lazy-edges true --seed 2" +
-                " --lazy-repair-depth 0 --threads 1 --out " + dir.string() + kSetup),
+                " --lazy-repair-depth 0 --workspace 1 --threads 1 --out " + dir.string() + kSetup),
             0);
   const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
   EXPECT_TRUE(report["solved"].get<bool>());
@@ -272,7 +277,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const std::string coarse =
       " --feature-samples false --sdf-resolution 64 --no-cache --quiet "
-      "--exact-repair 0 --time-limit 60 --threads 2";
+      "--exact-repair 0 --time-limit 60 --threads 2 --workspace 1";  // seeds measured at 1
   auto plan = [&](const std::string& name, const std::string& extra) {
     const auto dir = test::scratch_dir("plan_retry_" + name);
     EXPECT_EQ(run("plan " + problem + coarse + extra + " --out " + dir.string()), 0) << name;
@@ -351,6 +356,10 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth 9"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-retries -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --workspace 0"), 2);
+  EXPECT_EQ(run("plan " + problem + " --workspace 2x"), 2);
+  EXPECT_EQ(run("plan " + problem + " --workspace nan"), 2);
+  EXPECT_EQ(run("plan " + problem + " --workspace automatic"), 2);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "planner/contact_extender.h"
 #include "planner/metric.h"
 #include "planner/nearest_neighbor.h"
+#include "planner/rrt_planner.h"
 #include "planner/subdivision_sampler.h"
 #include "tests/test_helpers.h"
 
@@ -92,6 +93,17 @@ TEST(Metric, RotationTravelBoundHoldsAndIsTight) {
   b[5] = 0.6;  // yaw +0.2
   EXPECT_NEAR(swept(a, b), rotation_travel_bound(0.3, 0.0, 0.2), 1e-6);
   EXPECT_NEAR(rotation_travel_bound(0.3, 0.0, 0.2), 0.5, 1e-12);
+}
+
+TEST(Workspace, AutoHoldsTheAssemblyStartAndGoalWithOneRadiusToSpare) {
+  Config start = Config::Zero(), goal = Config::Zero();
+  start << 0.3, -0.2, 0.1, 2.0, -1.0, 3.0;             // rotations do not count
+  EXPECT_DOUBLE_EQ(auto_workspace(start, goal), 2.0);  // the unit sphere's box, + 1
+  goal << 0.5, -2.5, 1.5, 0, 0, 0;
+  EXPECT_DOUBLE_EQ(auto_workspace(start, goal), 3.5);  // |y| of the goal, + 1
+  start[2] = 3.6;
+  EXPECT_DOUBLE_EQ(auto_workspace(start, goal), 4.6);
+  EXPECT_DOUBLE_EQ(auto_workspace(goal, start), 4.6);
 }
 
 TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
