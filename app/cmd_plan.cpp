@@ -232,11 +232,14 @@ int run_plan(PlanOptions& o) {
     const std::size_t raw = path.size();
     const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
     path = densify_chart(path, sv, o.output_resolution);
+    double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
     if (o.repair.target > 0 && o.exact.area_samples > 0) {
       ExactRepairConfig rc = o.repair;
       rc.measure = o.exact;
       rc.max_edge = o.output_resolution;
-      out.repair_json = to_json(repair_exact_depth(p, sv, path, rc, pc.threads), rc, norm.scale);
+      const ExactRepairStats rs = repair_exact_depth(p, sv, path, rc, pc.threads);
+      deepest_interpolant = rs.deepest_interpolant;
+      out.repair_json = to_json(rs, rc, norm.scale);
     }
     std::vector<Pose> normalized;
     for (const auto& q : path) normalized.push_back(config_to_pose(q));
@@ -253,8 +256,17 @@ int run_plan(PlanOptions& o) {
     if (o.exact.area_samples > 0) {
       const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
       out.exact_json = to_json(ec, o.exact, p.oracle->config().delta, norm.scale);
-      out.exact_within = out.exact_json["within_delta"].get<bool>();
       out.exact_depth = out.exact_json["max_penetration_normalized"].get<double>();
+      // A point between two poses that the repair's edge scan measured beyond delta makes the
+      // path beyond delta too (replay interpolates between the poses and would fail it).
+      const double delta = p.oracle->config().delta;
+      const bool between = deepest_interpolant < -delta;
+      out.exact_json["interpolant_beyond_delta"] = between;
+      if (between) {
+        out.exact_json["within_delta"] = false;
+        out.exact_depth = std::max(out.exact_depth, -deepest_interpolant);
+      }
+      out.exact_within = out.exact_json["within_delta"].get<bool>();
     }
     for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
     double translation = 0;

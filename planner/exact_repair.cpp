@@ -135,7 +135,8 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
 
 struct EdgeScan {
   std::vector<std::pair<double, double>> inserts;  ///< (t, exact depth) of interpolants to insert
-  double bound = INFINITY;  ///< lowest depth bound over the spans left open (INFINITY: certified)
+  double bound = INFINITY;    ///< lowest depth bound over the spans left open (INFINITY: certified)
+  double deepest = INFINITY;  ///< lowest exact depth over the interpolants not inserted
   std::size_t evaluations = 0;
 };
 
@@ -175,6 +176,8 @@ EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, dou
     } else if (insert && dm < x.limit) {
       s.inserts.emplace_back(tm, dm);  // its edges are scanned again, so no bound here
       continue;
+    } else {
+      s.deepest = std::min(s.deepest, dm);  // stays an interpolant of this edge
     }
     open.push_back({tm, sp.t1, dm, sp.d1, sp.level + 1});
     open.push_back({sp.t0, tm, sp.d0, dm, sp.level + 1});
@@ -191,6 +194,7 @@ EdgeScan scan_edge(const RepairContext& x, const Config& a, const Config& b, dou
 void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<double>& exact,
                 std::vector<char>& pending, ExactRepairStats& s) {
   std::vector<double> bound(path.size(), INFINITY);  // per edge, of its last scan
+  std::vector<double> deep(path.size(), INFINITY);  // per edge: its last scan's deepest interpolant
   for (int round = 0; round <= std::max(0, x.config.midpoint_rounds); ++round) {
     std::vector<std::size_t> edges;
     for (std::size_t i = 0; i + 1 < path.size(); ++i)
@@ -216,7 +220,7 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
     s.midpoints_checked += nj;
     for (const EdgeScan& sc : scan) s.midpoints_checked += sc.evaluations;
     std::vector<Config> out;
-    std::vector<double> out_exact, out_bound;
+    std::vector<double> out_exact, out_bound, out_deep;
     std::vector<char> out_pending;
     std::vector<std::size_t> at;
     std::vector<double> depth;
@@ -225,9 +229,11 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
       out_exact.push_back(exact[i]);
       out_pending.push_back(0);
       out_bound.push_back(bound[i]);
+      out_deep.push_back(deep[i]);
       if (e >= edges.size() || edges[e] != i) continue;
       const EdgeScan& sc = scan[e++];
       out_bound.back() = sc.bound;
+      out_deep.back() = sc.deepest;
       if (!insert || sc.inserts.empty()) continue;
       out_pending.back() = 1;
       for (const auto& [t, d] : sc.inserts) {
@@ -237,12 +243,14 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
         out_exact.push_back(d);
         out_pending.push_back(1);
         out_bound.push_back(INFINITY);
+        out_deep.push_back(INFINITY);
       }
     }
     path = std::move(out);
     exact = std::move(out_exact);
     pending = std::move(out_pending);
     bound = std::move(out_bound);
+    deep = std::move(out_deep);
     if (at.empty()) break;
     const std::vector<double> before = depth;
     // The last round's moves are not scanned again for splits: they must keep the edges short.
@@ -261,11 +269,13 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
       s.worst_after = std::min(s.worst_after, depth[k]);
     }
   }
-  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    s.deepest_interpolant = std::min(s.deepest_interpolant, deep[i]);
     if (std::isfinite(bound[i])) {
       ++s.edges_uncertified;
       s.edge_bound = std::min(s.edge_bound, bound[i]);
     }
+  }
 }
 
 }  // namespace

@@ -75,6 +75,10 @@ struct ExactRepairStats {
   /// lowest exact-depth bound over them (normalized; INFINITY if none).
   std::size_t edges_uncertified = 0;
   double edge_bound = INFINITY;
+  /// The lowest exact depth measured at an interpolant of the final path's edges by their last
+  /// scan (normalized, negative = penetration; INFINITY if none). Below -delta, the path is
+  /// beyond delta between its poses although every pose may be within it.
+  double deepest_interpolant = INFINITY;
   double worst_before = INFINITY;  ///< lowest exact depth over the checked poses and midpoints
   double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
   double seconds = 0.0;

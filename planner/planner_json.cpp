@@ -132,6 +132,7 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"edges_scanned", s.edges_scanned},
           {"edges_uncertified", s.edges_uncertified},
           {"edge_bound", depth(s.edge_bound)},
+          {"deepest_interpolant", depth(s.deepest_interpolant)},
           {"edge_limit", config.edge_limit},
           {"edge_levels", config.edge_levels},
           {"max_move", config.max_move},

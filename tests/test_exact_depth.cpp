@@ -384,7 +384,7 @@ TEST(ExactRepair, CertifiedEdgesHoldAtEveryInterpolant) {
   const DensePoints own = dense_points(pp, rc.measure.area_samples, 201);
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> end_depth(0.5, 0.85), corner(0.6, 1.8);
-  int certified = 0, reported = 0;
+  int certified = 0, reported = 0, beyond = 0;
   for (int trial = 0; trial < 24; ++trial) {
     const double ua = end_depth(rng), ra = corner(rng), ub = end_depth(rng), rb = corner(rng);
     Config p0, a, b, p3;
@@ -410,10 +410,26 @@ TEST(ExactRepair, CertifiedEdgesHoldAtEveryInterpolant) {
     if (lowest < -delta) {
       EXPECT_GT(s.edges_uncertified, 0u) << "trial " << trial;
     }
+    // The deepest interpolant the scan reports is one of the edge's points (bisection: t = j /
+    // 64 at most 6 levels deep, all among these 512), so it is never deeper than the edge's
+    // deepest, and a report beyond delta is a real point beyond delta.
+    double lowest_dyadic = INFINITY;
+    for (int k = 0; k <= 512; ++k)
+      lowest_dyadic =
+          std::min(lowest_dyadic, exact_depth(pp, own, interpolate(a, b, k / 512.0)).depth);
+    if (s.edges_uncertified > 0) {
+      ASSERT_TRUE(std::isfinite(s.deepest_interpolant)) << "trial " << trial;
+      EXPECT_GE(s.deepest_interpolant, lowest_dyadic - 1e-12) << "trial " << trial;
+      // ... and never shallower than the bound of a span it ends (|d0 - d1| <= L).
+      EXPECT_GE(s.deepest_interpolant, s.edge_bound - 1e-12) << "trial " << trial;
+    }
+    if (s.deepest_interpolant < -delta) ++beyond;
   }
-  // Both verdicts occur, so neither half of the check is vacuous.
+  // Both verdicts occur, so neither half of the check is vacuous; some edges are reported
+  // beyond delta between their poses.
   EXPECT_GE(certified, 4);
   EXPECT_GE(reported, 4);
+  EXPECT_GE(beyond, 2);
 }
 // Oracle test of the compass lift: the moving box's -x face 1.3 delta inside the static box's +x
 // face (depth 0.4 - x there). The search climbs above the limit by moving out along +x, returns

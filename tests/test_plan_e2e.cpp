@@ -77,7 +77,13 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   EXPECT_LE(ec["poses_checked"].get<std::size_t>(), path.poses.size());
   const double exact = ec["max_penetration"].get<double>();
   EXPECT_GE(exact, 0.0);
-  EXPECT_EQ(ec["within_delta"].get<bool>(), exact * norm.scale < p.oracle->config().delta);
+  // Beyond delta at a pose, or at an interpolant of the repair's last edge scans.
+  const double delta = p.oracle->config().delta;
+  const auto& deepest = report["exact_repair"]["deepest_interpolant"];
+  EXPECT_EQ(ec["interpolant_beyond_delta"].get<bool>(),
+            !deepest.is_null() && deepest.get<double>() * norm.scale < -delta);
+  EXPECT_EQ(ec["within_delta"].get<bool>(),
+            exact * norm.scale < delta && !ec["interpolant_beyond_delta"].get<bool>());
   if (ec["poses_checked"].get<std::size_t>() > 0) {
     EXPECT_LT(ec["worst_pose"].get<std::size_t>(), path.poses.size());
   }
