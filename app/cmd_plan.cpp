@@ -255,18 +255,16 @@ int run_plan(PlanOptions& o) {
                       {"resolution_normalized", rv.resolution}};
     if (o.exact.area_samples > 0) {
       const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
-      out.exact_json = to_json(ec, o.exact, p.oracle->config().delta, norm.scale);
-      out.exact_depth = out.exact_json["max_penetration_normalized"].get<double>();
       // A point between two poses that the repair's edge scan measured beyond delta makes the
       // path beyond delta too (replay interpolates between the poses and would fail it).
       const double delta = p.oracle->config().delta;
       const bool between = deepest_interpolant < -delta;
+      out.exact_within = (ec.poses_checked == 0 || ec.min_depth > -delta) && !between;
+      out.exact_depth = std::max(ec.poses_checked > 0 ? -ec.min_depth : 0.0,
+                                 between ? -deepest_interpolant : 0.0);
+      out.exact_json = to_json(ec, o.exact, delta, norm.scale);
+      out.exact_json["within_delta"] = out.exact_within;
       out.exact_json["interpolant_beyond_delta"] = between;
-      if (between) {
-        out.exact_json["within_delta"] = false;
-        out.exact_depth = std::max(out.exact_depth, -deepest_interpolant);
-      }
-      out.exact_within = out.exact_json["within_delta"].get<bool>();
     }
     for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
     double translation = 0;
