@@ -31,8 +31,13 @@ TriangleBuckets::TriangleBuckets(const Mesh& mesh, double reach_) : reach(reach_
   const std::size_t cells = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
   offsets.assign(cells + 1, 0);
   std::vector<Eigen::AlignedBox3d> boxes(mesh.triangles.size());
+  spheres.resize(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) boxes[t].extend(mesh.vertices[mesh.triangles[t][k]]);
+    const Eigen::Vector3d c = boxes[t].center();
+    double r = 0.0;
+    for (int k = 0; k < 3; ++k) r = std::max(r, (mesh.vertices[mesh.triangles[t][k]] - c).norm());
+    spheres[t] << c, r;
     boxes[t].min().array() -= reach;
     boxes[t].max().array() += reach;
   }
@@ -167,19 +172,42 @@ std::vector<GridReading> low_readings(const PreparedProblem& pp, const DensePoin
       bounds.push_back({std::isnan(bound) ? INFINITY : bound, k, c});
     }
   }
-  std::sort(bounds.begin(), bounds.end(),
-            [](const Bound& a, const Bound& b) { return a.value < b.value; });
   const bool relative = std::isnan(limit);
+  auto reading = [&](const Part& part, std::uint32_t i) {
+    return part.grid->value((part.to_grid * (*part.points)[i]).cast<float>());
+  };
+  // Only the clusters bounded below the first cut are ever read, so only they are sorted (a full
+  // sort of every cluster cost as much as the readings). With a relative cut, the cluster of the
+  // lowest bound is read first, after which the cut is at most its lowest reading + window and
+  // only falls.
+  float cap = limit;
+  if (relative && !bounds.empty()) {
+    std::iter_swap(bounds.begin(), std::min_element(bounds.begin(), bounds.end(),
+                                                    [](const Bound& a, const Bound& b) {
+                                                      return a.value < b.value;
+                                                    }));
+    const Part& part = parts[bounds.front().part];
+    const PointClusters::Cluster& cl = part.clusters->clusters[bounds.front().cluster];
+    float first = INFINITY;
+    for (std::uint32_t k = cl.begin; k < cl.end; ++k)
+      first = std::min(first, reading(part, part.clusters->order[k]));
+    cap = first + window;
+  }
+  const auto read_end =
+      std::partition(bounds.begin(), bounds.end(), [cap](const Bound& b) { return b.value < cap; });
+  std::sort(bounds.begin(), read_end,
+            [](const Bound& a, const Bound& b) { return a.value < b.value; });
   float low = INFINITY;
   auto cut = [&] { return relative ? low + window : limit; };
   std::vector<GridReading> out;
-  for (const Bound& b : bounds) {
+  for (auto it = bounds.begin(); it != read_end; ++it) {
+    const Bound& b = *it;
     if (!(b.value < cut())) break;  // this and every later cluster read >= the cut
     const Part& part = parts[b.part];
     const PointClusters::Cluster& cl = part.clusters->clusters[b.cluster];
     for (std::uint32_t k = cl.begin; k < cl.end; ++k) {
       const std::uint32_t i = part.clusters->order[k];
-      const float g = part.grid->value((part.to_grid * (*part.points)[i]).cast<float>());
+      const float g = reading(part, i);
       low = std::min(low, g);
       if (g < cut()) out.push_back({g, b.part == 0, i});
     }
@@ -215,7 +243,13 @@ std::vector<double> local_distances(const Mesh& other, const TriangleBuckets& bu
     for (std::size_t i = 0; i < points.size(); ++i) {
       std::size_t n = 0;
       const std::uint32_t* list = buckets.near(points[i], n);
-      for (std::size_t k = 0; k < n; ++k) u[i] = std::min(u[i], distance(points[i], list[k]));
+      for (std::size_t k = 0; k < n; ++k) {
+        // A triangle whose sphere lies beyond the nearest distance so far cannot be nearer (the
+        // slack keeps float rounding of the bound from skipping a tie-breaking nearer one).
+        const Eigen::Vector4d& s = buckets.spheres[list[k]];
+        if ((points[i] - s.head<3>()).norm() - s[3] > u[i] + 1e-12) continue;
+        u[i] = std::min(u[i], distance(points[i], list[k]));
+      }
       if (!(u[i] <= buckets.reach))  // every triangle within the buckets' reach is listed
         u[i] = brute_force_distance(other, points[i]);
     }

@@ -26,6 +26,8 @@ struct TriangleBuckets {
   Eigen::Vector3i dims = Eigen::Vector3i::Zero();
   std::vector<std::uint32_t> offsets;  ///< per cell (x fastest) + 1: CSR into `triangles`
   std::vector<std::uint32_t> triangles;
+  /// Per mesh triangle: the centre and radius of a sphere holding it (skips far triangles).
+  std::vector<Eigen::Vector4d> spheres;
   TriangleBuckets() = default;
   TriangleBuckets(const Mesh& mesh, double reach);
   /// The triangles listed for the cell of p, or null (with count 0) outside the cells.

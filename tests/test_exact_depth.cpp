@@ -107,9 +107,14 @@ Config near_face(std::mt19937_64& rng, double max_angle, double offset, bool out
   return q;
 }
 
-TEST(ExactDepth, LowReadingsEqualAFullScanOfEveryPoint) {
+class LowReadings : public ::testing::TestWithParam<int> {};
+
+// Also at the planner's 100,000 area samples, whose clusters are small.
+INSTANTIATE_TEST_SUITE_P(ExactDepth, LowReadings, ::testing::Values(3000, 100000));
+
+TEST_P(LowReadings, EqualAFullScanOfEveryPoint) {
   const PreparedProblem pp = two_boxes();
-  const DensePoints d = dense_points(pp, 3000);
+  const DensePoints d = dense_points(pp, GetParam());
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> offset(-0.01, 0.02);
   int nonempty = 0;
