@@ -48,7 +48,7 @@ struct PlanOptions {
   SetupOptions setup;
   PlannerConfig planner;
   bool no_tangent_cone = false;
-  std::string retraction = "gauss-newton";
+  std::string retraction = "gauss-newton-adam";
   std::string clustering = "greedy";
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
@@ -475,7 +475,8 @@ Runner register_plan(CLI::App& root) {
          "--retraction", o->retraction,
          "gauss-newton: least squares on the penetrating samples | projection: least-norm "
          "correction meeting every contact's linearized constraint (holds tighter tunnels) | "
-         "adam: TR-RRT's 50 Adam steps on the squared contact distances")
+         "adam: TR-RRT's 50 Adam steps on the squared contact distances | gauss-newton-adam: "
+         "gauss-newton, then adam from the stepped pose when it fails")
       ->capture_default_str()
       ->group("Planner");
   sub->add_option("--retract-target", c.extend.retract_target,

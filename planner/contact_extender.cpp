@@ -16,6 +16,8 @@ const char* to_string(ExtendConfig::Retraction r) {
       return "projection";
     case ExtendConfig::Retraction::kAdam:
       return "adam";
+    case ExtendConfig::Retraction::kGaussNewtonAdam:
+      return "gauss-newton-adam";
     default:
       return "gauss-newton";
   }
@@ -25,7 +27,10 @@ ExtendConfig::Retraction parse_retraction(const std::string& name) {
   if (name == "gauss-newton") return ExtendConfig::Retraction::kGaussNewton;
   if (name == "projection") return ExtendConfig::Retraction::kProjection;
   if (name == "adam") return ExtendConfig::Retraction::kAdam;
-  throw InputError("--retraction must be gauss-newton, projection or adam, got \"" + name + "\"");
+  if (name == "gauss-newton-adam") return ExtendConfig::Retraction::kGaussNewtonAdam;
+  throw InputError(
+      "--retraction must be gauss-newton, projection, adam or gauss-newton-adam, got \"" + name +
+      "\"");
 }
 
 void ExtendStats::add(const ExtendStats& o) {
@@ -37,6 +42,7 @@ void ExtendStats::add(const ExtendStats& o) {
   deep_nodes += o.deep_nodes;
   section_searches += o.section_searches;
   section_rescues += o.section_rescues;
+  adam_rescues += o.adam_rescues;
   edge_failures += o.edge_failures;
   eager_edges += o.eager_edges;
   edges.edges += o.edges.edges;
@@ -245,6 +251,7 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     Config dq;
     switch (config_.retraction) {
       case R::kGaussNewton:
+      case R::kGaussNewtonAdam:
         dq = gauss_newton_step(ws.contacts, config_.retract_target * delta);
         break;
       case R::kProjection:
@@ -257,6 +264,25 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
     if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
     q = canonical(q + dq);
     if (accepted()) return true;
+  }
+  if (config_.retraction == R::kGaussNewtonAdam) {
+    // Adam from the stepped pose pulls every contact toward the surface instead of the
+    // least-squares compromise (08862's elbows, docs/planner.md). Only a rescue: when it fails
+    // too, everything below starts from Gauss-Newton's last iterate, as without it.
+    const Config gauss_newton_last = q;
+    q = stepped;
+    accepted();
+    for (int it = 0; it < kAdamSteps; ++it) {
+      const Config dq = adam_step(ws.contacts, delta, adam);
+      if (!dq.allFinite() || dq.isZero(0.0)) break;
+      q = canonical(q + dq);
+      if (accepted()) {
+        ++stats.adam_rescues;
+        return true;
+      }
+    }
+    q = gauss_newton_last;
+    accepted();
   }
   if (direction && config_.section_search > 0) {
     // From the better of the stepped pose and the retraction's last iterate.

@@ -43,9 +43,10 @@ struct ExtendConfig {
   ///                  d + J dq >= target just inside the margin (a small QP solved by Hildreth's
   ///                  dual ascent): it maximizes the worst sample, not the sum, so it can hold a
   ///                  tunnel narrower than the least-squares compromise;
-  ///   kAdam        - TR-RRT's: 50 Adam steps on the sum of squared contact distances (baseline).
-  enum class Retraction { kGaussNewton, kProjection, kAdam };
-  Retraction retraction = Retraction::kGaussNewton;
+  ///   kAdam        - TR-RRT's: 50 Adam steps on the sum of squared contact distances (baseline);
+  ///   kGaussNewtonAdam - Gauss-Newton, and when it fails, Adam from the stepped pose.
+  enum class Retraction { kGaussNewton, kProjection, kAdam, kGaussNewtonAdam };
+  Retraction retraction = Retraction::kGaussNewtonAdam;  ///< default since session 20
   /// A step whose retraction or edge fails is retried at half the length up to this many times
   /// (curved tunnels: the linearization error of a step grows with its square).
   int step_halvings = 0;
@@ -74,7 +75,8 @@ Config least_norm_correction(const std::vector<Contact>& contacts, double target
                              int sweeps = 40);
 
 const char* to_string(ExtendConfig::Retraction r);
-/// "gauss-newton" | "projection" | "adam"; anything else is an InputError naming the value.
+/// "gauss-newton" | "projection" | "adam" | "gauss-newton-adam"; anything else is an InputError
+/// naming the value.
 ExtendConfig::Retraction parse_retraction(const std::string& name);
 
 struct ExtendStats {
@@ -86,6 +88,7 @@ struct ExtendStats {
   std::uint64_t deep_nodes = 0;        ///< retractions accepted at the deep margin only
   std::uint64_t section_searches = 0;  ///< failed retractions handed to the section search
   std::uint64_t section_rescues = 0;   ///< ... that it brought to the node margin
+  std::uint64_t adam_rescues = 0;      ///< gauss-newton-adam: Gauss-Newton failures Adam retracted
   std::uint64_t edge_failures = 0;
   std::uint64_t eager_edges = 0;  ///< lazy: steps certified at once (moved > max(1, 2 eta))
   EdgeCheckStats edges;

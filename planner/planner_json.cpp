@@ -84,6 +84,7 @@ nlohmann::json to_json(const PlanStats& s) {
           {"deep_nodes", s.extend.deep_nodes},
           {"section_searches", s.extend.section_searches},
           {"section_rescues", s.extend.section_rescues},
+          {"adam_rescues", s.extend.adam_rescues},
           {"edge_failures", s.extend.edge_failures},
           {"eager_edges", s.extend.eager_edges},
           {"edges_checked", s.extend.edges.edges},

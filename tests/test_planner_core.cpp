@@ -283,7 +283,8 @@ struct SlabFixture : CubeFixture {
 
 // The extension variants every sliding test runs: (retraction, step halvings, clustering).
 std::vector<ExtendConfig> extension_variants() {
-  std::vector<ExtendConfig> v(5);
+  std::vector<ExtendConfig> v(6);  // v[0]: the default, Gauss-Newton then Adam
+  v[5].retraction = ExtendConfig::Retraction::kGaussNewton;
   v[1].retraction = ExtendConfig::Retraction::kProjection;
   v[2].retraction = ExtendConfig::Retraction::kProjection;
   v[2].step_halvings = 3;
@@ -431,6 +432,7 @@ TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
   const Config off = RibSlotFixture::off_centre();
   ASSERT_LT(sv.clearance(off), -0.98 * sv.delta());
   ExtendConfig ec;
+  ec.retraction = ExtendConfig::Retraction::kGaussNewton;
   ec.node_margin = 0.98;
   ExtendWorkspace ws;
   ExtendStats stats;
@@ -443,6 +445,35 @@ TEST(ContactExtender, ProjectionHoldsASlotWhereLeastSquaresIsOutvoted) {
   EXPECT_LT((q - off).norm(), 0.01);  // a small correction, not a jump
 }
 
+TEST(ContactExtender, GaussNewtonFallsBackToAdamWhereLeastSquaresIsOutvoted) {
+  // The default retraction: where Gauss-Newton is outvoted (it ends 1.33 delta deep, 0.08 away),
+  // Adam from the stepped pose pulls every contact toward the surface and lands inside the
+  // margin; the result is Adam's own.
+  const RibSlotFixture f;
+  const StateValidity sv(*f.oracle);
+  const Config off = RibSlotFixture::off_centre();
+  auto retract = [&](ExtendConfig::Retraction r, Config& q) {
+    ExtendConfig ec;
+    ec.retraction = r;
+    ec.node_margin = 0.98;
+    ExtendWorkspace ws;
+    ExtendStats stats;
+    q = off;
+    const bool ok = ContactExtender(sv, ec).retract(q, ws, stats);
+    EXPECT_EQ(stats.retractions, 1u);
+    EXPECT_EQ(stats.adam_rescues, r == ExtendConfig::Retraction::kGaussNewtonAdam ? 1u : 0u);
+    return ok;
+  };
+  Config gn, adam, both;
+  EXPECT_FALSE(retract(ExtendConfig::Retraction::kGaussNewton, gn));
+  ASSERT_TRUE(retract(ExtendConfig::Retraction::kAdam, adam));
+  ASSERT_TRUE(retract(ExtendConfig::Retraction::kGaussNewtonAdam, both));
+  EXPECT_EQ(ExtendConfig{}.retraction, ExtendConfig::Retraction::kGaussNewtonAdam);
+  EXPECT_GT(sv.clearance(both), -0.98 * sv.delta()) << both.transpose();
+  EXPECT_LT((both - off).norm(), 0.02);
+  EXPECT_EQ(both, adam);
+}
+
 TEST(ContactExtender, SectionSearchRescuesAFailedRetractionAcrossTheStep) {
   // The slot of ProjectionHoldsASlotWhereLeastSquaresIsOutvoted, where Gauss-Newton fails: the
   // compass search over the cross-section orthogonal to the step (+x, along the slot) finds the
@@ -451,6 +482,7 @@ TEST(ContactExtender, SectionSearchRescuesAFailedRetractionAcrossTheStep) {
   const StateValidity sv(*f.oracle);
   const Config off = RibSlotFixture::off_centre();
   ExtendConfig ec;
+  ec.retraction = ExtendConfig::Retraction::kGaussNewton;
   ec.node_margin = 0.98;
   ec.section_search = 300;
   const ContactExtender extender(sv, ec);
