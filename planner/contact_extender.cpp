@@ -245,41 +245,41 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   ++stats.retractions;
   const Config stepped = q;
   using R = ExtendConfig::Retraction;
-  AdamState adam;
-  const int iterations = config_.retraction == R::kAdam ? kAdamSteps : config_.retract_iterations;
-  for (int it = 0; it < iterations; ++it) {
-    Config dq;
-    switch (config_.retraction) {
-      case R::kGaussNewton:
-      case R::kGaussNewtonAdam:
-        dq = gauss_newton_step(ws.contacts, config_.retract_target * delta);
-        break;
-      case R::kProjection:
-        dq = projection_step(ws.contacts, accept);
-        break;
-      case R::kAdam:
-        dq = adam_step(ws.contacts, delta, adam);
-        break;
+  // Up to `iterations` steps of one method from q; true once q is accepted.
+  auto descend = [&](R method, int iterations) {
+    AdamState adam;
+    for (int it = 0; it < iterations; ++it) {
+      Config dq;
+      switch (method) {
+        case R::kGaussNewton:
+        case R::kGaussNewtonAdam:
+          dq = gauss_newton_step(ws.contacts, config_.retract_target * delta);
+          break;
+        case R::kProjection:
+          dq = projection_step(ws.contacts, accept);
+          break;
+        case R::kAdam:
+          dq = adam_step(ws.contacts, delta, adam);
+          break;
+      }
+      if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
+      q = canonical(q + dq);
+      if (accepted()) return true;
     }
-    if (!dq.allFinite() || dq.isZero(0.0)) break;  // nothing to pull on (only reverse fails)
-    q = canonical(q + dq);
-    if (accepted()) return true;
-  }
-  if (config_.retraction == R::kGaussNewtonAdam) {
+    return false;
+  };
+  const R method = config_.retraction;
+  if (descend(method, method == R::kAdam ? kAdamSteps : config_.retract_iterations)) return true;
+  if (method == R::kGaussNewtonAdam) {
     // Adam from the stepped pose pulls every contact toward the surface instead of the
     // least-squares compromise (08862's elbows, docs/planner.md). Only a rescue: when it fails
     // too, everything below starts from Gauss-Newton's last iterate, as without it.
     const Config gauss_newton_last = q;
     q = stepped;
     accepted();
-    for (int it = 0; it < kAdamSteps; ++it) {
-      const Config dq = adam_step(ws.contacts, delta, adam);
-      if (!dq.allFinite() || dq.isZero(0.0)) break;
-      q = canonical(q + dq);
-      if (accepted()) {
-        ++stats.adam_rescues;
-        return true;
-      }
+    if (descend(R::kAdam, kAdamSteps)) {
+      ++stats.adam_rescues;
+      return true;
     }
     q = gauss_newton_last;
     accepted();
