@@ -13,11 +13,11 @@
 
 #include "app/commands.h"
 #include "app/options.h"
+#include "app/plan_options.h"
+#include "app/plan_postprocess.h"
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/path.h"
-#include "planner/exact_depth.h"
-#include "planner/exact_repair.h"
 #include "planner/path_tools.h"
 #include "planner/planner_json.h"
 #include "planner/problem_setup.h"
@@ -42,55 +42,10 @@ extern "C" void on_sigint(int) {
   g_interrupt = true;
 }
 
-struct PlanOptions {
-  std::string problem_file;
-  std::string out_dir;
-  SetupOptions setup;
-  PlannerConfig planner;
-  bool no_tangent_cone = false;
-  std::string retraction = "gauss-newton-adam";
-  std::string clustering = "greedy";
-  int shortcut_attempts = 300;
-  double output_resolution = 0.01;
-  double validation_resolution = 0.001;
-  ExactPathConfig exact;           ///< exact point depth of the written path's deep poses
-  ExactRepairConfig repair;        ///< moves poses the exact depth puts beyond target x delta
-  int exact_retries = 2;           ///< new searches when the exact check puts the path beyond delta
-  std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
-  bool quiet = false;
-  bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
-  bool render = false;  ///< write a frame strip after planning
-  bool tree = false;    ///< write the explored tree (<name>.tree)
-};
-
 json normalization_json(const Normalization& n) {
   return {{"scale", n.scale},
           {"center", {n.center.x(), n.center.y(), n.center.z()}},
           {"moving_offset", {n.moving_offset.x(), n.moving_offset.y(), n.moving_offset.z()}}};
-}
-
-// One search's post-processed path and its checks (cmg plan's report keys).
-struct Processed {
-  bool solved = false;       ///< the dense re-validation passed
-  bool exact_within = true;  ///< the exact check is within delta (or off)
-  double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
-  double max_penetration = 0.0;
-  double seconds = 0.0;  ///< post-processing and checks
-  json path_json = nullptr, reval_json = nullptr, exact_json = nullptr, repair_json = nullptr;
-  Path path;
-  std::string message;
-};
-
-json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
-  return {{"seed", seed},
-          {"status", to_string(r.status)},
-          {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
-          {"postprocess_s", p.seconds},
-          {"iterations", r.stats.iterations},
-          {"solved", p.solved},
-          {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
-          {"exact_max_penetration_normalized",
-           p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
 }
 
 int run_plan(PlanOptions& o) {
@@ -99,48 +54,9 @@ int run_plan(PlanOptions& o) {
   auto since = [](clock::time_point t) {
     return std::chrono::duration<double>(clock::now() - t).count();
   };
-  PlannerConfig pc = o.planner;
+  PlannerConfig pc = resolve_planner(o);
   const bool auto_ws = o.workspace == "auto";
-  if (!auto_ws) {
-    // The whole string must be a number (std::stod alone accepts "2x").
-    std::size_t used = 0;
-    try {
-      pc.workspace = std::stod(o.workspace, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != o.workspace.size() || !(pc.workspace > 0) || !std::isfinite(pc.workspace))
-      throw InputError("--workspace must be auto or a positive number, got \"" + o.workspace +
-                       "\"");
-  }
-  pc.keep_tree = o.tree;
-  pc.threads = o.setup.config.sdf.threads;
-  if (o.no_tangent_cone) pc.extend.tangent_cone = false;
-  pc.extend.retraction = parse_retraction(o.retraction);
-  pc.extend.clustering = parse_contact_clustering(o.clustering);
-#ifdef CMG_HAVE_OMPL
-  const bool use_ompl = is_ompl_planner(pc.planner);
-#else
-  const bool use_ompl = false;
-#endif
-  if (!use_ompl) validate(pc);
-  if (use_ompl && pc.goal_test != "pose")
-    throw InputError("--goal-test " + pc.goal_test +
-                     ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
-  if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
-    throw InputError("--output-resolution and --validation-resolution must be positive");
-  validate(o.exact);
-  if (!(o.repair.target >= 0 && o.repair.target <= 1))
-    throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
-                     std::to_string(o.repair.target));
-  if (!(o.repair.max_move >= 0) || !std::isfinite(o.repair.max_move))
-    throw InputError("--repair-max-move must be >= 0 (0 = no limit), got " +
-                     std::to_string(o.repair.max_move));
-  if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
-    throw InputError("--repair-edge-limit must be in (0, 1], got " +
-                     std::to_string(o.repair.edge_limit));
-  if (o.exact_retries < 0)
-    throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
+  [[maybe_unused]] const bool use_ompl = uses_ompl(pc);
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
@@ -226,61 +142,7 @@ int run_plan(PlanOptions& o) {
   StateValidity sv(*p.oracle);
   // Post-processing and the independent dense re-validation of one search's path.
   auto process = [&](const PlanResult& r, std::uint64_t seed) {
-    const auto t_post = clock::now();
-    Processed out;
-    std::vector<Config> path = r.path;
-    const std::size_t raw = path.size();
-    const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
-    path = densify_chart(path, sv, o.output_resolution);
-    double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
-    if (o.repair.target > 0 && o.exact.area_samples > 0) {
-      ExactRepairConfig rc = o.repair;
-      rc.measure = o.exact;
-      rc.max_edge = o.output_resolution;
-      const ExactRepairStats rs = repair_exact_depth(p, sv, path, rc, pc.threads);
-      deepest_interpolant = rs.deepest_interpolant;
-      out.repair_json = to_json(rs, rc, norm.scale);
-    }
-    std::vector<Pose> normalized;
-    for (const auto& q : path) normalized.push_back(config_to_pose(q));
-    normalized.front() = p.normalized.start;
-    if (!disassembly) normalized.back() = p.normalized.goal;
-    const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
-    out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
-    out.reval_json = {{"valid", rv.valid},
-                      {"min_clearance", rv.min_clearance / norm.scale},
-                      {"min_clearance_normalized", rv.min_clearance},
-                      {"worst_pose", rv.worst_pose},
-                      {"checks", rv.checks},
-                      {"resolution_normalized", rv.resolution}};
-    if (o.exact.area_samples > 0) {
-      const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, pc.threads);
-      // A point between two poses that the repair's edge scan measured beyond delta makes the
-      // path beyond delta too (replay interpolates between the poses and would fail it).
-      const double delta = p.oracle->config().delta;
-      const bool between = deepest_interpolant < -delta;
-      out.exact_within = (ec.poses_checked == 0 || ec.min_depth > -delta) && !between;
-      out.exact_depth = std::max(ec.poses_checked > 0 ? -ec.min_depth : 0.0,
-                                 between ? -deepest_interpolant : 0.0);
-      out.exact_json = to_json(ec, o.exact, delta, norm.scale);
-      out.exact_json["within_delta"] = out.exact_within;
-      out.exact_json["interpolant_beyond_delta"] = between;
-    }
-    for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
-    double translation = 0;
-    for (std::size_t i = 1; i < out.path.poses.size(); ++i)
-      translation += (out.path.poses[i].position - out.path.poses[i - 1].position).norm();
-    out.path_json = {{"poses", out.path.poses.size()},
-                     {"planner_configurations", raw},
-                     {"shortcuts", shortcuts},
-                     {"length_chart_normalized", chart_length(path)},
-                     {"length_translation", translation}};
-    out.solved = rv.valid;
-    if (!rv.valid)
-      out.message = "the path failed dense re-validation (min clearance " +
-                    std::to_string(rv.min_clearance) + " normalized)";
-    out.seconds = since(t_post);
-    return out;
+    return postprocess(p, sv, o, pc.threads, !disassembly, r.path, seed);
   };
 
   PlanResult result = search(pc);
@@ -331,17 +193,7 @@ int run_plan(PlanOptions& o) {
     write_path(best.path, path_file);
   }
   if (o.tree && !result.tree.empty()) {
-    // One node per line, "parent x y z qx qy qz qw" in input units and frame (docs/formats.md).
-    std::string text = "# cmg tree: parent x y z qx qy qz qw (input units; parent -1 = start)\n";
-    char line[256];
-    for (std::size_t i = 0; i < result.tree.size(); ++i) {
-      const Pose w = norm.to_world(config_to_pose(result.tree[i]));
-      const Eigen::Quaterniond& r = w.orientation;
-      std::snprintf(line, sizeof line, "%d %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
-                    result.tree_parent[i], w.position.x(), w.position.y(), w.position.z(), r.x(),
-                    r.y(), r.z(), r.w());
-      text += line;
-    }
+    const std::string text = tree_text(result, norm);
     write_file_atomic(out_dir / (stem + ".tree"), text);
     report["tree_file"] = std::filesystem::absolute(out_dir / (stem + ".tree")).string();
   }
@@ -429,191 +281,7 @@ int run_plan(PlanOptions& o) {
 Runner register_plan(CLI::App& root) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* sub = root.add_subcommand("plan", "Plan a disassembly path (CMG-RRT or a baseline)");
-  sub->add_option("problem", o->problem_file, "instance.json or scene file")
-      ->required()
-      ->check(CLI::ExistingFile);
-  auto& c = o->planner;
-  sub->add_option("--planner", c.planner,
-                  "cmg | trrrt | rrt | RRTConnect | BKPIECE1 | PRMstar | BITstar (OMPL)")
-      ->capture_default_str();
-  sub->add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
-  sub->add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
-      ->check(kNonNegativeInteger)
-      ->capture_default_str();
-  sub->add_option("--seed", c.seed, "planner seed")
-      ->check(kNonNegativeInteger)
-      ->capture_default_str();
-  sub->add_option("--out", o->out_dir, "output folder (default out/<name>-<planner>-s<seed>)");
-  sub->add_flag("--quiet", o->quiet, "no progress line");
-  sub->add_flag("--verify", o->verify,
-                "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
-  sub->add_flag("--render", o->render, "render a frame strip of the path (<name>.strip.png)");
-  sub->add_flag("--tree", o->tree,
-                "write the explored tree, solved or not (<name>.tree: parent + pose per node; cmg, "
-                "trrrt, rrt)");
-  sub->add_option("--batch", c.batch,
-                  "extensions per parallel round (results depend on it, not on threads)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--eta", c.extend.eta, "step length (chart metric, normalized units/radians)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--max-steps", c.extend.max_steps, "steps per extension")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--node-margin", c.extend.node_margin,
-                  "contact steps accept a node only at F > -node_margin * delta (edges between "
-                  "nodes are certified at -delta); in (0, 1)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--deep-margin", c.extend.deep_margin,
-                  "accept a retraction that cannot reach the node margin when F > -deep_margin * "
-                  "delta (tunnels tighter than the margin); 0 = off, else in [node margin, 1)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option(
-         "--retraction", o->retraction,
-         "gauss-newton: least squares on the penetrating samples | projection: least-norm "
-         "correction meeting every contact's linearized constraint (holds tighter tunnels) | "
-         "adam: TR-RRT's 50 Adam steps on the squared contact distances | gauss-newton-adam: "
-         "gauss-newton, then adam from the stepped pose when it fails")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--retract-target", c.extend.retract_target,
-                  "gauss-newton aims the penetrating samples at this x delta (> 0: off the "
-                  "surface, 0: on it); in (-node_margin, 1)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--step-halvings", c.extend.step_halvings,
-                  "retry a step whose retraction or edge fails at half the length, up to this many "
-                  "times")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--reverse-contacts", c.extend.reverse_contacts,
-                  "the extension also projects and retracts on the static part's samples inside "
-                  "the moving part (reverse direction), not only the moving part's (true/false)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--section-search", c.extend.section_search,
-                  "when a retraction fails, a compass search of at most this many oracle queries "
-                  "over the cross-section orthogonal to the step (very narrow tunnels); 0 = off")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--clustering", o->clustering,
-                  "contact rows -> constraints: greedy (deepest first, by direction) | kmeans "
-                  "(TR-RRT: K-means, k in {2, 3} by silhouette, centres as constraints)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_flag("--no-tangent-cone", o->no_tangent_cone,
-                "project onto all contact constraints (TR-RRT) instead of the tangent cone")
-      ->group("Planner");
-  sub->add_option("--initial-refines", c.initial_refines, "Refine calls before the search (cmg)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--refine-factor", c.refine_factor,
-                  "refine when refine work * factor < expansion work (cmg)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--rotation-interval", c.rotation_interval,
-                  "extensions between random frame rotations (0 = off)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option(
-         "--workspace", o->workspace,
-         "translation sampling half-width (normalized); auto = max(1, largest |x|, |y|, |z| "
-         "of start and goal) + 1: the assembly, start and goal with one radius to "
-         "spare")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--box-measure", c.box_measure,
-                  "cmg: chart (paper: uniform in a box's chart coordinates) | haar (boxes and "
-                  "points uniform under translation x Haar rotation)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--goal-test", c.goal_test,
-                  "pose: reach the goal pose | disassembled: stop once the convex hulls are "
-                  "apart and neither bounding box holds the other (Assemble-Them-All)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--goal-bias", c.goal_bias, "probability that a sample is the goal")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--refine-scale", c.refine_scale,
-                  "cmg: keep a box iff |F(centre)| < scale * D/2 (1 = the paper; < 1 prunes "
-                  "harder, concentrating samples near contact)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--uniform-fraction", c.uniform_fraction,
-                  "cmg: probability of a uniform sample instead of a box sample")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--lazy-edges", c.lazy_edges,
-                  "certify a tree edge only when a path to the goal uses it (a failing edge is "
-                  "repaired, see --lazy-repair-depth, or else its subtree is cut off); the path is "
-                  "certified edge by edge before it counts (true/false)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--lazy-repair-depth", c.lazy_repair_depth,
-                  "lazy edges: split a failed edge at retracted midpoints at most this many "
-                  "times before its subtree is cut off (0 = cut at once)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--manifold-steps", c.manifold_steps,
-                  "cmg: Newton steps carrying each box sample onto the contact manifold F = 0 "
-                  "(0 = off: the paper's point uniform in its box)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--local-fraction", c.local_fraction,
-                  "probability that an extension starts from a node of a thinly filled "
-                  "translation cell (uniform over occupied cells) toward a target near it, "
-                  "instead of from a sample's nearest node (narrow tunnels); 0 = off (the paper)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--local-cell", c.local_cell, "--local-fraction: cell edge (normalized units)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--local-radius", c.local_radius,
-                  "--local-fraction: standard deviation of the target around the node (chart "
-                  "units: normalized, radians)")
-      ->capture_default_str()
-      ->group("Planner");
-  sub->add_option("--shortcut-attempts", o->shortcut_attempts, "random shortcut attempts")
-      ->capture_default_str()
-      ->group("Output");
-  sub->add_option("--output-resolution", o->output_resolution,
-                  "max sample displacement between written poses (normalized)")
-      ->capture_default_str()
-      ->group("Output");
-  sub->add_option("--validation-resolution", o->validation_resolution,
-                  "max sample displacement between re-validation checks (normalized)")
-      ->capture_default_str()
-      ->group("Output");
-  add_exact_check_options(*sub, o->exact);
-  sub->add_option("--exact-repair", o->repair.target,
-                  "after shortcutting, move the path poses whose exact depth is below -this x "
-                  "delta (least-norm corrections on the exact contacts; a moved pose is kept only "
-                  "if its edges still certify); 0 = off, else in (0, 1]; uses --exact-samples and "
-                  "--exact-below (--exact-samples 0: off)")
-      ->capture_default_str()
-      ->group("Exact check");
-  sub->add_option("--repair-max-move", o->repair.max_move,
-                  "exact repair: a pose moves at most this far from where it was (displacement "
-                  "bound, x delta); 0 = no limit (edges longer than --output-resolution are split)")
-      ->capture_default_str()
-      ->group("Exact check");
-  sub->add_option("--repair-edge-limit", o->repair.edge_limit,
-                  "exact repair: the edges with a deep end are bisected until the exact depth's "
-                  "Lipschitz bound keeps them above -this x delta; deeper interpolants become "
-                  "poses and are repaired; in (0, 1]")
-      ->capture_default_str()
-      ->group("Exact check");
-  sub->add_option("--exact-retries", o->exact_retries,
-                  "when the exact check puts the path beyond delta, search again with derived "
-                  "seeds up to this many times in the time left, and keep the first path within "
-                  "delta (else the shallowest); 0 = off")
-      ->capture_default_str()
-      ->group("Exact check");
-  add_setup_options(*sub, o->setup);
+  add_plan_options(*sub, *o);
   return [o]() { return run_plan(*o); };
 }
 

@@ -146,7 +146,10 @@ int main(int argc, char** argv) {
                  "are delta-free and the delta-free window around the best pose's spin")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--node-margin", a.node_margin, "extend test: node margin")->capture_default_str();
-  app.add_option("--retraction", a.retraction, "extend test: gauss-newton | projection")
+  app.add_option("--retraction", a.retraction,
+                 "extend test: gauss-newton | projection | adam | gauss-newton-adam (the probe "
+                 "keeps the settings of the 08862 elbow experiments in docs/planner.md, not the "
+                 "planner's defaults)")
       ->capture_default_str();
   app.add_option("--step-halvings", a.step_halvings, "extend test: step halvings")
       ->capture_default_str();

@@ -1,0 +1,253 @@
+// `cmg plan`'s options: the command line and the checks of each value.
+#include "app/plan_options.h"
+
+#include <cmath>
+#include <string>
+
+#include "models/error.h"
+#include "planner/contact_extender.h"
+#ifdef CMG_HAVE_OMPL
+#include "planner/ompl_baselines.h"
+#endif
+
+namespace cmg::app {
+
+bool uses_ompl(const PlannerConfig& config) {
+#ifdef CMG_HAVE_OMPL
+  return is_ompl_planner(config.planner);
+#else
+  (void)config;
+  return false;
+#endif
+}
+
+PlannerConfig resolve_planner(const PlanOptions& o) {
+  PlannerConfig pc = o.planner;
+  if (o.workspace != "auto") {
+    // The whole string must be a number (std::stod alone accepts "2x").
+    std::size_t used = 0;
+    try {
+      pc.workspace = std::stod(o.workspace, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != o.workspace.size() || !(pc.workspace > 0) || !std::isfinite(pc.workspace))
+      throw InputError("--workspace must be auto or a positive number, got \"" + o.workspace +
+                       "\"");
+  }
+  pc.keep_tree = o.tree;
+  pc.threads = o.setup.config.sdf.threads;
+  if (o.no_tangent_cone) pc.extend.tangent_cone = false;
+  pc.extend.retraction = parse_retraction(o.retraction);
+  pc.extend.clustering = parse_contact_clustering(o.clustering);
+  const bool use_ompl = uses_ompl(pc);
+  if (!use_ompl) validate(pc);
+  if (use_ompl && pc.goal_test != "pose")
+    throw InputError("--goal-test " + pc.goal_test +
+                     ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
+  if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
+    throw InputError("--output-resolution and --validation-resolution must be positive");
+  validate(o.exact);
+  if (!(o.repair.target >= 0 && o.repair.target <= 1))
+    throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
+                     std::to_string(o.repair.target));
+  if (!(o.repair.max_move >= 0) || !std::isfinite(o.repair.max_move))
+    throw InputError("--repair-max-move must be >= 0 (0 = no limit), got " +
+                     std::to_string(o.repair.max_move));
+  if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
+    throw InputError("--repair-edge-limit must be in (0, 1], got " +
+                     std::to_string(o.repair.edge_limit));
+  if (o.exact_retries < 0)
+    throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
+  return pc;
+}
+
+void add_plan_options(CLI::App& app, PlanOptions& o) {
+  app.add_option("problem", o.problem_file, "instance.json or scene file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  auto& c = o.planner;
+  app.add_option("--planner", c.planner,
+                 "cmg | trrrt | rrt | RRTConnect | BKPIECE1 | PRMstar | BITstar (OMPL)")
+      ->capture_default_str();
+  app.add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
+  app.add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
+      ->check(kNonNegativeInteger)
+      ->capture_default_str();
+  app.add_option("--seed", c.seed, "planner seed")
+      ->check(kNonNegativeInteger)
+      ->capture_default_str();
+  app.add_option("--out", o.out_dir, "output folder (default out/<name>-<planner>-s<seed>)");
+  app.add_flag("--quiet", o.quiet, "no progress line");
+  app.add_flag("--verify", o.verify,
+               "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
+  app.add_flag("--render", o.render, "render a frame strip of the path (<name>.strip.png)");
+  app.add_flag("--tree", o.tree,
+               "write the explored tree, solved or not (<name>.tree: parent + pose per node; cmg, "
+               "trrrt, rrt)");
+  app.add_option("--batch", c.batch,
+                 "extensions per parallel round (results depend on it, not on threads)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--eta", c.extend.eta, "step length (chart metric, normalized units/radians)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--max-steps", c.extend.max_steps, "steps per extension")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--node-margin", c.extend.node_margin,
+                 "contact steps accept a node only at F > -node_margin * delta (edges between "
+                 "nodes are certified at -delta); in (0, 1)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--deep-margin", c.extend.deep_margin,
+                 "accept a retraction that cannot reach the node margin when F > -deep_margin * "
+                 "delta (tunnels tighter than the margin); 0 = off, else in [node margin, 1)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option(
+         "--retraction", o.retraction,
+         "gauss-newton: least squares on the penetrating samples | projection: least-norm "
+         "correction meeting every contact's linearized constraint (holds tighter tunnels) | "
+         "adam: TR-RRT's 50 Adam steps on the squared contact distances | gauss-newton-adam: "
+         "gauss-newton, then adam from the stepped pose when it fails")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--retract-target", c.extend.retract_target,
+                 "gauss-newton aims the penetrating samples at this x delta (> 0: off the "
+                 "surface, 0: on it); in (-node_margin, 1)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--step-halvings", c.extend.step_halvings,
+                 "retry a step whose retraction or edge fails at half the length, up to this many "
+                 "times")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--reverse-contacts", c.extend.reverse_contacts,
+                 "the extension also projects and retracts on the static part's samples inside "
+                 "the moving part (reverse direction), not only the moving part's (true/false)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--section-search", c.extend.section_search,
+                 "when a retraction fails, a compass search of at most this many oracle queries "
+                 "over the cross-section orthogonal to the step (very narrow tunnels); 0 = off")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--clustering", o.clustering,
+                 "contact rows -> constraints: greedy (deepest first, by direction) | kmeans "
+                 "(TR-RRT: K-means, k in {2, 3} by silhouette, centres as constraints)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_flag("--no-tangent-cone", o.no_tangent_cone,
+               "project onto all contact constraints (TR-RRT) instead of the tangent cone")
+      ->group("Planner");
+  app.add_option("--initial-refines", c.initial_refines, "Refine calls before the search (cmg)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--refine-factor", c.refine_factor,
+                 "refine when refine work * factor < expansion work (cmg)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--rotation-interval", c.rotation_interval,
+                 "extensions between random frame rotations (0 = off)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option(
+         "--workspace", o.workspace,
+         "translation sampling half-width (normalized); auto = max(1, largest |x|, |y|, |z| "
+         "of start and goal) + 1: the assembly, start and goal with one radius to "
+         "spare")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--box-measure", c.box_measure,
+                 "cmg: chart (paper: uniform in a box's chart coordinates) | haar (boxes and "
+                 "points uniform under translation x Haar rotation)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--goal-test", c.goal_test,
+                 "pose: reach the goal pose | disassembled: stop once the convex hulls are "
+                 "apart and neither bounding box holds the other (Assemble-Them-All)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--goal-bias", c.goal_bias, "probability that a sample is the goal")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--refine-scale", c.refine_scale,
+                 "cmg: keep a box iff |F(centre)| < scale * D/2 (1 = the paper; < 1 prunes "
+                 "harder, concentrating samples near contact)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--uniform-fraction", c.uniform_fraction,
+                 "cmg: probability of a uniform sample instead of a box sample")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--lazy-edges", c.lazy_edges,
+                 "certify a tree edge only when a path to the goal uses it (a failing edge is "
+                 "repaired, see --lazy-repair-depth, or else its subtree is cut off); the path is "
+                 "certified edge by edge before it counts (true/false)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--lazy-repair-depth", c.lazy_repair_depth,
+                 "lazy edges: split a failed edge at retracted midpoints at most this many "
+                 "times before its subtree is cut off (0 = cut at once)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--manifold-steps", c.manifold_steps,
+                 "cmg: Newton steps carrying each box sample onto the contact manifold F = 0 "
+                 "(0 = off: the paper's point uniform in its box)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--local-fraction", c.local_fraction,
+                 "probability that an extension starts from a node of a thinly filled "
+                 "translation cell (uniform over occupied cells) toward a target near it, "
+                 "instead of from a sample's nearest node (narrow tunnels); 0 = off (the paper)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--local-cell", c.local_cell, "--local-fraction: cell edge (normalized units)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--local-radius", c.local_radius,
+                 "--local-fraction: standard deviation of the target around the node (chart "
+                 "units: normalized, radians)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--shortcut-attempts", o.shortcut_attempts, "random shortcut attempts")
+      ->capture_default_str()
+      ->group("Output");
+  app.add_option("--output-resolution", o.output_resolution,
+                 "max sample displacement between written poses (normalized)")
+      ->capture_default_str()
+      ->group("Output");
+  app.add_option("--validation-resolution", o.validation_resolution,
+                 "max sample displacement between re-validation checks (normalized)")
+      ->capture_default_str()
+      ->group("Output");
+  add_exact_check_options(app, o.exact);
+  app.add_option("--exact-repair", o.repair.target,
+                 "after shortcutting, move the path poses whose exact depth is below -this x "
+                 "delta (least-norm corrections on the exact contacts; a moved pose is kept only "
+                 "if its edges still certify); 0 = off, else in (0, 1]; uses --exact-samples and "
+                 "--exact-below (--exact-samples 0: off)")
+      ->capture_default_str()
+      ->group("Exact check");
+  app.add_option("--repair-max-move", o.repair.max_move,
+                 "exact repair: a pose moves at most this far from where it was (displacement "
+                 "bound, x delta); 0 = no limit (edges longer than --output-resolution are split)")
+      ->capture_default_str()
+      ->group("Exact check");
+  app.add_option("--repair-edge-limit", o.repair.edge_limit,
+                 "exact repair: the edges with a deep end are bisected until the exact depth's "
+                 "Lipschitz bound keeps them above -this x delta; deeper interpolants become "
+                 "poses and are repaired; in (0, 1]")
+      ->capture_default_str()
+      ->group("Exact check");
+  app.add_option("--exact-retries", o.exact_retries,
+                 "when the exact check puts the path beyond delta, search again with derived "
+                 "seeds up to this many times in the time left, and keep the first path within "
+                 "delta (else the shallowest); 0 = off")
+      ->capture_default_str()
+      ->group("Exact check");
+  add_setup_options(app, o.setup);
+}
+
+}  // namespace cmg::app

@@ -1,0 +1,44 @@
+#pragma once
+// `cmg plan`'s options: the one place they meet the command line, and their validation.
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "app/options.h"
+#include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
+#include "planner/rrt_planner.h"
+
+namespace cmg::app {
+
+struct PlanOptions {
+  std::string problem_file;
+  std::string out_dir;
+  SetupOptions setup;
+  PlannerConfig planner;
+  bool no_tangent_cone = false;
+  std::string retraction = "gauss-newton-adam";
+  std::string clustering = "greedy";
+  int shortcut_attempts = 300;
+  double output_resolution = 0.01;
+  double validation_resolution = 0.001;
+  ExactPathConfig exact;           ///< exact point depth of the written path's deep poses
+  ExactRepairConfig repair;        ///< moves poses the exact depth puts beyond target x delta
+  int exact_retries = 2;           ///< new searches when the exact check puts the path beyond delta
+  std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
+  bool quiet = false;
+  bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
+  bool render = false;  ///< write a frame strip after planning
+  bool tree = false;    ///< write the explored tree (<name>.tree)
+};
+
+/// Adds every `cmg plan` option, with its default in --help.
+void add_plan_options(CLI::App& app, PlanOptions& options);
+
+/// The planner configuration the options give; InputError for a value out of range. With
+/// `--workspace auto` the workspace is left for auto_workspace (it needs start and goal).
+PlannerConfig resolve_planner(const PlanOptions& options);
+
+/// True when the planner is one of the OMPL baselines (and they are built).
+bool uses_ompl(const PlannerConfig& config);
+
+}  // namespace cmg::app

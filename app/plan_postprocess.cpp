@@ -1,0 +1,102 @@
+// `cmg plan`'s post-processing and checks of one search's path.
+#include "app/plan_postprocess.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "planner/exact_depth.h"
+#include "planner/exact_repair.h"
+#include "planner/planner_json.h"
+
+namespace cmg::app {
+
+using nlohmann::json;
+
+Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const PlanOptions& o,
+                      int threads, bool pose_goal, const std::vector<Config>& search_path,
+                      std::uint64_t seed) {
+  const Normalization& norm = p.normalized.normalization;
+  const auto t_post = std::chrono::steady_clock::now();
+  Processed out;
+  std::vector<Config> path = search_path;
+  const std::size_t raw = path.size();
+  const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
+  path = densify_chart(path, sv, o.output_resolution);
+  double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
+  if (o.repair.target > 0 && o.exact.area_samples > 0) {
+    ExactRepairConfig rc = o.repair;
+    rc.measure = o.exact;
+    rc.max_edge = o.output_resolution;
+    const ExactRepairStats rs = repair_exact_depth(p, sv, path, rc, threads);
+    deepest_interpolant = rs.deepest_interpolant;
+    out.repair_json = to_json(rs, rc, norm.scale);
+  }
+  std::vector<Pose> normalized;
+  for (const auto& q : path) normalized.push_back(config_to_pose(q));
+  normalized.front() = p.normalized.start;
+  if (pose_goal) normalized.back() = p.normalized.goal;
+  const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
+  out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
+  out.reval_json = {{"valid", rv.valid},
+                    {"min_clearance", rv.min_clearance / norm.scale},
+                    {"min_clearance_normalized", rv.min_clearance},
+                    {"worst_pose", rv.worst_pose},
+                    {"checks", rv.checks},
+                    {"resolution_normalized", rv.resolution}};
+  if (o.exact.area_samples > 0) {
+    const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, threads);
+    // A point between two poses that the repair's edge scan measured beyond delta makes the
+    // path beyond delta too (replay interpolates between the poses and would fail it).
+    const double delta = p.oracle->config().delta;
+    const bool between = deepest_interpolant < -delta;
+    out.exact_within = (ec.poses_checked == 0 || ec.min_depth > -delta) && !between;
+    out.exact_depth =
+        std::max(ec.poses_checked > 0 ? -ec.min_depth : 0.0, between ? -deepest_interpolant : 0.0);
+    out.exact_json = to_json(ec, o.exact, delta, norm.scale);
+    out.exact_json["within_delta"] = out.exact_within;
+    out.exact_json["interpolant_beyond_delta"] = between;
+  }
+  for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
+  double translation = 0;
+  for (std::size_t i = 1; i < out.path.poses.size(); ++i)
+    translation += (out.path.poses[i].position - out.path.poses[i - 1].position).norm();
+  out.path_json = {{"poses", out.path.poses.size()},
+                   {"planner_configurations", raw},
+                   {"shortcuts", shortcuts},
+                   {"length_chart_normalized", chart_length(path)},
+                   {"length_translation", translation}};
+  out.solved = rv.valid;
+  if (!rv.valid)
+    out.message = "the path failed dense re-validation (min clearance " +
+                  std::to_string(rv.min_clearance) + " normalized)";
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_post).count();
+  return out;
+}
+
+json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
+  return {{"seed", seed},
+          {"status", to_string(r.status)},
+          {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
+          {"postprocess_s", p.seconds},
+          {"iterations", r.stats.iterations},
+          {"solved", p.solved},
+          {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
+          {"exact_max_penetration_normalized",
+           p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
+}
+
+std::string tree_text(const PlanResult& result, const Normalization& norm) {
+  std::string text = "# cmg tree: parent x y z qx qy qz qw (input units; parent -1 = start)\n";
+  char line[256];
+  for (std::size_t i = 0; i < result.tree.size(); ++i) {
+    const Pose w = norm.to_world(config_to_pose(result.tree[i]));
+    const Eigen::Quaterniond& r = w.orientation;
+    std::snprintf(line, sizeof line, "%d %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
+                  result.tree_parent[i], w.position.x(), w.position.y(), w.position.z(), r.x(),
+                  r.y(), r.z(), r.w());
+    text += line;
+  }
+  return text;
+}
+
+}  // namespace cmg::app
