@@ -138,6 +138,11 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "(TR-RRT: K-means, k in {2, 3} by silhouette, centres as constraints)")
       ->capture_default_str()
       ->group("Planner");
+  app.add_option("--equality-rescue", c.extend.equality_rescue,
+                 "a tangent-cone step that fails is tried once more along TR-RRT's equality "
+                 "projection (every contact kept) (true/false)")
+      ->capture_default_str()
+      ->group("Planner");
   app.add_flag("--no-tangent-cone", o.no_tangent_cone,
                "project onto all contact constraints (TR-RRT) instead of the tangent cone")
       ->group("Planner");

@@ -43,6 +43,7 @@ void ExtendStats::add(const ExtendStats& o) {
   section_searches += o.section_searches;
   section_rescues += o.section_rescues;
   adam_rescues += o.adam_rescues;
+  equality_rescues += o.equality_rescues;
   edge_failures += o.edge_failures;
   eager_edges += o.eager_edges;
   edges.edges += o.edges.edges;
@@ -160,13 +161,14 @@ Eigen::Matrix<double, 6, 6> cross_section_basis(const Config& direction) {
 
 }  // namespace
 
-Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws) const {
+Config ContactExtender::project(const Config& direction, ExtendWorkspace& ws,
+                                bool tangent_cone) const {
   if (ws.contacts.empty()) return direction;
   if (config_.clustering == ContactClustering::kKMeans)
     cluster_kmeans(ws.contacts, ws.clusters);
   else
     cluster_greedy(ws.contacts, config_.max_clusters, config_.cluster_cosine, ws.clusters);
-  if (!config_.tangent_cone) {
+  if (!tangent_cone) {
     std::vector<const ConstraintRow*> all;
     for (const auto& r : ws.clusters) all.push_back(&r);
     return project_out(direction, all);
@@ -301,6 +303,35 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   return false;
 }
 
+// The step from q along d / norm, then up to step_halvings retries at half the length from the
+// same q; len ends as the length of the accepted attempt.
+bool ContactExtender::take_step(const Config& q, const Config& d, double norm, double& len,
+                                Config& next, ExtendWorkspace& ws, ExtendStats& stats) const {
+  bool ok = false;
+  for (int attempt = 0;; ++attempt, len *= 0.5) {
+    next = canonical(q + len * d / norm);
+    const Config unit = d / norm;
+    if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
+      ++stats.steps;
+      // Lazy: a contact step's node passed its retraction; a straight one is checked here.
+      // A step that moves more than a radian in the chart is certified at once, as without
+      // lazy edges: on 09301 (seed 3, 15.4k steps) 11 of the 12 steps that moved 1.8-4.4 failed
+      // (they cross the chart's pitch boundary, where roll and yaw jump by pi, or turn about
+      // the gimbal axis), none of the 2.7k from 2 eta to 1.01 did, and 3 of the 12.7k shorter
+      // ones did. Which edges are certified early changes the speed only, never what a path
+      // may use.
+      const bool eager =
+          config_.lazy_edges && config_distance(q, next) > std::max(1.0, 2 * config_.eta);
+      if (eager) ++stats.eager_edges;
+      ok = config_.lazy_edges && !eager ? (config_.contact_aware || validity_.valid(next))
+                                        : validity_.edge_valid(q, next, &stats.edges);
+      if (!ok) ++stats.edge_failures;
+    }
+    if (ok || attempt == config_.step_halvings) break;
+  }
+  return ok;
+}
+
 void ContactExtender::extend(const Config& from, const Config& target, std::vector<Config>& chain,
                              ExtendWorkspace& ws, ExtendStats& stats) const {
   ++stats.extensions;
@@ -320,33 +351,23 @@ void ContactExtender::extend(const Config& from, const Config& target, std::vect
     double norm = 1.0;  // d is divided at the step (same rounding as a unit direction times len)
     if (config_.contact_aware) {
       if (!ws.contacts.empty()) ++stats.contact_steps;
-      d = project(dir, ws);
+      d = project(dir, ws, config_.tangent_cone);
       norm = d.norm();
       if (norm < config_.min_progress) break;  // blocked by the contacts
     }
-    // The step, then up to step_halvings retries at half the length from the same q.
     Config next;
-    bool ok = false;
-    for (int attempt = 0;; ++attempt, len *= 0.5) {
-      next = canonical(q + len * d / norm);
-      const Config unit = d / norm;
-      if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
-        ++stats.steps;
-        // Lazy: a contact step's node passed its retraction; a straight one is checked here.
-        // A step that moves more than a radian in the chart is certified at once, as without
-        // lazy edges: on 09301 (seed 3, 15.4k steps) 11 of the 12 steps that moved 1.8-4.4 failed
-        // (they cross the chart's pitch boundary, where roll and yaw jump by pi, or turn about
-        // the gimbal axis), none of the 2.7k from 2 eta to 1.01 did, and 3 of the 12.7k shorter
-        // ones did. Which edges are certified early changes the speed only, never what a path
-        // may use.
-        const bool eager =
-            config_.lazy_edges && config_distance(q, next) > std::max(1.0, 2 * config_.eta);
-        if (eager) ++stats.eager_edges;
-        ok = config_.lazy_edges && !eager ? (config_.contact_aware || validity_.valid(next))
-                                          : validity_.edge_valid(q, next, &stats.edges);
-        if (!ok) ++stats.edge_failures;
+    bool ok = take_step(q, d, norm, len, next, ws, stats);
+    if (!ok && config_.contact_aware && config_.tangent_cone && config_.equality_rescue) {
+      // The contacts at q again (the failed retraction left those of its last iterate).
+      validity_.oracle_samples_below(q, validity_.delta(), ws.contacts, config_.reverse_contacts);
+      const Config e = project(dir, ws, false);
+      const double e_norm = e.norm();
+      len = std::min(config_.eta, dist);
+      if (e_norm >= config_.min_progress && (e / e_norm - d / norm).norm() > 1e-6 &&
+          take_step(q, e, e_norm, len, next, ws, stats)) {
+        ok = true;
+        ++stats.equality_rescues;
       }
-      if (ok || attempt == config_.step_halvings) break;
     }
     if (!ok) break;
     chain.push_back(next);

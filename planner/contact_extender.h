@@ -19,6 +19,9 @@ struct ExtendConfig {
   bool contact_aware = true;  ///< false: plain straight steps (rrt)
   bool tangent_cone = true;   ///< constrain only contacts the step would push in (false: TR-RRT's
                               ///< equality projection onto all contact clusters)
+  /// With the tangent cone: a step that fails (retraction or edge) is tried once more along
+  /// TR-RRT's equality projection, which keeps every contact instead of leaving some.
+  bool equality_rescue = false;
   /// How contact rows become constraints (planner/contact_clustering.h): greedy (ours) or
   /// TR-RRT's K-means with silhouette-chosen k.
   ContactClustering clustering = ContactClustering::kGreedy;
@@ -89,6 +92,7 @@ struct ExtendStats {
   std::uint64_t section_searches = 0;  ///< failed retractions handed to the section search
   std::uint64_t section_rescues = 0;   ///< ... that it brought to the node margin
   std::uint64_t adam_rescues = 0;      ///< gauss-newton-adam: Gauss-Newton failures Adam retracted
+  std::uint64_t equality_rescues = 0;  ///< failed tangent-cone steps the equality step replaced
   std::uint64_t edge_failures = 0;
   std::uint64_t eager_edges = 0;  ///< lazy: steps certified at once (moved > max(1, 2 eta))
   EdgeCheckStats edges;
@@ -129,7 +133,11 @@ class ContactExtender {
  private:
   /// Projects `direction` (unit) onto the tangent cone (or space) of the contacts in
   /// ws.contacts; returns the projected direction (not normalized; zero when blocked).
-  Config project(const Config& direction, ExtendWorkspace& ws) const;
+  Config project(const Config& direction, ExtendWorkspace& ws, bool tangent_cone) const;
+  /// One step of `len` from q along d / norm (retracted and certified), with the step
+  /// halvings; false when every attempt fails. `len` ends as the accepted attempt's length.
+  bool take_step(const Config& q, const Config& d, double norm, double& len, Config& next,
+                 ExtendWorkspace& ws, ExtendStats& stats) const;
   /// The compass search of ExtendConfig::section_search from q; true when F > accept.
   bool section_search(Config& q, const Config& direction, double accept, ExtendStats& stats) const;
 

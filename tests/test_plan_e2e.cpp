@@ -217,6 +217,45 @@ TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
   }
 }
 
+// --equality-rescue retries a failed tangent-cone step along the equality projection. On the
+// twisted slots it fires, the tree is the same on 1 and 2 threads, and every node it holds is
+// within the node margin by an oracle built here.
+TEST(PlanE2E, EqualityRescueFiresAndKeepsEveryNodeWithinTheMargin) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/twisted_slots.json";
+  const std::string options =
+      " --equality-rescue true --tree --max-iterations 100 --exact-samples 0 --seed 1";
+  const auto a = test::scratch_dir("plan_eqr_a"), b = test::scratch_dir("plan_eqr_b");
+  EXPECT_EQ(run("plan " + problem + options + " --threads 1 --out " + a.string() + kSetup), 1);
+  EXPECT_EQ(run("plan " + problem + options + " --threads 2 --out " + b.string() + kSetup), 1);
+  EXPECT_EQ(slurp(a / "twisted_slots.tree"), slurp(b / "twisted_slots.tree"));
+  const auto report = nlohmann::json::parse(slurp(a / "twisted_slots.path.json"));
+  EXPECT_TRUE(report["parameters"]["extend"]["equality_rescue"].get<bool>());
+  EXPECT_GT(report["counts"]["equality_rescues"].get<std::uint64_t>(), 0u);
+
+  SetupConfig sc;
+  sc.sdf.resolution = 128;
+  PreparedProblem p = prepare_problem(load_problem(problem), sc);
+  const auto& norm = p.normalized.normalization;
+  const double margin = report["parameters"]["extend"]["node_margin"].get<double>();
+  std::ifstream in(a / "twisted_slots.tree");
+  std::string line;
+  std::size_t nodes = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    double parent;
+    Pose w;
+    ASSERT_TRUE(static_cast<bool>(ls >> parent >> w.position.x() >> w.position.y() >>
+                                  w.position.z() >> w.orientation.x() >> w.orientation.y() >>
+                                  w.orientation.z() >> w.orientation.w()));
+    w.orientation.normalize();  // 9 digits in the file
+    const double f = p.oracle->combined_clearance(norm.to_normalized(w).isometry());
+    EXPECT_GT(f, -margin * p.oracle->config().delta * 1.001) << "node " << nodes;
+    ++nodes;
+  }
+  EXPECT_EQ(nodes, report["counts"]["nodes"].get<std::size_t>());
+}
+
 TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
   const auto dir = test::scratch_dir("plan_collision");
   std::ofstream(dir / "scene.json") << R"({"name": "collide", "puzzle": {"type": "peg_in_hole"},
