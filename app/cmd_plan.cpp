@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -142,7 +141,7 @@ int run_plan(PlanOptions& o) {
   StateValidity sv(*p.oracle);
   // Post-processing and the independent dense re-validation of one search's path.
   auto process = [&](const PlanResult& r, std::uint64_t seed) {
-    return postprocess(p, sv, o, pc.threads, !disassembly, r.path, seed);
+    return postprocess(p, sv, o, r.path, seed);
   };
 
   PlanResult result = search(pc);

@@ -13,9 +13,11 @@ namespace cmg::app {
 using nlohmann::json;
 
 Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const PlanOptions& o,
-                      int threads, bool pose_goal, const std::vector<Config>& search_path,
-                      std::uint64_t seed) {
+                      const std::vector<Config>& search_path, std::uint64_t seed) {
   const Normalization& norm = p.normalized.normalization;
+  const int threads =
+      o.setup.config.sdf.threads;  // PlannerConfig::threads, as resolve_planner sets it
+  const bool pose_goal = o.planner.goal_test != "disassembled";
   const auto t_post = std::chrono::steady_clock::now();
   Processed out;
   std::vector<Config> path = search_path;

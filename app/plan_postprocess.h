@@ -26,10 +26,11 @@ struct Processed {
 };
 
 /// Post-processes a search's path (normalized chart configurations, start to goal) and checks it.
-/// `pose_goal`: the last pose is set to the goal pose (false for the disassembled goal test).
+/// The last pose is set to the goal pose unless the goal test is "disassembled"; the checks run on
+/// the setup's threads.
 Processed postprocess(const PreparedProblem& problem, const StateValidity& validity,
-                      const PlanOptions& options, int threads, bool pose_goal,
-                      const std::vector<Config>& search_path, std::uint64_t seed);
+                      const PlanOptions& options, const std::vector<Config>& search_path,
+                      std::uint64_t seed);
 
 /// The report's entry for one search (`attempts[i]`).
 nlohmann::json attempt_json(std::uint64_t seed, const PlanResult& result, const Processed& p);

@@ -308,9 +308,9 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
 bool ContactExtender::take_step(const Config& q, const Config& d, double norm, double& len,
                                 Config& next, ExtendWorkspace& ws, ExtendStats& stats) const {
   bool ok = false;
+  const Config unit = d / norm;
   for (int attempt = 0;; ++attempt, len *= 0.5) {
     next = canonical(q + len * d / norm);
-    const Config unit = d / norm;
     if (!config_.contact_aware || retract(next, ws, stats, &unit)) {
       ++stats.steps;
       // Lazy: a contact step's node passed its retraction; a straight one is checked here.
