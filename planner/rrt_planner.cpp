@@ -96,6 +96,13 @@ void validate(const PlannerConfig& c) {
     throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
   if (!is_goal_test(c.goal_test))
     throw InputError("--goal-test must be pose or disassembled, got \"" + c.goal_test + "\"");
+  // The rescue replaces a failed tangent-cone step: without one it would be silently inert.
+  if (c.extend.equality_rescue && c.planner == "rrt")
+    throw InputError("--equality-rescue needs a contact-aware planner (cmg or trrrt), not rrt");
+  if (c.extend.equality_rescue && !c.extend.tangent_cone)
+    throw InputError(
+        "--equality-rescue retries failed tangent-cone steps and cannot be combined with "
+        "--no-tangent-cone");
 }
 
 namespace {

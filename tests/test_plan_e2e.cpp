@@ -405,6 +405,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --workspace 2x"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace nan"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace automatic"), 2);
+  // The equality rescue retries tangent-cone steps: inert, hence refused, without them.
+  EXPECT_EQ(run("plan " + problem + " --planner rrt --equality-rescue true"), 2);
+  EXPECT_EQ(run("plan " + problem + " --no-tangent-cone --equality-rescue true"), 2);
 }
 
 }  // namespace
