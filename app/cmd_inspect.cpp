@@ -21,22 +21,6 @@ struct InspectOptions {
   SetupOptions setup;
 };
 
-json mesh_json(const MeshReport& r) {
-  return {{"source", r.source},
-          {"triangles", r.triangles},
-          {"vertices", r.vertices},
-          {"input_triangles", r.input_triangles},
-          {"welded_vertices", r.welded_vertices},
-          {"degenerate_triangles", r.degenerate_triangles},
-          {"duplicate_triangles", r.duplicate_triangles},
-          {"open_edges", r.open_edges},
-          {"nonmanifold_edges", r.nonmanifold_edges},
-          {"misoriented_edges", r.misoriented_edges},
-          {"watertight", r.watertight()},
-          {"area", r.area},
-          {"volume", r.volume}};
-}
-
 json sdf_json(const SdfGrid& g, const SdfBuildStats& s) {
   return {{"dims", {g.dims()[0], g.dims()[1], g.dims()[2]}},
           {"spacing", g.spacing()},

@@ -59,6 +59,7 @@ int run_plan(PlanOptions& o) {
   const SetupConfig setup = resolve(o.setup);
 
   Problem problem = load_problem(o.problem_file);
+  check_closed_meshes(problem);
   const double load_s = since(t0);
   const std::string stem = problem.name.empty() ? "path" : problem.name;
   const std::filesystem::path out_dir =
@@ -84,7 +85,10 @@ int run_plan(PlanOptions& o) {
   report["problem"] = {{"name", p.problem.name},
                        {"category", p.problem.category},
                        {"units", p.problem.units},
-                       {"puzzle", p.problem.puzzle}};
+                       {"puzzle", p.problem.puzzle},
+                       {"meshes",
+                        {{"static", mesh_json(p.problem.static_report)},
+                         {"moving", mesh_json(p.problem.moving_report)}}}};
   report["setup"] = to_json(setup);
   report["parameters"] = to_json(pc);
   report["parameters"]["shortcut_attempts"] = o.shortcut_attempts;

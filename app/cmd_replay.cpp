@@ -64,6 +64,7 @@ int run_replay(ReplayOptions o) {
   const json sidecar = read_sidecar(o.path_file);
   const std::filesystem::path problem_file = sidecar_problem_file(sidecar, o.path_file);
   Problem problem = load_problem(problem_file);
+  check_closed_meshes(problem);
 
   SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));
   if (o.sdf_resolution > 0) setup.sdf.resolution = o.sdf_resolution;

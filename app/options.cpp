@@ -1,5 +1,8 @@
 #include "app/options.h"
 
+#include <iostream>
+#include <sstream>
+
 #include "models/error.h"
 
 namespace cmg::app {
@@ -100,6 +103,44 @@ void validate(const ExactPathConfig& c) {
                      std::to_string(c.area_samples));
   if (!(c.check_below >= 0 && c.check_below < 1))
     throw InputError("--exact-below must be in [0, 1), got " + std::to_string(c.check_below));
+}
+
+nlohmann::json mesh_json(const MeshReport& r) {
+  return {{"source", r.source},
+          {"triangles", r.triangles},
+          {"vertices", r.vertices},
+          {"input_triangles", r.input_triangles},
+          {"welded_vertices", r.welded_vertices},
+          {"degenerate_triangles", r.degenerate_triangles},
+          {"duplicate_triangles", r.duplicate_triangles},
+          {"open_edges", r.open_edges},
+          {"nonmanifold_edges", r.nonmanifold_edges},
+          {"misoriented_edges", r.misoriented_edges},
+          {"watertight", r.watertight()},
+          {"area", r.area},
+          {"volume", r.volume}};
+}
+
+void check_closed_meshes(const Problem& problem) {
+  for (const auto* r : {&problem.static_report, &problem.moving_report}) {
+    const char* part = r == &problem.static_report ? "static" : "moving";
+    if (r->watertight() && r->misoriented_edges == 0) continue;
+    // Each triangle has three edge uses; a manifold edge takes two, an open one one.
+    const double edges =
+        0.5 * (3.0 * static_cast<double>(r->triangles) + static_cast<double>(r->open_edges));
+    const double defects = static_cast<double>(r->open_edges + r->nonmanifold_edges);
+    if (edges > 0 && defects > kMaxDefectEdgeShare * edges) {
+      std::ostringstream m;
+      m << part << " mesh " << r->source << " is not a closed surface: " << r->open_edges
+        << " open and " << r->nonmanifold_edges << " non-manifold edges of about "
+        << static_cast<long long>(edges) << " (more than " << 100 * kMaxDefectEdgeShare
+        << " %), so its inside and every penetration depth are undefined; close the mesh "
+           "first (cmg inspect lists the counts)";
+      throw InputError(m.str());
+    }
+    std::cerr << "warning: " << part << " mesh " << r->source << ": " << r->summary()
+              << "; the SDF sign and the depths near those edges are less certain\n";
+  }
 }
 
 }  // namespace cmg::app

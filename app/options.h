@@ -2,6 +2,7 @@
 // The one place where configuration structs meet the command line (JSON mapping lives next to
 // each struct). Every option shows its default in --help.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "planner/exact_depth.h"
 #include "planner/problem_setup.h"
@@ -34,5 +35,15 @@ extern const CLI::Validator kNonNegativeInteger;
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
 /// InputError for values outside their ranges.
 void validate(const ExactPathConfig& config);
+
+/// A mesh's welding and defect counts, as `cmg inspect --json` and the plan report print them.
+nlohmann::json mesh_json(const MeshReport& report);
+/// Open or non-manifold edges, as a share of a mesh's edges, beyond which `check_closed_meshes`
+/// refuses it: inside and outside, hence every penetration depth, are then undefined.
+inline constexpr double kMaxDefectEdgeShare = 0.1;
+/// Says on stderr which of the problem's meshes are not closed surfaces (the few defects real
+/// datasets have: planning goes on, with depths near them less certain) and throws InputError
+/// naming the file when a mesh's open and non-manifold edges exceed kMaxDefectEdgeShare.
+void check_closed_meshes(const Problem& problem);
 
 }  // namespace cmg::app

@@ -1,4 +1,5 @@
-// End-to-end: the `cmg` executable's inspect command and its error exits.
+// End-to-end: the `cmg` executable's inspect command, its error exits, and what `cmg plan` says of
+// meshes that are not closed.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -32,8 +33,9 @@ CliRun run(const std::string& args, const std::string& name) {
 const std::string kFast = " --sdf-resolution 48 --samples 2000 --no-cache";
 
 TEST(Cli, InspectBuiltInSceneAsJson) {
-  const CliRun r = run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json --json" + kFast,
-                    "inspect_json");
+  const CliRun r =
+      run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json --json" + kFast,
+          "inspect_json");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["meshes"]["static"]["watertight"].get<bool>());
@@ -46,8 +48,9 @@ TEST(Cli, InspectBuiltInSceneAsJson) {
 }
 
 TEST(Cli, InspectHumanSummaryAndHelp) {
-  const CliRun r = run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json" + kFast,
-                    "inspect_text");
+  const CliRun r =
+      run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json" + kFast,
+          "inspect_text");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("watertight"), std::string::npos);
   EXPECT_NE(r.out.find("start"), std::string::npos);
@@ -76,7 +79,8 @@ TEST(Cli, BadInputsExitWithCodeTwoAndAClearMessage) {
   EXPECT_EQ(q.code, 2);
   EXPECT_NE(q.err.find("not a unit quaternion"), std::string::npos) << q.err;
   std::ofstream(dir / "empty.obj") << "";
-  std::ofstream(dir / "inst.json") << R"({"static": {"mesh": "empty.obj"}, "moving": {"mesh": "empty.obj",
+  std::ofstream(dir / "inst.json")
+      << R"({"static": {"mesh": "empty.obj"}, "moving": {"mesh": "empty.obj",
       "start": {"position": [0,0,0], "quaternion_wxyz": [1,0,0,0]},
       "goal": {"position": [0,0,0], "quaternion_wxyz": [1,0,0,0]}}})";
   const CliRun e = run("inspect " + (dir / "inst.json").string() + kFast, "empty_mesh");
@@ -97,6 +101,47 @@ TEST(Cli, StartInCollisionIsReported) {
   EXPECT_FALSE(j["start"]["valid"].get<bool>());
   EXPECT_NEAR(j["start"]["penetration_input_units"].get<double>(), 0.3, 0.03);
   EXPECT_NE(r.err.find("collision"), std::string::npos);
+}
+
+// A sphere missing one triangle (3 open edges of ~800) plans with a warning and its defects in the
+// report; a box missing one (3 of ~20) has no inside, so plan refuses it before any output.
+TEST(Cli, PlanNamesOpenMeshesAndRefusesOnesWithoutAnInside) {
+  const auto dir = test::scratch_dir("cli_open_meshes");
+  Mesh holey = test::sphere_mesh({0, 0, 0}, 1.0);
+  holey.triangles.erase(holey.triangles.begin() + 40);
+  write_obj(holey, dir / "holey.obj");
+  Mesh open_box = test::box_mesh({-1, -1, -1}, {1, 1, 1});
+  open_box.triangles.pop_back();
+  write_obj(open_box, dir / "open_box.obj");
+  write_obj(test::box_mesh({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}), dir / "1.obj");
+  auto instance = [&](const std::string& name, const std::string& static_mesh) {
+    std::ofstream(dir / name) << R"({"name": "part", "static": {"mesh": ")" << static_mesh
+                              << R"("}, "moving": {"mesh": "1.obj",
+      "start": {"position": [3,0,0], "quaternion_wxyz": [1,0,0,0]},
+      "goal": {"position": [4,0,0], "quaternion_wxyz": [1,0,0,0]}}})";
+    return (dir / name).string();
+  };
+  const std::string plan_args = " --time-limit 5 --quiet --exact-samples 2000" + kFast;
+  const CliRun warned = run("plan " + instance("holey.json", "holey.obj") + " --out " +
+                                (dir / "holey").string() + plan_args,
+                            "open_mesh_warned");
+  EXPECT_EQ(warned.code, 0) << warned.err;
+  EXPECT_NE(warned.err.find("warning: static mesh"), std::string::npos) << warned.err;
+  EXPECT_NE(warned.err.find("3 open edges"), std::string::npos) << warned.err;
+  std::ifstream in(dir / "holey" / "part.path.json");
+  ASSERT_TRUE(in);
+  const auto report = nlohmann::json::parse(in);
+  EXPECT_EQ(report["problem"]["meshes"]["static"]["open_edges"].get<int>(), 3);
+  EXPECT_FALSE(report["problem"]["meshes"]["static"]["watertight"].get<bool>());
+  EXPECT_TRUE(report["problem"]["meshes"]["moving"]["watertight"].get<bool>());
+
+  const CliRun refused = run("plan " + instance("open_box.json", "open_box.obj") + " --out " +
+                                 (dir / "open_box").string() + plan_args,
+                             "open_mesh_refused");
+  EXPECT_EQ(refused.code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("not a closed surface"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("open_box.obj"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "open_box"));
 }
 
 }  // namespace
