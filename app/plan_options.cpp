@@ -57,6 +57,9 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   if (!(o.repair.edge_limit > 0 && o.repair.edge_limit <= 1))
     throw InputError("--repair-edge-limit must be in (0, 1], got " +
                      std::to_string(o.repair.edge_limit));
+  if (o.shortcut_attempts < 0)
+    throw InputError("--shortcut-attempts must be >= 0 (0 = no shortcutting), got " +
+                     std::to_string(o.shortcut_attempts));
   if (o.exact_retries < 0)
     throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
   return pc;

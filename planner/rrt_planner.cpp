@@ -81,6 +81,9 @@ void validate(const PlannerConfig& c) {
     throw InputError("--step-halvings must be in [0, 10]");
   if (c.extend.section_search < 0 || c.extend.section_search > 100000)
     throw InputError("--section-search must be in [0, 100000]");
+  if (c.rotation_interval < 0)
+    throw InputError("--rotation-interval must be >= 0 (0 = no rotations), got " +
+                     std::to_string(c.rotation_interval));
   if (c.batch < 1 || c.batch > 4096) throw InputError("--batch must be in [1, 4096]");
   if (c.threads < 0) throw InputError("--threads must be >= 0");
   if (c.initial_refines < 0 || c.initial_refines > 60)

@@ -405,6 +405,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --workspace 2x"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace nan"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace automatic"), 2);
+  EXPECT_EQ(run("plan " + problem + " --rotation-interval -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --shortcut-attempts -1"), 2);
   // The equality rescue retries tangent-cone steps: inert, hence refused, without them.
   EXPECT_EQ(run("plan " + problem + " --planner rrt --equality-rescue true"), 2);
   EXPECT_EQ(run("plan " + problem + " --no-tangent-cone --equality-rescue true"), 2);
