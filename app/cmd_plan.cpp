@@ -285,7 +285,10 @@ Runner register_plan(CLI::App& root) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* sub = root.add_subcommand("plan", "Plan a disassembly path (CMG-RRT or a baseline)");
   add_plan_options(*sub, *o);
-  return [o]() { return run_plan(*o); };
+  return [o, sub]() {
+    o->given = given_options(*sub);
+    return run_plan(*o);
+  };
 }
 
 }  // namespace cmg::app

@@ -21,6 +21,54 @@ bool uses_ompl(const PlannerConfig& config) {
 #endif
 }
 
+namespace {
+
+bool contains(std::initializer_list<const char*> names, const std::string& name) {
+  for (const char* n : names)
+    if (name == n) return true;
+  return false;
+}
+
+// Options that only some planners read. Given to another one they would change nothing, so
+// they are refused rather than silently ignored.
+void check_options_apply(const std::vector<std::string>& given, const PlannerConfig& pc,
+                         bool ompl) {
+  // The subdivision sampler and its schedule: cmg only.
+  const auto cmg_only = {"--initial-refines", "--refine-factor",    "--refine-scale",
+                         "--box-measure",     "--uniform-fraction", "--manifold-steps"};
+  // The contact-aware extension (retraction, contacts, projection): cmg and trrrt.
+  const auto contact_only = {"--node-margin",      "--deep-margin",     "--retract-target",
+                             "--retraction",       "--clustering",      "--section-search",
+                             "--reverse-contacts", "--no-tangent-cone", "--equality-rescue"};
+  // The built-in planners' loop and extension; OMPL reads --time-limit, --seed, --workspace.
+  const auto builtin_only = {"--max-iterations", "--batch",         "--eta",
+                             "--max-steps",      "--step-halvings", "--rotation-interval",
+                             "--goal-bias",      "--lazy-edges",    "--lazy-repair-depth",
+                             "--local-fraction", "--local-cell",    "--local-radius"};
+  for (const auto& name : given) {
+    const bool sampler = contains(cmg_only, name), contact = contains(contact_only, name);
+    if (ompl && (sampler || contact || contains(builtin_only, name)))
+      throw InputError(name + " is read by the built-in planners (cmg, trrrt, rrt) only, not by " +
+                       pc.planner);
+    if (sampler && pc.planner != "cmg")
+      throw InputError(name + " sets cmg's subdivision sampler; " + pc.planner +
+                       " samples uniformly and does not read it");
+    if (contact && pc.planner == "rrt")
+      throw InputError(name +
+                       " sets the contact-aware extension of cmg and trrrt; rrt takes straight "
+                       "steps and does not read it");
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> given_options(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::Option* opt : app.get_options())
+    if (opt->count() > 0) names.push_back(opt->get_name());
+  return names;
+}
+
 PlannerConfig resolve_planner(const PlanOptions& o) {
   PlannerConfig pc = o.planner;
   if (o.workspace != "auto") {
@@ -41,6 +89,7 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   pc.extend.retraction = parse_retraction(o.retraction);
   pc.extend.clustering = parse_contact_clustering(o.clustering);
   const bool use_ompl = uses_ompl(pc);
+  check_options_apply(o.given, pc, use_ompl);
   if (!use_ompl) validate(pc);
   if (use_ompl && pc.goal_test != "pose")
     throw InputError("--goal-test " + pc.goal_test +

@@ -2,6 +2,7 @@
 // `cmg plan`'s options: the one place they meet the command line, and their validation.
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "app/options.h"
 #include "planner/exact_depth.h"
@@ -29,12 +30,18 @@ struct PlanOptions {
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
   bool render = false;  ///< write a frame strip after planning
   bool tree = false;    ///< write the explored tree (<name>.tree)
+  /// The options given on the command line ("--eta", ...): resolve_planner refuses those the
+  /// chosen planner does not read, which would otherwise do nothing.
+  std::vector<std::string> given;
 };
 
 /// Adds every `cmg plan` option, with its default in --help.
 void add_plan_options(CLI::App& app, PlanOptions& options);
+/// The names of the options of `app` given on its command line (after parsing).
+std::vector<std::string> given_options(const CLI::App& app);
 
-/// The planner configuration the options give; InputError for a value out of range. With
+/// The planner configuration the options give; InputError for a value out of range or an option
+/// in `given` that the planner does not read (a cmg-only option with trrrt, say). With
 /// `--workspace auto` the workspace is left for auto_workspace (it needs start and goal).
 PlannerConfig resolve_planner(const PlanOptions& options);
 

@@ -407,6 +407,11 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --workspace automatic"), 2);
   EXPECT_EQ(run("plan " + problem + " --rotation-interval -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --shortcut-attempts -1"), 2);
+  // Options the chosen planner does not read are refused, not silently ignored.
+  const std::string quick = " --time-limit 5 --no-cache --sdf-resolution 64";
+  EXPECT_EQ(run("plan " + problem + " --planner trrrt --uniform-fraction 0.3" + quick), 2);
+  EXPECT_EQ(run("plan " + problem + " --planner rrt --node-margin 0.9" + quick), 2);
+  EXPECT_EQ(run("plan " + problem + " --planner RRTConnect --eta 0.02" + quick), 2);
   // The equality rescue retries tangent-cone steps: inert, hence refused, without them.
   EXPECT_EQ(run("plan " + problem + " --planner rrt --equality-rescue true"), 2);
   EXPECT_EQ(run("plan " + problem + " --no-tangent-cone --equality-rescue true"), 2);
