@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
-#include <csignal>
 #include <cstdlib>
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/options.h"
 #include "bench/harness/report.h"
 #include "bench/harness/runner.h"
@@ -23,11 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace cmg::bench;
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop(int) {
-  g_stop = true;
-}
 
 struct BenchRunOptions {
   std::string spec_file;
@@ -144,13 +139,12 @@ int run_bench(const BenchRunOptions& o) {
   ro.jobs = spec.jobs;
   ro.kill_after_s = o.kill_after;
   ro.progress = !o.no_progress;
-  ro.interrupt = &g_stop;
-  g_stop = false;
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  const SweepSummary sum = run_sweep(spec, runs, ro);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  SweepSummary sum;
+  {
+    const InterruptScope interrupt;
+    ro.interrupt = interrupt.flag();
+    sum = run_sweep(spec, runs, ro);
+  }
   std::printf("shard %d/%d: %zu runs, %zu resumed, %zu run now (%zu solved)%s\n", shard.index,
               shard.count, sum.selected, sum.skipped, sum.executed, sum.solved,
               sum.interrupted ? ", INTERRUPTED" : "");

@@ -4,13 +4,13 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/options.h"
 #include "app/plan_options.h"
 #include "app/plan_postprocess.h"
@@ -35,11 +35,6 @@ namespace cmg::app {
 namespace {
 
 using nlohmann::json;
-
-std::atomic<bool> g_interrupt{false};
-extern "C" void on_sigint(int) {
-  g_interrupt = true;
-}
 
 json normalization_json(const Normalization& n) {
   return {{"scale", n.scale},
@@ -110,8 +105,8 @@ int run_plan(PlanOptions& o) {
       out_dir / "config.json",
       json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
 
-  std::signal(SIGINT, on_sigint);
-  std::signal(SIGTERM, on_sigint);
+  // Until the report is written: Ctrl-C stops the search, the retries and the replay cleanly.
+  const InterruptScope interrupt;
   const bool tty = isatty(STDERR_FILENO);
   double last_line = -100;  // elapsed time of the last progress line (each search restarts it)
   auto progress = [&](const PlanProgress& pr) {
@@ -138,9 +133,9 @@ int run_plan(PlanOptions& o) {
         std::make_unique<DisassemblyTest>(p.normalized.static_part, p.normalized.moving_part);
   auto search = [&](const PlannerConfig& c) {
 #ifdef CMG_HAVE_OMPL
-    if (use_ompl) return plan_ompl(*p.oracle, start, goal, c, &g_interrupt);
+    if (use_ompl) return plan_ompl(*p.oracle, start, goal, c, interrupt.flag());
 #endif
-    return plan_rrt(*p.oracle, start, goal, c, &g_interrupt, progress, disassembly.get());
+    return plan_rrt(*p.oracle, start, goal, c, interrupt.flag(), progress, disassembly.get());
   };
   StateValidity sv(*p.oracle);
   // Post-processing and the independent dense re-validation of one search's path.
@@ -160,7 +155,8 @@ int run_plan(PlanOptions& o) {
   attempts.push_back(attempt_json(pc.seed, result, best));
   // A path the exact check puts beyond delta is replaced by a new search's, if one is within it
   // (or shallower), in the time left.
-  for (int a = 1; a <= o.exact_retries && best.solved && !best.exact_within && !g_interrupt; ++a) {
+  for (int a = 1;
+       a <= o.exact_retries && best.solved && !best.exact_within && !interrupt.interrupted(); ++a) {
     PlannerConfig retry = pc;
     retry.seed = pc.seed + static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL;
     retry.time_limit = pc.time_limit - (refine_s + search_s + post_all);
@@ -188,8 +184,6 @@ int run_plan(PlanOptions& o) {
   const double post_s = best.seconds;
   const double planning_s = refine_s + search_s + (post_all - post_s);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   const bool solved = best.solved;
   if (result.status == PlanStatus::kExactSolution) {
     if (!best.message.empty()) result.message = best.message;
@@ -230,12 +224,12 @@ int run_plan(PlanOptions& o) {
     rc.cache_dir = setup.cache_dir;
     rc.threads = setup.sdf.threads;
     rc.goal_test = pc.goal_test;
-    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file), rc);
+    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");
     write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
     report["verification"] = {{"verdict", rr.verdict}, {"report_file", replay_file.string()}};
     std::printf("%s", sim::summary(rr).c_str());
-    if (rr.verdict != "pass") verify_code = kFailed;
+    if (rr.verdict != "pass") verify_code = rr.verdict == "interrupted" ? kInterrupted : kFailed;
 #else
     throw InputError("--verify needs the sim library (configure with -DCMG_BUILD_SIM=ON)");
 #endif

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/options.h"
 #include "models/atomic_file.h"
 #include "models/error.h"
@@ -81,7 +82,12 @@ int run_replay(ReplayOptions o) {
     c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
   if (!is_goal_test(c.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
-  sim::ReplayReport report = sim::replay_path(prepared, path, c);
+  const InterruptScope interrupt;  // Ctrl-C: stop the checks, still write the report
+  std::fprintf(stderr,
+               "replay: checking the %zu poses of %s (densified) with SDF, MuJoCo and FCL\n",
+               path.poses.size(), o.path_file.c_str());
+  sim::ReplayReport report = sim::replay_path(prepared, path, c, interrupt.flag());
+  const bool interrupted = report.verdict == "interrupted";
   if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {
     const double planned = sidecar["normalization"].value("scale", 0.0);
     if (std::abs(planned - report.scale) > 1e-9 * report.scale)
@@ -93,7 +99,7 @@ int run_replay(ReplayOptions o) {
   // Not part of the verdict (that is the checkers' with their allowances): the exact depth of the
   // path's own poses, next to them (docs/oracle.md, "Grid error against exact depth").
   json exact = nullptr;
-  if (o.exact.area_samples > 0) {
+  if (o.exact.area_samples > 0 && !interrupted) {
     const Normalization& norm = prepared.normalized.normalization;
     std::vector<Pose> normalized;
     for (const Pose& pose : path.poses) normalized.push_back(norm.to_normalized(pose));
@@ -127,6 +133,7 @@ int run_replay(ReplayOptions o) {
           exact["poses_checked"].get<std::size_t>(),
           exact["within_delta"].get<bool>() ? "within" : "BEYOND");
   }
+  if (interrupted) return kInterrupted;
   return report.verdict == "pass" ? kOk : kFailed;
 }
 

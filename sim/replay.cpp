@@ -73,17 +73,26 @@ Agreement compare(const std::vector<PoseCheck>& poses, const char* a, const char
   return g;
 }
 
-void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
-  const double tiny = 1e-12;
+// The deepest pose of each checker (r.poses must not be empty).
+struct Deepest {
+  std::vector<PoseCheck>::const_iterator sdf, fcl, mujoco;
+};
+Deepest deepest_poses(ReplayReport& r) {
   auto worst = [&](double PoseCheck::*v) {
-    return std::min_element(r.poses.begin(), r.poses.end(),
+    return std::min_element(r.poses.cbegin(), r.poses.cend(),
                             [&](const PoseCheck& a, const PoseCheck& b) { return a.*v < b.*v; });
   };
-  const auto ws = worst(&PoseCheck::sdf), wf = worst(&PoseCheck::fcl),
-             wm = worst(&PoseCheck::mujoco);
-  r.max_penetration_sdf = std::max(0.0, -ws->sdf);
-  r.max_penetration_fcl = std::max(0.0, -wf->fcl);
-  r.max_penetration_mujoco = std::max(0.0, -wm->mujoco);
+  const Deepest d{worst(&PoseCheck::sdf), worst(&PoseCheck::fcl), worst(&PoseCheck::mujoco)};
+  r.max_penetration_sdf = std::max(0.0, -d.sdf->sdf);
+  r.max_penetration_fcl = std::max(0.0, -d.fcl->fcl);
+  r.max_penetration_mujoco = std::max(0.0, -d.mujoco->mujoco);
+  return d;
+}
+
+void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
+  const double tiny = 1e-12;
+  const Deepest deepest = deepest_poses(r);
+  const auto ws = deepest.sdf, wf = deepest.fcl, wm = deepest.mujoco;
   if (ws->sdf < -r.delta - tiny)
     r.failures.push_back("SDF: F(q) = " + num(ws->sdf) + " at " + where(*ws) +
                          " is below -delta = " + num(-r.delta));
@@ -161,7 +170,20 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
 
 // Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
 // the piece-flagged poses are among them, since the allowance (>= delta) exceeds below x delta.
-void review_point_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
+bool stopped(const std::atomic<bool>* interrupt) {
+  return interrupt && interrupt->load(std::memory_order_relaxed);
+}
+
+// The statistics of the poses checked so far, and no verdict.
+void mark_interrupted(ReplayReport& r, const std::string& what) {
+  if (!r.poses.empty()) deepest_poses(r);
+  r.verdict = "interrupted";
+  r.failures.push_back("interrupted " + what + ": no verdict");
+}
+
+// Returns false when the interrupt stopped it, with only the measured poses counted as examined.
+bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c,
+                         const std::atomic<bool>* interrupt) {
   const double tiny = 1e-12, piece_limit = -r.allowance_pieces - tiny;
   const double examine = -c.point_check_below * r.delta;
   auto piece = [](const PoseCheck& pc) { return std::min(pc.fcl, pc.mujoco); };
@@ -177,7 +199,7 @@ void review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
     for (const auto& pc : r.poses)
       if (pc.dynamic_min_dist < piece_limit) dyn.push_back(pc.index);
   v.dynamic_flagged = static_cast<int>(dyn.size());
-  if (c.point_depth.area_samples <= 0 || (todo.empty() && dyn.empty())) return;
+  if (c.point_depth.area_samples <= 0 || (todo.empty() && dyn.empty())) return true;
   const auto t0 = clock::now();
   const PointDepth depth(p.normalized.static_part, p.normalized.moving_part, c.point_depth);
   v.ran = true;
@@ -191,12 +213,22 @@ void review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
 #pragma omp parallel for schedule(dynamic, 4) \
     num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
   for (int k = 0; k < n; ++k) {
+    if (stopped(interrupt)) continue;  // the rest stay NaN (not examined)
     PoseCheck& pc = r.poses[jobs[k].first];
     if (jobs[k].second)
       pc.dynamic_point_depth = depth.at(pc.dynamic_deepest.isometry()).clearance;
     else
       pc.point_depth = depth.at(pc.pose.isometry()).clearance;
   }
+  // Interrupted: keep the measured poses only (the others stay NaN).
+  const std::size_t jobs_run = todo.size() + dyn.size();
+  todo.erase(std::remove_if(todo.begin(), todo.end(),
+                            [&](int i) { return std::isnan(r.poses[i].point_depth); }),
+             todo.end());
+  dyn.erase(std::remove_if(dyn.begin(), dyn.end(),
+                           [&](int i) { return std::isnan(r.poses[i].dynamic_point_depth); }),
+            dyn.end());
+  const bool complete = todo.size() + dyn.size() == jobs_run;
   v.examined = static_cast<int>(todo.size());
   for (const int i : dyn) {
     const double d = r.poses[i].dynamic_point_depth;
@@ -221,6 +253,7 @@ void review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
     }
   }
   v.seconds = seconds_since(t0);
+  return complete;
 }
 
 }  // namespace
@@ -243,7 +276,8 @@ std::vector<PoseCheck> poses_to_check(const PreparedProblem& p, const Path& path
   return out;
 }
 
-ReplayReport replay_path(const PreparedProblem& p, const Path& path, const ReplayConfig& c) {
+ReplayReport replay_path(const PreparedProblem& p, const Path& path, const ReplayConfig& c,
+                         const std::atomic<bool>* interrupt) {
   // Checked here, not only by the CLI: a library caller's typo must not silently judge the
   // path's end against the goal pose.
   if (!is_goal_test(c.goal_test))
@@ -288,12 +322,14 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   std::exception_ptr error;
   double t_sdf = 0, t_mj = 0, t_fcl = 0;
   int overflows = 0;
+  std::vector<char> checked(r.poses.size(), 0);
 #pragma omp parallel num_threads(threads) reduction(+ : t_sdf, t_mj, t_fcl, overflows)
   {
     try {
       MujocoKinematic kin(model);
 #pragma omp for schedule(dynamic, 4)
       for (int i = 0; i < n; ++i) {
+        if (stopped(interrupt)) continue;
         PoseCheck& pc = r.poses[i];
         const Eigen::Isometry3d iso = pc.pose.isometry();
         double t = thread_cpu();
@@ -310,6 +346,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
         t_fcl += thread_cpu() - t;
         pc.fcl = fr.value;
         pc.fcl_overlap = fr.overlapping;
+        checked[i] = 1;
       }
     } catch (...) {
 #pragma omp critical
@@ -321,6 +358,18 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   r.sdf_seconds = t_sdf;
   r.mujoco_seconds = t_mj;
   r.fcl_seconds = t_fcl;
+  if (stopped(interrupt)) {
+    std::vector<PoseCheck> done;
+    for (std::size_t i = 0; i < r.poses.size(); ++i)
+      if (checked[i]) done.push_back(r.poses[i]);
+    const std::string what = "after " + std::to_string(done.size()) + " of " +
+                             std::to_string(r.poses.size()) +
+                             " poses checked by SDF, MuJoCo and FCL";
+    r.poses = std::move(done);
+    mark_interrupted(r, what);
+    r.scene.xml.clear();
+    return r;
+  }
   if (overflows)
     r.failures.push_back("MuJoCo's contact buffer overflowed at " + std::to_string(overflows) +
                          " poses: contact counts and depths there are incomplete");
@@ -339,6 +388,10 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   }
 
   r.scene.xml.clear();
+  if (c.dynamic && stopped(interrupt)) {
+    mark_interrupted(r, "before the dynamic run (every pose checked by SDF, MuJoCo and FCL)");
+    return r;
+  }
   if (c.dynamic) {
     MjcfConfig dyn = c.mjcf;
     dyn.margin = c.dynamic_config.margin;
@@ -347,7 +400,11 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                             c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
                             c.dynamic_config);
   }
-  review_point_depths(r, p, c);
+  if (!review_point_depths(r, p, c, interrupt)) {
+    mark_interrupted(r, "in the point-depth review (" + std::to_string(r.point_review.examined) +
+                            " poses measured)");
+    return r;
+  }
   judge(r, p, c);
   return r;
 }

@@ -3,6 +3,7 @@
 // MuJoCo on convex pieces, FCL on the original meshes), optionally followed by a dynamic replay
 // in which a mocap target drags the part along the path through a weld. All lengths are in
 // normalized units (the planner's, where delta lives) unless a name says otherwise.
+#include <atomic>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -119,7 +120,10 @@ struct DynamicResult {
 };
 
 struct ReplayReport {
-  std::string verdict;                ///< "pass" or "fail"
+  /// "pass" or "fail"; "interrupted" when the interrupt flag stopped the checks (no verdict:
+  /// `poses` then holds only the poses the three checkers finished, the point review only the
+  /// poses it measured, and nothing is judged).
+  std::string verdict;
   std::vector<std::string> failures;  ///< why it failed, one line each
   std::vector<std::string> warnings;
   std::vector<PoseCheck> poses;
@@ -140,9 +144,11 @@ struct ReplayReport {
 };
 
 /// Replays `path` (poses of the moving mesh frame in input units, as in a .path file).
-/// Throws InputError for an empty path, SimError when MuJoCo fails.
+/// Throws InputError for an empty path, SimError when MuJoCo fails. `interrupt` (may be null)
+/// stops the checks cleanly when set (Ctrl-C): the report says "interrupted" and keeps what was
+/// checked.
 ReplayReport replay_path(const PreparedProblem& problem, const Path& path,
-                         const ReplayConfig& config);
+                         const ReplayConfig& config, const std::atomic<bool>* interrupt = nullptr);
 
 /// The normalized poses that get checked (densified per config) and each one's source line.
 std::vector<PoseCheck> poses_to_check(const PreparedProblem& problem, const Path& path,

@@ -167,7 +167,10 @@ std::string summary(const ReplayReport& r) {
   char b[512];
   std::snprintf(b, sizeof b, "replay %s: %s (%zu poses checked, %d from the path)\n",
                 r.problem.value("name", std::string("?")).c_str(),
-                r.verdict == "pass" ? "PASS" : "FAIL", r.poses.size(), r.path_poses);
+                r.verdict == "pass"   ? "PASS"
+                : r.verdict == "fail" ? "FAIL"
+                                      : "INTERRUPTED",
+                r.poses.size(), r.path_poses);
   s += b;
   std::snprintf(b, sizeof b,
                 "  max penetration (normalized | input units): SDF %.4g | %.4g, FCL %.4g | %.4g, "
