@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/options.h"
 #include "models/error.h"
 #include "models/path.h"
@@ -110,7 +111,8 @@ int run_render(RenderOptions& o) {
   if (!o.sequence_dir.empty() || !o.video.empty()) {
     o.sequence.dir = o.sequence_dir;
     o.sequence.video = o.video;
-    const SequenceResult r = render_sequence(p, path, c, o.sequence);
+    const InterruptScope interrupt;  // Ctrl-C: stop between frames, keep the ones written
+    const SequenceResult r = render_sequence(p, path, c, o.sequence, interrupt.flag());
     if (r.frames)
       std::printf(
           "sequence  %zu frames%s%s, render %.1f ms/frame, encode %.1f ms/frame on %d "
@@ -119,6 +121,12 @@ int run_render(RenderOptions& o) {
           1e3 * r.render_seconds / r.frames, 1e3 * r.encode_seconds / r.frames, r.encode_threads,
           r.frames / r.wall_seconds);
     if (r.video_written) std::printf("video     %s\n", o.video.c_str());
+    if (r.interrupted) {
+      std::printf("sequence  INTERRUPTED after %zu of %zu frames%s%s; no video\n", r.frames,
+                  r.planned_frames, o.sequence_dir.empty() ? "" : " (written to ",
+                  o.sequence_dir.empty() ? "" : (o.sequence_dir + ")").c_str());
+      return kInterrupted;
+    }
     if (!o.video.empty() && !r.video_written) {
       std::cerr << "error: " << r.video_message << "\n";
       code = kFailed;

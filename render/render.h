@@ -3,6 +3,7 @@
 // one PNG) and image sequences / MP4 videos. Paths are in the input's units and frame (as read
 // from a .path file); everything is rendered in the problem's normalized frame with one camera
 // for every frame of a call.
+#include <atomic>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -79,12 +80,18 @@ struct SequenceResult {
   int encode_threads = 0;
   bool video_written = false;
   std::string video_message;  ///< why no video was written (e.g. ffmpeg not installed)
+  /// Stopped by the interrupt flag: `frames` (and the first `frames` files) were written, the
+  /// rest and the video were not.
+  bool interrupted = false;
+  std::size_t planned_frames = 0;  ///< frames the whole sequence has
 };
 
 /// Renders every k-th pose; PNGs are encoded and written by parallel threads while the single
-/// GL context renders the next frames; frames go to ffmpeg's stdin for the video.
+/// GL context renders the next frames; frames go to ffmpeg's stdin for the video. `interrupt`
+/// (may be null) stops it cleanly between frames (SequenceResult::interrupted).
 SequenceResult render_sequence(const PreparedProblem& problem, const Path& path,
-                               const RenderConfig& config, const SequenceConfig& sequence);
+                               const RenderConfig& config, const SequenceConfig& sequence,
+                               const std::atomic<bool>* interrupt = nullptr);
 
 /// ffmpeg on PATH, if any.
 std::optional<std::filesystem::path> find_ffmpeg();

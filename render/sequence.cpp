@@ -157,7 +157,8 @@ std::optional<std::filesystem::path> find_ffmpeg() {
 }
 
 SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
-                               const RenderConfig& config, const SequenceConfig& seq) {
+                               const RenderConfig& config, const SequenceConfig& seq,
+                               const std::atomic<bool>* interrupt) {
   const auto t0 = clock_type::now();
   validate(config);
   if (seq.every < 1)
@@ -226,8 +227,14 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   // Render on this thread (the one GL context).
   const int scale = std::max(1, static_cast<int>(std::lround(config.height / 240.0)));
   std::vector<Contact> contacts;
+  result.planned_frames = picks.size();
+  std::size_t rendered = 0;
   try {
     for (std::size_t k = 0; k < picks.size(); ++k) {
+      if (interrupt && interrupt->load()) {
+        result.interrupted = true;
+        break;
+      }
       const PathSample& s = samples[picks[k]];
       std::vector<Eigen::Vector3f> markers;
       if (config.show_contacts) {
@@ -245,6 +252,7 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
       }
       if (video) video->write(frame);
       if (!seq.dir.empty()) queue.push(k, std::move(frame));
+      rendered = k + 1;
     }
   } catch (...) {
     queue.close();
@@ -255,9 +263,12 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   for (auto& w : workers) w.join();
   if (error) std::rethrow_exception(error);
   result.encode_seconds = encode_ns.load() * 1e-9;
-  result.frames = picks.size();
-  if (!seq.dir.empty()) remove_stale_frames(seq.dir, seq.prefix, picks.size());
-  if (video) {
+  result.frames = rendered;
+  result.files.resize(seq.dir.empty() ? 0 : rendered);
+  if (!seq.dir.empty()) remove_stale_frames(seq.dir, seq.prefix, rendered);
+  if (video && result.interrupted) {
+    result.video_message = "interrupted: no video was written to " + seq.video.string();
+  } else if (video) {
     result.video_message = video->finish();
     result.video_written = result.video_message.empty();
   }

@@ -2,6 +2,7 @@
 // its pose projects through the camera, determinism, sequence files.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "models/error.h"
@@ -227,6 +228,29 @@ TEST(RenderSequence, WritesEveryKthPoseAsNumberedPngs) {
   EXPECT_NE(first.pixels, last.pixels);
   EXPECT_GT(r.render_seconds, 0);
   EXPECT_GT(r.encode_seconds, 0);
+}
+
+// A set interrupt flag stops the sequence before its first frame: no frames, no video, no
+// temporary files, and the result says so (cmg render then exits 130).
+TEST(RenderSequence, InterruptStopsBeforeTheNextFrame) {
+  const auto dir = test::scratch_dir("render_interrupt");
+  RenderConfig c;
+  c.width = 160;
+  c.height = 120;
+  SequenceConfig s;
+  s.dir = dir / "frames";
+  s.step = 0.05;
+  if (find_ffmpeg()) s.video = dir / "motion.mp4";
+  const std::atomic<bool> stop{true};
+  const SequenceResult r =
+      render_sequence(test::render_problem(), test::render_path(), c, s, &stop);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.frames, 0u);
+  EXPECT_GT(r.planned_frames, 10u);
+  EXPECT_TRUE(r.files.empty());
+  EXPECT_FALSE(r.video_written);
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    EXPECT_TRUE(e.is_directory()) << e.path();  // nothing written
 }
 
 TEST(RenderSequence, VideoThroughFfmpegWhenInstalled) {
