@@ -32,8 +32,22 @@ struct ReplayOptions {
   int sdf_resolution = 0;
   std::string narrowphase = "epa";
   sim::ReplayConfig config;
-  ExactPathConfig exact;  ///< exact point depth at the path's deep poses
+  ExactPathConfig exact;           ///< exact point depth at the path's deep poses
+  std::vector<std::string> given;  ///< options given on the command line
 };
+
+// The dynamic run's options change nothing without --dynamic (the time step and gravity still
+// go into the model --mjcf writes), so they are refused rather than ignored.
+void check_dynamic_options(const ReplayOptions& o) {
+  if (o.config.dynamic) return;
+  for (const auto& name : o.given) {
+    const bool motion = name == "--speed" || name == "--angular-speed";
+    const bool model = name == "--timestep" || name == "--gravity";
+    if (motion || (model && o.mjcf_file.empty()))
+      throw InputError(name + " sets the dynamic replay: add --dynamic" +
+                       (model ? " (or --mjcf to write a model that uses it)" : ""));
+  }
+}
 
 void check(bool ok, const std::string& what) {
   if (!ok) throw InputError(what);
@@ -60,6 +74,7 @@ void validate(const sim::ReplayConfig& c) {
 int run_replay(ReplayOptions o) {
   auto& c = o.config;
   validate(c);
+  check_dynamic_options(o);
   app::validate(o.exact);
   const Path path = read_path(o.path_file);
   const json sidecar = read_sidecar(o.path_file);
@@ -215,7 +230,10 @@ Runner register_replay(CLI::App& root) {
                   "SDF and convex-piece cache (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or "
                   "~/.cache/cmg)");
   sub->add_flag("--no-cache", o->no_cache, "always rebuild SDF grids and convex pieces");
-  return [o]() { return run_replay(*o); };
+  return [o, sub]() {
+    o->given = given_options(*sub);
+    return run_replay(*o);
+  };
 }
 
 }  // namespace cmg::app

@@ -105,6 +105,13 @@ void validate(const ExactPathConfig& c) {
     throw InputError("--exact-below must be in [0, 1), got " + std::to_string(c.check_below));
 }
 
+std::vector<std::string> given_options(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::Option* opt : app.get_options())
+    if (opt->count() > 0) names.push_back(opt->get_name());
+  return names;
+}
+
 nlohmann::json mesh_json(const MeshReport& r) {
   return {{"source", r.source},
           {"triangles", r.triangles},

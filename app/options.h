@@ -3,6 +3,8 @@
 // each struct). Every option shows its default in --help.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "planner/exact_depth.h"
 #include "planner/problem_setup.h"
@@ -35,6 +37,9 @@ extern const CLI::Validator kNonNegativeInteger;
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
 /// InputError for values outside their ranges.
 void validate(const ExactPathConfig& config);
+
+/// The names of the options of `app` given on its command line (after parsing), e.g. "--eta".
+std::vector<std::string> given_options(const CLI::App& app);
 
 /// A mesh's welding and defect counts, as `cmg inspect --json` and the plan report print them.
 nlohmann::json mesh_json(const MeshReport& report);

@@ -62,13 +62,6 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
 
 }  // namespace
 
-std::vector<std::string> given_options(const CLI::App& app) {
-  std::vector<std::string> names;
-  for (const CLI::Option* opt : app.get_options())
-    if (opt->count() > 0) names.push_back(opt->get_name());
-  return names;
-}
-
 PlannerConfig resolve_planner(const PlanOptions& o) {
   PlannerConfig pc = o.planner;
   if (o.workspace != "auto") {

@@ -37,8 +37,6 @@ struct PlanOptions {
 
 /// Adds every `cmg plan` option, with its default in --help.
 void add_plan_options(CLI::App& app, PlanOptions& options);
-/// The names of the options of `app` given on its command line (after parsing).
-std::vector<std::string> given_options(const CLI::App& app);
 
 /// The planner configuration the options give; InputError for a value out of range or an option
 /// in `given` that the planner does not read (a cmg-only option with trrrt, say). With

@@ -180,6 +180,12 @@ TEST(SimCli, BadInputExitsWithTwo) {
   EXPECT_EQ(replay(write_peg_path(dir, "ex", 0.0).string() + " --exact-below 1.5", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
             2);
+  // The dynamic run's options without --dynamic would change nothing.
+  r = replay(write_peg_path(dir, "speed", 0.0).string() + " --speed 0.3" + kOpts, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--dynamic"), std::string::npos) << r.err;
+  EXPECT_EQ(replay(write_peg_path(dir, "gravity", 0.0).string() + " --gravity 1" + kOpts, dir).code,
+            2);
 }
 
 TEST(SimCli, HelpListsOptionsWithDefaults) {
