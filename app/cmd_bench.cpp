@@ -10,6 +10,7 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/options.h"
+#include "app/plan_options.h"
 #include "bench/harness/report.h"
 #include "bench/harness/runner.h"
 #include "models/atomic_file.h"
@@ -52,22 +53,28 @@ std::vector<std::string> known_planners() {
   return names;
 }
 
-/// Asks `cmg plan`'s own parser whether each planner's overrides are options it knows, so a typo
-/// fails before the sweep instead of in every run.
+/// Asks `cmg plan`'s own parser and checks whether each planner's overrides are options it knows,
+/// with values in range, that this planner reads, so a mistake fails before the sweep instead of
+/// in every run.
 void check_overrides(const BenchSpec& spec) {
   for (const auto& p : spec.planners) {
     nlohmann::json params = spec.params;
     for (const auto& [k, v] : p.params.items()) params[k] = v;
-    CLI::App root;
-    register_plan(root);
-    std::vector<std::string> args = {"plan", spec.instances.front(), "--planner", p.planner};
+    CLI::App plan;
+    PlanOptions options;
+    add_plan_options(plan, options);
+    std::vector<std::string> args = {spec.instances.front(), "--planner", p.planner};
     for (auto& a : plan_arguments(params)) args.push_back(std::move(a));
     std::reverse(args.begin(), args.end());
+    const std::string who = "planner \"" + p.label + "\": `cmg plan` rejects its parameters: ";
     try {
-      root.parse(args);
+      plan.parse(args);
+      options.given = given_options(plan);
+      resolve_planner(options);
     } catch (const CLI::ParseError& e) {
-      throw InputError("planner \"" + p.label +
-                       "\": `cmg plan` rejects its parameters: " + e.what());
+      throw InputError(who + e.what());
+    } catch (const InputError& e) {
+      throw InputError(who + e.what());
     }
   }
 }

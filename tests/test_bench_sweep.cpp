@@ -288,6 +288,13 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
   j = good;
   j["params"]["etaa"] = 0.1;
   expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "--etaa");
+  // Known options are checked as `cmg plan` checks them: range, and the planner reads them.
+  j = good;
+  j["params"]["eta"] = -1;
+  expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "--eta must be");
+  j = tiny_spec({"peg_in_hole"}, {"trrrt"}, 1);
+  j["params"]["refine-factor"] = 5;
+  expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "does not read it");
   // A folder holding another sweep is refused, and so is merging different sweeps.
   const auto a = dir / "a", b = dir / "b";
   const auto exe = fake_planner(dir);
