@@ -82,8 +82,8 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   pc.extend.retraction = parse_retraction(o.retraction);
   pc.extend.clustering = parse_contact_clustering(o.clustering);
   const bool use_ompl = uses_ompl(pc);
+  if (!use_ompl) validate(pc);  // first: an unknown planner name is the clearer error
   check_options_apply(o.given, pc, use_ompl);
-  if (!use_ompl) validate(pc);
   if (use_ompl && pc.goal_test != "pose")
     throw InputError("--goal-test " + pc.goal_test +
                      ": the OMPL baselines plan to the goal pose only (--goal-test pose)");

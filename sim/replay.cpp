@@ -358,7 +358,8 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   r.sdf_seconds = t_sdf;
   r.mujoco_seconds = t_mj;
   r.fcl_seconds = t_fcl;
-  if (stopped(interrupt)) {
+  // (A flag set after the last pose is seen by the next stage instead.)
+  if (stopped(interrupt) && std::find(checked.begin(), checked.end(), 0) != checked.end()) {
     std::vector<PoseCheck> done;
     for (std::size_t i = 0; i < r.poses.size(); ++i)
       if (checked[i]) done.push_back(r.poses[i]);
