@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/options.h"
+#include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/path.h"
 #include "models/problem.h"
@@ -63,6 +64,43 @@ std::filesystem::path problem_of(const RenderOptions& o, const nlohmann::json& s
   return sidecar_problem_file(sidecar, o.path_file, "; or pass --problem");
 }
 
+// The resolved configuration of a run, written next to its output (docs/render.md).
+nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
+                           const std::filesystem::path& problem_file) {
+  const auto colour = [](const auto& rgba) { return std::vector<float>(rgba.begin(), rgba.end()); };
+  return {{"format", "cmg-render-1"},
+          {"path_file", std::filesystem::absolute(o.path_file).string()},
+          {"problem_file", std::filesystem::absolute(problem_file).string()},
+          {"outputs", {{"strip", o.strip}, {"sequence", o.sequence_dir}, {"video", o.video}}},
+          {"view",
+           {{"width", c.width},
+            {"height", c.height},
+            {"azimuth", c.azimuth},
+            {"elevation", c.elevation},
+            {"distance", c.distance},
+            {"fovy", c.fovy},
+            {"margin", c.margin},
+            {"framing", c.framing == Framing::path ? "path" : "assembly"},
+            {"static_rgba", colour(c.static_rgba)},
+            {"moving_rgba", colour(c.moving_rgba)},
+            {"shadows", c.shadows},
+            {"msaa", c.msaa},
+            {"show_contacts", c.show_contacts},
+            {"labels", c.labels},
+            {"png_level", c.png_level}}},
+          {"strip",
+           {{"panels", c.panels},
+            {"columns", c.columns},
+            {"tight_gap", c.tight_gap},
+            {"step", c.strip_step}}},
+          {"sequence",
+           {{"every", o.sequence.every},
+            {"step", o.sequence.step},
+            {"max_rotation", o.sequence.max_rotation},
+            {"fps", o.sequence.fps},
+            {"prefix", o.sequence.prefix}}}};
+}
+
 int run_render(RenderOptions& o) {
   if (o.strip.empty() && o.sequence_dir.empty() && o.video.empty())
     throw InputError("render: nothing to write; give --strip FILE, --sequence DIR or --video FILE");
@@ -89,7 +127,19 @@ int run_render(RenderOptions& o) {
     sidecar = read_sidecar(o.path_file);
   apply_sidecar_setup(sidecar, *o.app, o.setup);
   const SetupConfig setup = resolve(o.setup);
-  PreparedProblem p = prepare_problem(load_problem(problem_of(o, sidecar)), setup);
+  const std::filesystem::path problem_file = problem_of(o, sidecar);
+  PreparedProblem p = prepare_problem(load_problem(problem_file), setup);
+  nlohmann::json record = render_json(o, c, problem_file);
+  record["setup"] = to_json(setup);
+  // Beside the output: <sequence folder>.json, else <strip>.json or <video>.json.
+  auto beside = [](const std::string& output) {
+    std::filesystem::path f = std::filesystem::path(output).lexically_normal();
+    if (!f.has_filename()) f = f.parent_path();  // "frames/" -> "frames"
+    return std::filesystem::path(f.string() + ".json");
+  };
+  const std::filesystem::path record_file = beside(!o.sequence_dir.empty() ? o.sequence_dir
+                                                   : !o.strip.empty()      ? o.strip
+                                                                           : o.video);
   const auto& planned = sidecar.value("normalization", nlohmann::json::object());
   if (planned.contains("scale") && planned["scale"].is_number() &&
       std::abs(planned["scale"].get<double>() / p.normalized.normalization.scale - 1) > 1e-6)
@@ -107,6 +157,8 @@ int run_render(RenderOptions& o) {
         if (ch == '\n') ch = ' ';
       std::printf("  panel   %s\n", label.c_str());
     }
+    record["strip"]["seconds"] = r.seconds;
+    record["strip"]["size"] = {r.image.width, r.image.height};
   }
   if (!o.sequence_dir.empty() || !o.video.empty()) {
     o.sequence.dir = o.sequence_dir;
@@ -121,17 +173,28 @@ int run_render(RenderOptions& o) {
           1e3 * r.render_seconds / r.frames, 1e3 * r.encode_seconds / r.frames, r.encode_threads,
           r.frames / r.wall_seconds);
     if (r.video_written) std::printf("video     %s\n", o.video.c_str());
+    auto& rs = record["sequence"];
+    rs["frames"] = r.frames;
+    rs["planned_frames"] = r.planned_frames;
+    rs["interrupted"] = r.interrupted;
+    rs["video_written"] = r.video_written;
+    rs["video_message"] = r.video_message;
+    rs["render_seconds"] = r.render_seconds;
+    rs["encode_seconds"] = r.encode_seconds;
+    rs["wall_seconds"] = r.wall_seconds;
     if (r.interrupted) {
       std::printf("sequence  INTERRUPTED after %zu of %zu frames%s%s; no video\n", r.frames,
                   r.planned_frames, o.sequence_dir.empty() ? "" : " (written to ",
                   o.sequence_dir.empty() ? "" : (o.sequence_dir + ")").c_str());
-      return kInterrupted;
-    }
-    if (!o.video.empty() && !r.video_written) {
+      code = kInterrupted;
+    } else if (!o.video.empty() && !r.video_written) {
       std::cerr << "error: " << r.video_message << "\n";
       code = kFailed;
     }
   }
+  if (record_file.has_parent_path()) std::filesystem::create_directories(record_file.parent_path());
+  write_file_atomic(record_file, record.dump(2) + "\n");
+  std::printf("config    %s\n", record_file.string().c_str());
   return code;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "models/atomic_file.h"
 #include "render/image.h"
@@ -49,6 +50,16 @@ TEST(RenderCli, StripAndSequenceFromAPathFile) {
   }
   EXPECT_GT(frames, 3);
   EXPECT_NE(sout.find(std::to_string(frames) + " frames"), std::string::npos) << sout;
+  // Each run writes its resolved configuration and counts beside its output.
+  const auto strip_record = nlohmann::json::parse(read_file(dir / "strip.png.json"));
+  EXPECT_EQ(strip_record["view"]["width"], 240);
+  EXPECT_EQ(strip_record["view"]["azimuth"], 100.0);
+  EXPECT_EQ(strip_record["strip"]["panels"], 3);
+  const auto frames_record = nlohmann::json::parse(read_file(dir / "frames.json"));
+  EXPECT_EQ(frames_record["sequence"]["frames"], frames);
+  EXPECT_EQ(frames_record["sequence"]["every"], 10);
+  EXPECT_FALSE(frames_record["sequence"]["interrupted"].get<bool>());
+  EXPECT_FALSE(frames_record["view"]["shadows"].get<bool>());
 
   // Without ffmpeg the frames are still written and the message says what is missing.
   const auto [vcode, vout] =
