@@ -28,7 +28,7 @@ struct DataPtr {
 }  // namespace
 
 DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses, const Pose& goal,
-                          const DynamicConfig& c) {
+                          const DynamicConfig& c, const std::atomic<bool>* interrupt) {
   const auto t0 = std::chrono::steady_clock::now();
   DynamicResult r;
   r.ran = true;
@@ -83,6 +83,10 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   Pose interval_deepest;
   poses.front().dynamic_tracking = 0.0;
   while (d->time < end) {
+    if (interrupt && (r.steps & 255) == 0 && interrupt->load()) {
+      r.interrupted = true;
+      break;
+    }
     const double now = d->time + dt;
     while (seg + 1 < poses.size() && t[seg + 1] <= now) ++seg;
     const Pose target = seg + 1 < poses.size() ? interpolate(poses[seg].pose, poses[seg + 1].pose,

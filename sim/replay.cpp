@@ -399,7 +399,15 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     const MjcfScene scene = make_mjcf(ds.pieces, dm.pieces, r.poses.front().pose, radius, dyn, "");
     r.dynamic = run_dynamic(scene.xml, r.poses,
                             c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
-                            c.dynamic_config);
+                            c.dynamic_config, interrupt);
+    if (r.dynamic.interrupted) {
+      char at[96];
+      std::snprintf(at, sizeof at,
+                    "in the dynamic run at t = %.3g s (every pose checked kinematically)",
+                    r.dynamic.sim_time);
+      mark_interrupted(r, at);
+      return r;
+    }
   }
   if (!review_point_depths(r, p, c, interrupt)) {
     mark_interrupted(r, "in the point-depth review (" + std::to_string(r.point_review.examined) +

@@ -117,6 +117,7 @@ struct DynamicResult {
   long steps = 0;
   double sim_time = 0.0, seconds = 0.0;
   int contact_overflows = 0;
+  bool interrupted = false;  ///< stopped by the interrupt flag at sim_time (the rest not run)
 };
 
 struct ReplayReport {
@@ -154,9 +155,11 @@ ReplayReport replay_path(const PreparedProblem& problem, const Path& path,
 std::vector<PoseCheck> poses_to_check(const PreparedProblem& problem, const Path& path,
                                       const ReplayConfig& config);
 
-/// Runs the dynamic replay over `poses` (normalized), filling their dynamic fields.
+/// Runs the dynamic replay over `poses` (normalized), filling their dynamic fields. `interrupt`
+/// (may be null) stops it within a few hundred steps (DynamicResult::interrupted).
 DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses, const Pose& goal,
-                          const DynamicConfig& config);
+                          const DynamicConfig& config,
+                          const std::atomic<bool>* interrupt = nullptr);
 
 nlohmann::json to_json(const ReplayReport& report);
 /// A few lines for a terminal.

@@ -55,7 +55,8 @@ json dynamic_json(const DynamicResult& d, double to_input) {
           {"sim_time", d.sim_time},
           {"seconds", d.seconds},
           {"steps_per_second", d.seconds > 0 ? d.steps / d.seconds : 0.0},
-          {"contact_overflows", d.contact_overflows}};
+          {"contact_overflows", d.contact_overflows},
+          {"interrupted", d.interrupted}};
 }
 
 json review_json(const PointDepthReview& v, double to_input) {

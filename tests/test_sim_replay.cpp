@@ -2,6 +2,7 @@
 // the wall fails with every checker naming it, a path into the floor gets stuck; report keys.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "models/error.h"
@@ -157,6 +158,37 @@ TEST(SimReplay, DynamicCleanPathReachesTheGoal) {
   const auto j = sim::to_json(r);
   EXPECT_TRUE(j["reached_goal"].get<bool>());
   EXPECT_TRUE(j["poses"][10]["dynamic_tracking"].is_number());
+}
+
+// A set flag stops each stage at once: the kinematic checks (no pose checked), and on its own
+// the dynamic run (no step taken); neither judges the path.
+TEST(SimReplay, InterruptStopsTheChecksAndTheDynamicRun) {
+  const auto& p = prepared("peg_in_hole", 64);
+  sim::ReplayConfig c = config();
+  c.dynamic = true;
+  const std::atomic<bool> stop{true};
+  const Path path{{p.problem.start, p.problem.goal}};
+  const sim::ReplayReport r = sim::replay_path(p, path, c, &stop);
+  EXPECT_EQ(r.verdict, "interrupted");
+  EXPECT_TRUE(r.poses.empty());
+  ASSERT_EQ(r.failures.size(), 1u);
+  EXPECT_FALSE(r.dynamic.ran);
+  // The dynamic run alone, on the model replay_path builds for it.
+  const auto ds = sim::decompose(p.normalized.static_part, c.decomposition);
+  const auto dm = sim::decompose(p.normalized.moving_part, c.decomposition);
+  std::vector<sim::PoseCheck> poses = sim::poses_to_check(p, path, c);
+  const sim::MjcfScene scene =
+      sim::make_mjcf(ds.pieces, dm.pieces, poses.front().pose, 1.0, c.mjcf, "");
+  const sim::DynamicResult d =
+      sim::run_dynamic(scene.xml, poses, p.normalized.goal, c.dynamic_config, &stop);
+  EXPECT_TRUE(d.interrupted);
+  EXPECT_EQ(d.steps, 0);
+  EXPECT_FALSE(d.reached_goal);
+  const std::atomic<bool> go{false};
+  const sim::DynamicResult full =
+      sim::run_dynamic(scene.xml, poses, p.normalized.goal, c.dynamic_config, &go);
+  EXPECT_FALSE(full.interrupted);
+  EXPECT_TRUE(full.reached_goal);
 }
 
 TEST(SimReplay, DynamicPathIntoTheFloorGetsStuck) {
