@@ -2,7 +2,6 @@
 // and its JSON report (also on failure or Ctrl-C).
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>

@@ -183,9 +183,10 @@ int run_render(RenderOptions& o) {
     rs["encode_seconds"] = r.encode_seconds;
     rs["wall_seconds"] = r.wall_seconds;
     if (r.interrupted) {
-      std::printf("sequence  INTERRUPTED after %zu of %zu frames%s%s; no video\n", r.frames,
-                  r.planned_frames, o.sequence_dir.empty() ? "" : " (written to ",
-                  o.sequence_dir.empty() ? "" : (o.sequence_dir + ")").c_str());
+      const std::string where =
+          o.sequence_dir.empty() ? "" : " (written to " + o.sequence_dir + ")";
+      std::printf("sequence  INTERRUPTED after %zu of %zu frames%s; no video\n", r.frames,
+                  r.planned_frames, where.c_str());
       code = kInterrupted;
     } else if (!o.video.empty() && !r.video_written) {
       std::cerr << "error: " << r.video_message << "\n";

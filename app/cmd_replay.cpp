@@ -98,9 +98,8 @@ int run_replay(ReplayOptions o) {
   if (!is_goal_test(c.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
   const InterruptScope interrupt;  // Ctrl-C: stop the checks, still write the report
-  std::fprintf(stderr,
-               "replay: checking the %zu poses of %s (densified) with SDF, MuJoCo and FCL\n",
-               path.poses.size(), o.path_file.c_str());
+  std::fprintf(stderr, "replay: checking %s (%zu path poses, densified) with SDF, MuJoCo and FCL\n",
+               o.path_file.c_str(), path.poses.size());
   sim::ReplayReport report = sim::replay_path(prepared, path, c, interrupt.flag());
   const bool interrupted = report.verdict == "interrupted";
   if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {

@@ -131,7 +131,7 @@ nlohmann::json mesh_json(const MeshReport& r) {
 void check_closed_meshes(const Problem& problem) {
   for (const auto* r : {&problem.static_report, &problem.moving_report}) {
     const char* part = r == &problem.static_report ? "static" : "moving";
-    if (r->watertight() && r->misoriented_edges == 0) continue;
+    if (r->closed()) continue;
     // Each triangle has three edge uses; a manifold edge takes two, an open one one.
     const double edges =
         0.5 * (3.0 * static_cast<double>(r->triangles) + static_cast<double>(r->open_edges));

@@ -78,7 +78,7 @@ Mesh Mesh::translated_scaled(const Eigen::Vector3d& translation, double scale) c
 std::string MeshReport::summary() const {
   std::ostringstream s;
   s << triangles << " triangles, " << vertices << " vertices";
-  if (watertight() && misoriented_edges == 0) {
+  if (closed()) {
     s << ", watertight";
   } else {
     s << ", NOT watertight:";

@@ -48,6 +48,8 @@ struct MeshReport {
   double volume = 0.0;
 
   bool watertight() const { return open_edges == 0 && nonmanifold_edges == 0; }
+  /// Watertight and consistently oriented: what summary() calls "watertight".
+  bool closed() const { return watertight() && misoriented_edges == 0; }
   /// One line, e.g. "31024 triangles, 15514 vertices, watertight".
   std::string summary() const;
 };

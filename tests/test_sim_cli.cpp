@@ -129,7 +129,7 @@ TEST(SimCli, InterruptStillWritesTheReport) {
   ASSERT_EQ(j["failures"].size(), 1u);
   EXPECT_NE(j["failures"][0].get<std::string>().find("interrupted"), std::string::npos);
   EXPECT_TRUE(j["exact_check"].is_null());
-  EXPECT_LT(j["poses"].size(), 100000u);  // the whole densified path has about 110k
+  EXPECT_LT(j["poses"].size(), 100000u);  // the whole densified path has 139,710
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
