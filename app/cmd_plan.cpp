@@ -139,7 +139,10 @@ int run_plan(PlanOptions& o) {
   StateValidity sv(*p.oracle);
   // Post-processing and the independent dense re-validation of one search's path.
   auto process = [&](const PlanResult& r, std::uint64_t seed) {
-    return postprocess(p, sv, o, r.path, seed);
+    if (!o.quiet)
+      std::fprintf(stderr, "%splan: post-processing the path (shortcut, exact repair, checks)...\n",
+                   tty ? "\n" : "");
+    return postprocess(p, sv, o, r.path, seed, interrupt.flag());
   };
 
   PlanResult result = search(pc);
@@ -184,10 +187,12 @@ int run_plan(PlanOptions& o) {
   const double planning_s = refine_s + search_s + (post_all - post_s);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   const bool solved = best.solved;
-  if (result.status == PlanStatus::kExactSolution) {
+  const bool have_path = result.status == PlanStatus::kExactSolution;
+  if (have_path) {
     if (!best.message.empty()) result.message = best.message;
     write_path(best.path, path_file);
   }
+  if (best.interrupted) result.status = PlanStatus::kAbort;  // its path is written, unchecked
   if (o.tree && !result.tree.empty()) {
     const std::string text = tree_text(result, norm);
     write_file_atomic(out_dir / (stem + ".tree"), text);
@@ -199,10 +204,9 @@ int run_plan(PlanOptions& o) {
   report["message"] = result.message;
   report["planning_time_s"] = planning_s;
   report["attempts"] = attempts;
-  report["path_file"] =
-      result.status == PlanStatus::kExactSolution ? json(path_file.string()) : json(nullptr);
+  report["path_file"] = have_path ? json(path_file.string()) : json(nullptr);
   report["max_penetration"] =
-      result.status == PlanStatus::kExactSolution ? json(best.max_penetration) : json(nullptr);
+      have_path && !best.interrupted ? json(best.max_penetration) : json(nullptr);
   report["path"] = best.path_json;
   report["revalidation"] = best.reval_json;
   report["exact_check"] = best.exact_json;
@@ -246,13 +250,19 @@ int run_plan(PlanOptions& o) {
   write_file_atomic(report_file, report.dump(2) + "\n");
 
   std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n", pc.planner.c_str(),
-              solved ? "SOLVED" : "not solved", report["planning_time_s"].get<double>(),
+              solved                                ? "SOLVED"
+              : result.status == PlanStatus::kAbort ? "INTERRUPTED, not solved"
+                                                    : "not solved",
+              report["planning_time_s"].get<double>(),
               static_cast<unsigned long long>(result.stats.iterations),
               static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
   std::printf("  %s\n", result.message.c_str());
   const json& path_json = best.path_json;
   const json& exact_json = best.exact_json;
-  if (!path_json.is_null())
+  if (!path_json.is_null() && best.interrupted)
+    std::printf("  path %s: %zu poses, NOT CHECKED (interrupted)\n", path_file.string().c_str(),
+                path_json["poses"].get<std::size_t>());
+  else if (!path_json.is_null())
     std::printf("  path %s: %zu poses, max penetration %.4g (input units), re-validation %s\n",
                 path_file.string().c_str(), path_json["poses"].get<std::size_t>(),
                 best.max_penetration, solved ? "passed" : "FAILED");

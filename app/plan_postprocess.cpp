@@ -13,7 +13,9 @@ namespace cmg::app {
 using nlohmann::json;
 
 Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const PlanOptions& o,
-                      const std::vector<Config>& search_path, std::uint64_t seed) {
+                      const std::vector<Config>& search_path, std::uint64_t seed,
+                      const std::atomic<bool>* stop) {
+  auto stopped = [stop] { return stop && stop->load(); };
   const Normalization& norm = p.normalized.normalization;
   const int threads =
       o.setup.config.sdf.threads;  // PlannerConfig::threads, as resolve_planner sets it
@@ -25,11 +27,11 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
   const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
   path = densify_chart(path, sv, o.output_resolution);
   double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
-  if (o.repair.target > 0 && o.exact.area_samples > 0) {
+  if (o.repair.target > 0 && o.exact.area_samples > 0 && !stopped()) {
     ExactRepairConfig rc = o.repair;
     rc.measure = o.exact;
     rc.max_edge = o.output_resolution;
-    const ExactRepairStats rs = repair_exact_depth(p, sv, path, rc, threads);
+    const ExactRepairStats rs = repair_exact_depth(p, sv, path, rc, threads, stop);
     deepest_interpolant = rs.deepest_interpolant;
     out.repair_json = to_json(rs, rc, norm.scale);
   }
@@ -37,6 +39,27 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
   for (const auto& q : path) normalized.push_back(config_to_pose(q));
   normalized.front() = p.normalized.start;
   if (pose_goal) normalized.back() = p.normalized.goal;
+  auto finish = [&] {
+    for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
+    double translation = 0;
+    for (std::size_t i = 1; i < out.path.poses.size(); ++i)
+      translation += (out.path.poses[i].position - out.path.poses[i - 1].position).norm();
+    out.path_json = {{"poses", out.path.poses.size()},
+                     {"planner_configurations", raw},
+                     {"shortcuts", shortcuts},
+                     {"length_chart_normalized", chart_length(path)},
+                     {"length_translation", translation}};
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_post).count();
+    return out;
+  };
+  // Ctrl-C: the path so far is valid on the grid (each step keeps that), but not all checked, so
+  // it is written and not called solved.
+  auto interrupted = [&](const std::string& what) {
+    out.interrupted = true;
+    out.message = "interrupted during post-processing: the path is written, but " + what;
+    return finish();
+  };
+  if (stopped()) return interrupted("it was not re-validated or checked exactly");
   const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
   out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
   out.reval_json = {{"valid", rv.valid},
@@ -46,7 +69,10 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
                     {"checks", rv.checks},
                     {"resolution_normalized", rv.resolution}};
   if (o.exact.area_samples > 0) {
-    const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, threads);
+    const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, threads, stop);
+    if (ec.interrupted)
+      return interrupted(std::string("its exact check did not finish (dense re-validation ") +
+                         (rv.valid ? "passed)" : "FAILED)"));
     // A point between two poses that the repair's edge scan measured beyond delta makes the
     // path beyond delta too (replay interpolates between the poses and would fail it).
     const double delta = p.oracle->config().delta;
@@ -58,21 +84,11 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
     out.exact_json["within_delta"] = out.exact_within;
     out.exact_json["interpolant_beyond_delta"] = between;
   }
-  for (const auto& q : normalized) out.path.poses.push_back(norm.to_world(q));
-  double translation = 0;
-  for (std::size_t i = 1; i < out.path.poses.size(); ++i)
-    translation += (out.path.poses[i].position - out.path.poses[i - 1].position).norm();
-  out.path_json = {{"poses", out.path.poses.size()},
-                   {"planner_configurations", raw},
-                   {"shortcuts", shortcuts},
-                   {"length_chart_normalized", chart_length(path)},
-                   {"length_translation", translation}};
   out.solved = rv.valid;
   if (!rv.valid)
     out.message = "the path failed dense re-validation (min clearance " +
                   std::to_string(rv.min_clearance) + " normalized)";
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_post).count();
-  return out;
+  return finish();
 }
 
 json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {

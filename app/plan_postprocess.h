@@ -1,6 +1,7 @@
 #pragma once
 // What `cmg plan` does with one search's path: shortcut, densify, exact repair, the independent
 // dense re-validation and the exact check, and the report entries of each.
+#include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -15,6 +16,7 @@ namespace cmg::app {
 /// One search's post-processed path and its checks (cmg plan's report keys).
 struct Processed {
   bool solved = false;       ///< the dense re-validation passed
+  bool interrupted = false;  ///< stopped before the checks (`path` is written, not checked)
   bool exact_within = true;  ///< the exact check is within delta (or off)
   double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
   double max_penetration = 0.0;
@@ -27,10 +29,11 @@ struct Processed {
 
 /// Post-processes a search's path (normalized chart configurations, start to goal) and checks it.
 /// The last pose is set to the goal pose unless the goal test is "disassembled"; the checks run on
-/// the setup's threads.
+/// the setup's threads. Once `stop` is set (Ctrl-C) the exact repair stops at its next pose and
+/// the checks do not run: the result is `interrupted`, not solved.
 Processed postprocess(const PreparedProblem& problem, const StateValidity& validity,
                       const PlanOptions& options, const std::vector<Config>& search_path,
-                      std::uint64_t seed);
+                      std::uint64_t seed, const std::atomic<bool>* stop = nullptr);
 
 /// The report's entry for one search (`attempts[i]`).
 nlohmann::json attempt_json(std::uint64_t seed, const PlanResult& result, const Processed& p);

@@ -461,7 +461,9 @@ std::vector<ExactContact> exact_contacts(const PreparedProblem& pp, const DenseP
 }
 
 ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pose>& poses,
-                                const ExactPathConfig& config, int threads) {
+                                const ExactPathConfig& config, int threads,
+                                const std::atomic<bool>* stop) {
+  auto stopped = [stop] { return stop && stop->load(std::memory_order_relaxed); };
   const auto t0 = std::chrono::steady_clock::now();
   ExactPathCheck r;
   if (config.area_samples <= 0 || poses.empty()) return r;
@@ -479,7 +481,11 @@ ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pos
 #pragma omp parallel for schedule(dynamic) \
     num_threads(threads > 0 ? threads : omp_get_max_threads())
     for (int k = 0; k < n; ++k)
-      depth[k] = exact_depth(pp, dense, pose_to_config(poses[todo[k]])).depth;
+      if (!stopped()) depth[k] = exact_depth(pp, dense, pose_to_config(poses[todo[k]])).depth;
+    if (stopped()) {
+      r.interrupted = true;
+      return r;
+    }
     for (std::size_t k = 0; k < todo.size(); ++k) {
       if (depth[k] < r.min_depth) {
         r.min_depth = depth[k];

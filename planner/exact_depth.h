@@ -7,6 +7,7 @@
 // path check and repair (planner/exact_repair.h) and the analysis tools, not used by the search
 // (only the points the grid puts near the deepest one are evaluated exactly).
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -120,11 +121,14 @@ struct ExactPathCheck {
   std::size_t worst_pose = 0;   ///< index into the poses
   std::size_t poses_checked = 0;
   double max_grid_excess = 0.0;  ///< largest F(q) - exact over the checked poses
+  bool interrupted = false;      ///< stopped by the caller's flag: the other fields are not set
   double seconds = 0.0;
 };
 /// `poses` in the normalized frame (moving centroid). Parallel over poses (OpenMP, `threads`;
-/// 0 = all cores); the result does not depend on the thread count.
+/// 0 = all cores); the result does not depend on the thread count. Once `stop` is set (Ctrl-C)
+/// no pose is started.
 ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pose>& poses,
-                                const ExactPathConfig& config, int threads = 0);
+                                const ExactPathConfig& config, int threads = 0,
+                                const std::atomic<bool>* stop = nullptr);
 
 }  // namespace cmg

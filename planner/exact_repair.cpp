@@ -80,6 +80,8 @@ struct RepairContext {
   double limit, delta;
   double edge_limit;  ///< -edge_limit x delta
   int threads;
+  const std::atomic<bool>* stop;  ///< set: finish no more poses (nullptr: never)
+  bool stopped() const { return stop && stop->load(std::memory_order_relaxed); }
 };
 
 // Repairs path[at[k]] for every k with depth[k] < limit, in passes; each pass works on the poses
@@ -105,10 +107,12 @@ std::vector<Outcome> repair_poses(const RepairContext& x, std::vector<Config>& p
     std::vector<PoseRepair> result(m);
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
     for (int j = 0; j < m; ++j) {
+      if (x.stopped()) continue;
       moved[j] = path[at[flagged[j]]];
       result[j] = repair_pose(x.pp, x.validity, x.dense, moved[j], x.limit, x.delta,
                               x.config.iterations, x.config.sweeps, x.config.max_move * x.delta);
     }
+    if (x.stopped()) break;  // this pass's moves are not all known: none is kept
     // In path order, so each pose is checked against its final predecessor.
     std::vector<int> still;
     for (int j = 0; j < m; ++j) {
@@ -208,14 +212,18 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
         if (std::isnan(exact[j]) && (ends.empty() || ends.back() != j)) ends.push_back(j);
     const int nj = static_cast<int>(ends.size());
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
-    for (int k = 0; k < nj; ++k) exact[ends[k]] = exact_depth(x.pp, x.dense, path[ends[k]]).depth;
+    for (int k = 0; k < nj; ++k)
+      if (!x.stopped()) exact[ends[k]] = exact_depth(x.pp, x.dense, path[ends[k]]).depth;
+    if (x.stopped()) return;
     const bool insert = round < x.config.midpoint_rounds;
     std::vector<EdgeScan> scan(ne);
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
     for (int e = 0; e < ne; ++e) {
+      if (x.stopped()) continue;
       const std::size_t i = edges[e];
       scan[e] = scan_edge(x, path[i], path[i + 1], exact[i], exact[i + 1], insert);
     }
+    if (x.stopped()) return;
     s.edges_scanned += edges.size();
     s.midpoints_checked += nj;
     for (const EdgeScan& sc : scan) s.midpoints_checked += sc.evaluations;
@@ -257,6 +265,7 @@ void scan_edges(const RepairContext& x, std::vector<Config>& path, std::vector<d
     const bool last = round + 1 == x.config.midpoint_rounds;
     const std::vector<Outcome> outcome =
         repair_poses(x, path, at, depth, s.passes, last ? 2.0 * x.config.max_edge : 0.0);
+    if (x.stopped()) return;
     for (std::size_t k = 0; k < at.size(); ++k) {
       exact[at[k]] = depth[k];
       if (!(before[k] < x.limit)) {  // inserted for the output resolution only
@@ -308,7 +317,7 @@ double lift_exact_depth(const PreparedProblem& pp, const StateValidity& validity
 
 ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
                                     std::vector<Config>& path, const ExactRepairConfig& config,
-                                    int threads) {
+                                    int threads, const std::atomic<bool>* stop) {
   const auto t0 = std::chrono::steady_clock::now();
   ExactRepairStats s;
   if (!(config.target > 0) || config.measure.area_samples <= 0 || path.size() < 3) return s;
@@ -330,17 +339,26 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
                         limit,
                         delta,
                         -config.edge_limit * delta,
-                        threads > 0 ? threads : omp_get_max_threads()};
+                        threads > 0 ? threads : omp_get_max_threads(),
+                        stop};
   const int n = static_cast<int>(todo.size());
   std::vector<double> depth(n);
 #pragma omp parallel for schedule(dynamic) num_threads(x.threads)
-  for (int k = 0; k < n; ++k) depth[k] = exact_depth(pp, dense, path[todo[k]]).depth;
+  for (int k = 0; k < n; ++k)
+    if (!x.stopped()) depth[k] = exact_depth(pp, dense, path[todo[k]]).depth;
+  auto finish = [&] {
+    s.interrupted = x.stopped();
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+  };
+  if (x.stopped()) return finish();
   const std::vector<double> before = depth;
   for (int k = 0; k < n; ++k) {
     s.worst_before = std::min(s.worst_before, before[k]);
     s.flagged += before[k] < limit;
   }
   const std::vector<Outcome> outcome = repair_poses(x, path, todo, depth, s.passes);
+  if (x.stopped()) return finish();
   std::size_t* const counts[] = {&s.repaired, &s.improved, &s.unconverged, &s.edges_rejected};
   for (int k = 0; k < n; ++k)
     if (before[k] < limit) ++*counts[static_cast<int>(outcome[k])];
@@ -353,8 +371,7 @@ ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidi
   std::vector<char> pending(path.size(), 0);
   for (std::size_t i = 0; i + 1 < path.size(); ++i) pending[i] = deep[i] || deep[i + 1];
   scan_edges(x, path, exact, pending, s);
-  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return s;
+  return finish();
 }
 
 }  // namespace cmg

@@ -6,6 +6,7 @@
 // moves the ones deeper than target x delta by least-norm corrections on their exact contacts.
 // A moved pose is kept only if both its edges still certify on the grid, so the path stays a
 // valid planner path; the report's dense re-validation and exact check run afterwards.
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -81,6 +82,9 @@ struct ExactRepairStats {
   double deepest_interpolant = INFINITY;
   double worst_before = INFINITY;  ///< lowest exact depth over the checked poses and midpoints
   double worst_after = INFINITY;   ///< the same after the repair (repair's own points)
+  /// Stopped by the caller's flag: the counts are of the work done, the path is the last
+  /// complete pass's (still valid on the grid, not fully repaired).
+  bool interrupted = false;
   double seconds = 0.0;
 };
 
@@ -98,9 +102,10 @@ double lift_exact_depth(const PreparedProblem& pp, const StateValidity& validity
 
 /// Repairs `path` (chart configurations in the frame of `validity`, which must be the oracle's
 /// own, i.e. identity) in place. The first and last poses are never moved. Parallel over poses
-/// (OpenMP, `threads`; 0 = all cores); the result does not depend on the thread count.
+/// (OpenMP, `threads`; 0 = all cores); the result does not depend on the thread count. Once
+/// `stop` is set (Ctrl-C) no pose is started and the path keeps its last complete pass.
 ExactRepairStats repair_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
                                     std::vector<Config>& path, const ExactRepairConfig& config,
-                                    int threads = 0);
+                                    int threads = 0, const std::atomic<bool>* stop = nullptr);
 
 }  // namespace cmg

@@ -140,6 +140,7 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"edge_levels", config.edge_levels},
           {"max_move", config.max_move},
           {"area_samples", config.measure.area_samples},
+          {"interrupted", s.interrupted},
           {"seconds", s.seconds}};
 }
 

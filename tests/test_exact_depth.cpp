@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <random>
 
@@ -274,6 +275,37 @@ TEST(ExactRepair, LiftsAPoseBeyondTheTargetAndKeepsItsEdgesValid) {
     EXPECT_LE(sv.displacement(path[i], path[i + 1]), rc.max_edge) << "edge " << i;
   EXPECT_EQ(path.front(), a);
   EXPECT_EQ(path.back(), c);
+}
+
+// A raised stop flag (Ctrl-C) starts no pose: the path stays as it was, and both the repair and
+// the exact check say they were interrupted.
+TEST(ExactRepair, AStopFlagLeavesThePathAndIsReported) {
+  PreparedProblem pp = two_boxes();
+  add_oracle(pp);
+  const StateValidity sv(*pp.oracle);
+  const double delta = sv.delta();
+  Config a, b, c;  // as in LiftsAPose...: b is 0.96 delta deep
+  a << 0.42, 0.0, 0.0, 0.0, 0.0, 0.0;
+  b << 0.4 - 0.96 * delta, 0.02, 0.0, 0.0, 0.0, 0.0;
+  c << 0.42, 0.04, 0.0, 0.0, 0.0, 0.0;
+  ExactRepairConfig rc;
+  rc.measure.area_samples = 5000;
+  const std::vector<Config> before{a, b, c};
+  std::vector<Config> path = before;
+  const std::atomic<bool> stop{true};
+  ExactRepairStats s = repair_exact_depth(pp, sv, path, rc, 2, &stop);
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_EQ(s.repaired, 0u);
+  EXPECT_EQ(path, before);
+  const std::atomic<bool> go{false};
+  s = repair_exact_depth(pp, sv, path, rc, 2, &go);
+  EXPECT_FALSE(s.interrupted);
+  EXPECT_EQ(s.repaired, 1u);
+  const std::vector<Pose> poses{config_to_pose(a), config_to_pose(b), config_to_pose(c)};
+  EXPECT_TRUE(exact_path_check(pp, poses, rc.measure, 2, &stop).interrupted);
+  const ExactPathCheck ec = exact_path_check(pp, poses, rc.measure, 2, &go);
+  EXPECT_FALSE(ec.interrupted);
+  EXPECT_EQ(ec.poses_checked, 1u);
 }
 
 // A pose that cannot get above the target is still moved to the shallowest pose the corrections

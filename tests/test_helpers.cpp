@@ -1,6 +1,14 @@
 #include "tests/test_helpers.h"
 
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <fstream>
+#include <thread>
 
 #include "planner/sdf_grid.h"
 
@@ -81,6 +89,52 @@ std::filesystem::path scratch_dir(const std::string& name) {
 double brute_signed_distance(const Mesh& mesh, const Eigen::Vector3d& p) {
   const double d = brute_force_distance(mesh, p);
   return winding_number(mesh, p) > 0.5 ? -d : d;
+}
+
+CmgProcess::CmgProcess(const std::filesystem::path& log, const std::vector<std::string>& args)
+    : log_(log) {
+  std::vector<std::string> argv_storage{CMG_EXE};
+  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_storage) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::execv(CMG_EXE, argv.data());
+    ::_exit(127);
+  }
+}
+
+CmgProcess::~CmgProcess() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  ::waitpid(pid_, nullptr, 0);
+}
+
+std::string CmgProcess::log() const {
+  std::ifstream in(log_, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+bool CmgProcess::wait_for(const std::string& text, double seconds) const {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (log().find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return true;
+}
+
+int CmgProcess::interrupt() {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, SIGINT);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace cmg::test

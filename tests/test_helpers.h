@@ -1,8 +1,11 @@
 #pragma once
 // Small meshes and utilities shared by the tests.
+#include <sys/types.h>
+
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "models/mesh.h"
 
@@ -22,5 +25,26 @@ std::filesystem::path scratch_dir(const std::string& name);
 
 /// Signed distance by brute force: unsigned distance to every triangle, sign by winding number.
 double brute_signed_distance(const Mesh& mesh, const Eigen::Vector3d& p);
+
+/// A `cmg` child process (the built executable) with stdout and stderr in `log`, for the Ctrl-C
+/// tests. The destructor kills it if it is still running.
+class CmgProcess {
+ public:
+  CmgProcess(const std::filesystem::path& log, const std::vector<std::string>& args);
+  ~CmgProcess();
+  CmgProcess(const CmgProcess&) = delete;
+  CmgProcess& operator=(const CmgProcess&) = delete;
+  /// The log so far ("" until the child creates it).
+  std::string log() const;
+  /// Waits until the log holds `text` (not a fixed time: the machine may be loaded); false if
+  /// it never does within `seconds`.
+  bool wait_for(const std::string& text, double seconds = 120) const;
+  /// Sends SIGINT and waits: the exit code, or -1 if it did not exit normally.
+  int interrupt();
+
+ private:
+  std::filesystem::path log_;
+  pid_t pid_ = -1;
+};
 
 }  // namespace cmg::test

@@ -1,12 +1,9 @@
 // End-to-end: `cmg plan` on the built-in puzzles, the written path re-validated independently.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <array>
 #include <chrono>
-#include <csignal>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -279,27 +276,12 @@ TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
 TEST(PlanE2E, InterruptStillWritesTheReport) {
   const auto dir = test::scratch_dir("plan_interrupt");
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/twisted_slots.json";
-  const auto log = dir / "log";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(fd, 2);
-    ::execl(CMG_EXE, CMG_EXE, "plan", problem.c_str(), "--sdf-resolution", "128", "--no-cache",
-            "--threads", "1", "--time-limit", "300", "--out", dir.c_str(),
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  // The first progress line means the search is running (not a fixed time: the machine may be
-  // loaded).
-  for (int i = 0; i < 1200 && slurp(log).find(" iter ") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  ASSERT_NE(slurp(log).find(" iter "), std::string::npos) << slurp(log);
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status)) << slurp(log);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(log);
+  test::CmgProcess plan(dir / "log",
+                        {"plan", problem, "--sdf-resolution", "128", "--no-cache", "--threads", "1",
+                         "--time-limit", "300", "--out", dir.string()});
+  // The first progress line means the search is running.
+  ASSERT_TRUE(plan.wait_for(" iter ")) << plan.log();
+  EXPECT_EQ(plan.interrupt(), 130) << plan.log();
   const auto report = nlohmann::json::parse(slurp(dir / "twisted_slots.path.json"));
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "interrupted");
@@ -311,6 +293,35 @@ TEST(PlanE2E, InterruptStillWritesTheReport) {
     EXPECT_TRUE(name == "log" || name == "config.json" || name == "twisted_slots.path.json")
         << name;
   }
+}
+
+// Ctrl-C after the search, during the exact repair (2M exact samples make it ~15 s here, against
+// 1.4 s at the default): the run stops within a pose, writes the path it has, valid on the grid
+// but not checked, and says so; the report is not "solved".
+TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
+  const auto dir = test::scratch_dir("plan_interrupt_post");
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  test::CmgProcess plan(dir / "log",
+                        {"plan", problem, "--sdf-resolution", "128", "--no-cache", "--threads", "1",
+                         "--exact-samples", "2000000", "--out", dir.string()});
+  ASSERT_TRUE(plan.wait_for("post-processing")) << plan.log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  // Not a timed test (the machine may be loaded): the stop shows in the report. On a quiet
+  // machine the run ends 0.30 s after the signal, against ~13 s for the rest of the stage.
+  EXPECT_EQ(plan.interrupt(), 130) << plan.log();
+  EXPECT_NE(plan.log().find("INTERRUPTED"), std::string::npos) << plan.log();
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  EXPECT_EQ(report["status"], "interrupted");
+  EXPECT_NE(report["message"].get<std::string>().find("interrupted during post-processing"),
+            std::string::npos);
+  EXPECT_TRUE(report["max_penetration"].is_null());
+  EXPECT_TRUE(report["exact_check"].is_null());
+  ASSERT_TRUE(report["path_file"].is_string());
+  const Path path = read_path(report["path_file"].get<std::string>());
+  EXPECT_EQ(path.poses.size(), report["path"]["poses"].get<std::size_t>());
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 // A coarse sample set (500 per part, no crease samples) lets the planner's grid check miss points

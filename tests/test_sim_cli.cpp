@@ -1,12 +1,9 @@
 // End-to-end: `cmg replay` on a path file + sidecar written the way docs/formats.md says, its
 // report file, exit codes (0 pass, 1 fail, 2 bad input) and the MJCF it writes.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
-#include <csignal>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -96,34 +93,16 @@ nlohmann::json replay_json(const std::string& name, double sideways, const std::
 TEST(SimCli, InterruptStillWritesTheReport) {
   const auto dir = test::scratch_dir("sim_cli_interrupt");
   const auto path = write_peg_path(dir, "long", 0.0);
-  const auto report = dir / "report.json", log = dir / "log";
-  auto slurp = [](const std::filesystem::path& f) {  // "" until the child creates it
-    std::ifstream in(f);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    ::execl(CMG_EXE, CMG_EXE, "replay", path.c_str(), "--report", report.c_str(), "--max-step",
-            "0.00002", "--max-rotation", "0.00002", "--no-cache", "--threads", "2",
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  // Its first line comes once Ctrl-C is handled (not a fixed time: the machine may be loaded).
-  for (int i = 0; i < 1200 && slurp(log).find("replay: checking") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  ASSERT_NE(slurp(log).find("replay: checking"), std::string::npos) << slurp(log);
+  const auto report = dir / "report.json";
+  test::CmgProcess replay(
+      dir / "log", {"replay", path.string(), "--report", report.string(), "--max-step", "0.00002",
+                    "--max-rotation", "0.00002", "--no-cache", "--threads", "2"});
+  // Its first line comes once Ctrl-C is handled.
+  ASSERT_TRUE(replay.wait_for("replay: checking")) << replay.log();
   // Usually mid-way through the pose checks by then (set-up ~2 s, the checks ~15 s here).
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status)) << slurp(log);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(log);
-  EXPECT_NE(slurp(log).find("INTERRUPTED"), std::string::npos) << slurp(log);
+  EXPECT_EQ(replay.interrupt(), 130) << replay.log();
+  EXPECT_NE(replay.log().find("INTERRUPTED"), std::string::npos) << replay.log();
   const auto j = nlohmann::json::parse(read_file(report));
   EXPECT_EQ(j["verdict"], "interrupted");
   ASSERT_EQ(j["failures"].size(), 1u);
