@@ -187,6 +187,18 @@ TEST(BenchOmplLog, PropertiesSortedValuesEndWithSemicolonSpace) {
   EXPECT_TRUE(line.ends_with("; ")) << line;
 }
 
+// Booleans reach `cmg plan` as "--key=value", which suits flags and options that take a value;
+// false used to give nothing, so an option whose default is true could not be turned off.
+TEST(BenchSpecFile, PlanArgumentsPassBooleansWithTheirValue) {
+  const json params = {{"eta", 0.01},
+                       {"retraction", "adam"},
+                       {"no-tangent-cone", true},
+                       {"reverse-contacts", false}};
+  EXPECT_EQ(plan_arguments(params),
+            (std::vector<std::string>{"--eta", "0.01", "--no-tangent-cone=true", "--retraction",
+                                      "adam", "--reverse-contacts=false"}));
+}
+
 TEST(BenchSpecFile, PresetsAreTheDocumentedSweeps) {
   const BenchSpec q = preset("quick", "/data/rotational");
   EXPECT_EQ(q.instances, std::vector<std::string>{"/data/rotational"});

@@ -295,6 +295,18 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
   j = tiny_spec({"peg_in_hole"}, {"trrrt"}, 1);
   j["params"]["refine-factor"] = 5;
   expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "does not read it");
+  // A boolean reaches the planner with its value, false included (it was dropped before).
+  j = tiny_spec({"peg_in_hole"}, {"trrrt"}, 1);
+  j["params"]["reverse-contacts"] = false;
+  j["params"]["lazy-edges"] = true;
+  EXPECT_EQ(run("bench run " + write_spec(dir, j).string() + " --dry-run", dir / "bools"), 0);
+  const std::string bools = read_file(dir / "bools");
+  EXPECT_NE(bools.find("--reverse-contacts=false"), std::string::npos) << bools;
+  EXPECT_NE(bools.find("--lazy-edges=true"), std::string::npos) << bools;
+  j["params"]["equality-rescue"] = false;  // trrrt reads it; rrt does not
+  j["planners"] = {"rrt"};
+  j["params"].erase("reverse-contacts");
+  expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "does not read it");
   // A folder holding another sweep is refused, and so is merging different sweeps.
   const auto a = dir / "a", b = dir / "b";
   const auto exe = fake_planner(dir);

@@ -270,8 +270,11 @@ void validate(const BenchSpec& s, const std::vector<std::string>& known) {
 std::vector<std::string> plan_arguments(const json& params) {
   std::vector<std::string> args;
   for (const auto& [k, v] : params.items()) {  // sorted by key (nlohmann::json object)
+    // "--key=value" suits both kinds of boolean option: a flag (`--no-tangent-cone`) and one
+    // that takes a value (`--lazy-edges true`); false must reach the latter, whose default may
+    // be true (`--reverse-contacts`).
     if (v.is_boolean()) {
-      if (v.get<bool>()) args.push_back("--" + k);
+      args.push_back("--" + k + (v.get<bool>() ? "=true" : "=false"));
       continue;
     }
     args.push_back("--" + k);

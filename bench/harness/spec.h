@@ -52,8 +52,8 @@ void validate(const BenchSpec& spec, const std::vector<std::string>& known_plann
 /// Readable instance name: the folder of an instance.json, else the file stem, as [A-Za-z0-9_.-].
 std::string instance_name(const std::filesystem::path& instance);
 
-/// `cmg plan` arguments from overrides: numbers/strings -> "--key value", true -> "--key",
-/// false -> nothing.
+/// `cmg plan` arguments from overrides: numbers/strings -> "--key value", booleans ->
+/// "--key=true" / "--key=false".
 std::vector<std::string> plan_arguments(const nlohmann::json& params);
 
 /// 16 hex digits (FNV-1a 64) of a string; used for run ids and the spec hash.
