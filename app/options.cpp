@@ -1,5 +1,6 @@
 #include "app/options.h"
 
+#include <cctype>
 #include <iostream>
 #include <sstream>
 
@@ -12,6 +13,16 @@ const CLI::Validator kNonNegativeInteger(
       const bool digits =
           !value.empty() && value.find_first_not_of("0123456789") == std::string::npos;
       return digits ? std::string() : "must be a non-negative integer, got " + value;
+    },
+    "");
+
+const CLI::Validator kBooleanWord(
+    [](std::string& value) -> std::string {
+      std::string v = value;
+      for (char& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      for (const char* w : {"true", "false", "yes", "no", "on", "off", "1", "0"})
+        if (v == w) return std::string();
+      return "must be true or false (or yes/no, on/off, 1/0), got " + value;
     },
     "");
 
@@ -43,6 +54,7 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
   app.add_option(
          "--feature-samples", c.feature_samples,
          "also sample crease vertices and edges, where polyhedra penetrate deepest (true/false)")
+      ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Oracle");
   app.add_option("--crease-angle", c.features.crease_angle_deg,
@@ -59,6 +71,7 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
       ->group("Oracle");
   app.add_option("--reverse", c.oracle.reverse,
                  "also check static samples in the moving part's SDF (true/false)")
+      ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Oracle");
 }

@@ -32,6 +32,8 @@ SetupConfig resolve(const SetupOptions& options);
 
 /// For unsigned options (seeds): CLI11 would otherwise read "-1" as 2^64 - 1.
 extern const CLI::Validator kNonNegativeInteger;
+/// For bool options that take a value: CLI11 would otherwise read "-1" or "2" as a bool.
+extern const CLI::Validator kBooleanWord;
 
 /// Adds --exact-samples and --exact-below (the exact check of a path, planner/exact_depth.h).
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);

@@ -171,6 +171,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--reverse-contacts", c.extend.reverse_contacts,
                  "the extension also projects and retracts on the static part's samples inside "
                  "the moving part (reverse direction), not only the moving part's (true/false)")
+      ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Planner");
   app.add_option("--section-search", c.extend.section_search,
@@ -186,6 +187,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--equality-rescue", c.extend.equality_rescue,
                  "a tangent-cone step that fails is tried once more along TR-RRT's equality "
                  "projection (every contact kept) (true/false)")
+      ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Planner");
   app.add_flag("--no-tangent-cone", o.no_tangent_cone,
@@ -235,6 +237,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "certify a tree edge only when a path to the goal uses it (a failing edge is "
                  "repaired, see --lazy-repair-depth, or else its subtree is cut off); the path is "
                  "certified edge by edge before it counts (true/false)")
+      ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Planner");
   app.add_option("--lazy-repair-depth", c.lazy_repair_depth,

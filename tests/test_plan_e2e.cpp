@@ -409,6 +409,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --manifold-steps 101"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-edges true --local-fraction 0.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-edges maybe"), 2);
+  EXPECT_EQ(run("plan " + problem + " --lazy-edges -1"), 2);  // CLI11 alone reads it as false
+  EXPECT_EQ(run("plan " + problem + " --reverse-contacts 2"), 2);
+  EXPECT_EQ(run("plan " + problem + " --feature-samples -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth 9"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-retries -1"), 2);
