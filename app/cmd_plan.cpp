@@ -193,6 +193,9 @@ int run_plan(PlanOptions& o) {
     write_path(best.path, path_file);
   }
   if (best.interrupted) result.status = PlanStatus::kAbort;  // its path is written, unchecked
+  // Ctrl-C during a retry keeps the earlier, checked path (beyond delta by its exact check).
+  if (interrupt.interrupted() && solved && !best.exact_within)
+    result.message += " (Ctrl-C stopped the exact-check retries)";
   if (o.tree && !result.tree.empty()) {
     const std::string text = tree_text(result, norm);
     write_file_atomic(out_dir / (stem + ".tree"), text);
@@ -202,6 +205,7 @@ int run_plan(PlanOptions& o) {
   report["status"] = to_string(result.status);
   report["status_code"] = static_cast<int>(result.status);
   report["message"] = result.message;
+  report["interrupted"] = interrupt.interrupted();  // Ctrl-C or SIGTERM at any stage
   report["planning_time_s"] = planning_s;
   report["attempts"] = attempts;
   report["path_file"] = have_path ? json(path_file.string()) : json(nullptr);

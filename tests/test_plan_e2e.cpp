@@ -40,6 +40,7 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   const auto path_file = dir / (scene + ".path");
   const auto report = nlohmann::json::parse(slurp(sidecar_file(path_file)));
   EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_FALSE(report["interrupted"].get<bool>());
   EXPECT_EQ(report["planner"], "cmg");
   EXPECT_EQ(report["seed"].get<std::uint64_t>(), seed);
   EXPECT_EQ(report["path_file"].get<std::string>(), path_file.string());
@@ -285,6 +286,7 @@ TEST(PlanE2E, InterruptStillWritesTheReport) {
   const auto report = nlohmann::json::parse(slurp(dir / "twisted_slots.path.json"));
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "interrupted");
+  EXPECT_TRUE(report["interrupted"].get<bool>());
   EXPECT_TRUE(report["path_file"].is_null());
   EXPECT_GT(report["counts"]["iterations"].get<std::uint64_t>(), 0u);
   EXPECT_GT(report["counts"]["nodes"].get<std::uint64_t>(), 1u);
@@ -313,6 +315,7 @@ TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
   const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "interrupted");
+  EXPECT_TRUE(report["interrupted"].get<bool>());
   EXPECT_NE(report["message"].get<std::string>().find("interrupted during post-processing"),
             std::string::npos);
   EXPECT_TRUE(report["max_penetration"].is_null());
