@@ -109,9 +109,14 @@ CmgProcess::CmgProcess(const std::filesystem::path& log, const std::vector<std::
 }
 
 CmgProcess::~CmgProcess() {
-  if (pid_ <= 0) return;
+  if (pid_ <= 0 || exited_) return;
   ::kill(pid_, SIGKILL);
   ::waitpid(pid_, nullptr, 0);
+}
+
+bool CmgProcess::reap(int options) {
+  if (!exited_ && ::waitpid(pid_, &status_, options) == pid_) exited_ = true;
+  return exited_;
 }
 
 std::string CmgProcess::log() const {
@@ -119,9 +124,11 @@ std::string CmgProcess::log() const {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-bool CmgProcess::wait_for(const std::string& text, double seconds) const {
+bool CmgProcess::wait_for(const std::string& text, double seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (log().find(text) == std::string::npos) {
+    // A child that has ended will not write it (checked after it ends, for its last lines).
+    if (reap(WNOHANG)) return log().find(text) != std::string::npos;
     if (std::chrono::steady_clock::now() > end) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -130,11 +137,9 @@ bool CmgProcess::wait_for(const std::string& text, double seconds) const {
 
 int CmgProcess::interrupt() {
   if (pid_ <= 0) return -1;
-  ::kill(pid_, SIGINT);
-  int status = 0;
-  ::waitpid(pid_, &status, 0);
-  pid_ = -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (!exited_) ::kill(pid_, SIGINT);
+  reap(0);
+  return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
 }
 
 }  // namespace cmg::test

@@ -37,14 +37,18 @@ class CmgProcess {
   /// The log so far ("" until the child creates it).
   std::string log() const;
   /// Waits until the log holds `text` (not a fixed time: the machine may be loaded); false if
-  /// it never does within `seconds`.
-  bool wait_for(const std::string& text, double seconds = 120) const;
-  /// Sends SIGINT and waits: the exit code, or -1 if it did not exit normally.
+  /// it never does within `seconds`, or the child ends without writing it.
+  bool wait_for(const std::string& text, double seconds = 120);
+  /// Sends SIGINT (unless it has ended) and waits: the exit code, or -1 if it did not exit
+  /// normally.
   int interrupt();
 
  private:
+  bool reap(int options);  ///< waitpid with `options`; true once the child has ended
   std::filesystem::path log_;
   pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
 };
 
 }  // namespace cmg::test
