@@ -16,7 +16,7 @@ namespace cmg::app {
 /// One search's post-processed path and its checks (cmg plan's report keys).
 struct Processed {
   bool solved = false;       ///< the dense re-validation passed
-  bool interrupted = false;  ///< stopped before the checks (`path` is written, not checked)
+  bool interrupted = false;  ///< stopped before its checks finished (`path` is written, unchecked)
   bool exact_within = true;  ///< the exact check is within delta (or off)
   double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
   double max_penetration = 0.0;
