@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "models/stop_flag.h"
 #include "planner/exact_depth.h"
 #include "planner/exact_repair.h"
 #include "planner/planner_json.h"
@@ -15,7 +16,6 @@ using nlohmann::json;
 Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const PlanOptions& o,
                       const std::vector<Config>& search_path, std::uint64_t seed,
                       const std::atomic<bool>* stop) {
-  auto stopped = [stop] { return stop && stop->load(); };
   const Normalization& norm = p.normalized.normalization;
   const int threads =
       o.setup.config.sdf.threads;  // PlannerConfig::threads, as resolve_planner sets it
@@ -27,7 +27,7 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
   const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
   path = densify_chart(path, sv, o.output_resolution);
   double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
-  if (o.repair.target > 0 && o.exact.area_samples > 0 && !stopped()) {
+  if (o.repair.target > 0 && o.exact.area_samples > 0 && !stop_requested(stop)) {
     ExactRepairConfig rc = o.repair;
     rc.measure = o.exact;
     rc.max_edge = o.output_resolution;
@@ -59,7 +59,7 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
     out.message = "interrupted during post-processing: the path is written, but " + what;
     return finish();
   };
-  if (stopped()) return interrupted("it was not re-validated or checked exactly");
+  if (stop_requested(stop)) return interrupted("it was not re-validated or checked exactly");
   const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
   out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
   out.reval_json = {{"valid", rv.valid},

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "models/stop_flag.h"
 #include "models/surface_sampler.h"
 #include "planner/sdf_grid.h"
 
@@ -463,7 +464,6 @@ std::vector<ExactContact> exact_contacts(const PreparedProblem& pp, const DenseP
 ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pose>& poses,
                                 const ExactPathConfig& config, int threads,
                                 const std::atomic<bool>* stop) {
-  auto stopped = [stop] { return stop && stop->load(std::memory_order_relaxed); };
   const auto t0 = std::chrono::steady_clock::now();
   ExactPathCheck r;
   if (config.area_samples <= 0 || poses.empty()) return r;
@@ -481,8 +481,9 @@ ExactPathCheck exact_path_check(const PreparedProblem& pp, const std::vector<Pos
 #pragma omp parallel for schedule(dynamic) \
     num_threads(threads > 0 ? threads : omp_get_max_threads())
     for (int k = 0; k < n; ++k)
-      if (!stopped()) depth[k] = exact_depth(pp, dense, pose_to_config(poses[todo[k]])).depth;
-    if (stopped()) {
+      if (!stop_requested(stop))
+        depth[k] = exact_depth(pp, dense, pose_to_config(poses[todo[k]])).depth;
+    if (stop_requested(stop)) {
       r.interrupted = true;
       return r;
     }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "models/stop_flag.h"
 #include "planner/contact_extender.h"
 #include "planner/exact_depth.h"
 #include "planner/metric.h"
@@ -81,7 +82,7 @@ struct RepairContext {
   double edge_limit;  ///< -edge_limit x delta
   int threads;
   const std::atomic<bool>* stop;  ///< set: finish no more poses (nullptr: never)
-  bool stopped() const { return stop && stop->load(std::memory_order_relaxed); }
+  bool stopped() const { return stop_requested(stop); }
 };
 
 // Repairs path[at[k]] for every k with depth[k] < limit, in passes; each pass works on the poses

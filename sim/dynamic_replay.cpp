@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "models/stop_flag.h"
 #include "sim/mujoco_scene.h"
 #include "sim/replay.h"
 
@@ -83,7 +84,7 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   Pose interval_deepest;
   poses.front().dynamic_tracking = 0.0;
   while (d->time < end) {
-    if (interrupt && (r.steps & 255) == 0 && interrupt->load()) {
+    if ((r.steps & 255) == 0 && stop_requested(interrupt)) {
       r.interrupted = true;
       break;
     }

@@ -11,6 +11,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/stop_flag.h"
 #include "planner/disassembly_test.h"
 #include "sim/fcl_check.h"
 #include "sim/mujoco_scene.h"
@@ -168,12 +169,6 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   r.verdict = r.failures.empty() ? "pass" : "fail";
 }
 
-// Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
-// the piece-flagged poses are among them, since the allowance (>= delta) exceeds below x delta.
-bool stopped(const std::atomic<bool>* interrupt) {
-  return interrupt && interrupt->load(std::memory_order_relaxed);
-}
-
 // The statistics of the poses checked so far, and no verdict.
 void mark_interrupted(ReplayReport& r, const std::string& what) {
   if (!r.poses.empty()) deepest_poses(r);
@@ -181,6 +176,8 @@ void mark_interrupted(ReplayReport& r, const std::string& what) {
   r.failures.push_back("interrupted " + what + ": no verdict");
 }
 
+// Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
+// the piece-flagged poses are among them, since the allowance (>= delta) exceeds below x delta.
 // Returns false when the interrupt stopped it, with only the measured poses counted as examined.
 bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c,
                          const std::atomic<bool>* interrupt) {
@@ -213,7 +210,7 @@ bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
 #pragma omp parallel for schedule(dynamic, 4) \
     num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
   for (int k = 0; k < n; ++k) {
-    if (stopped(interrupt)) continue;  // the rest stay NaN (not examined)
+    if (stop_requested(interrupt)) continue;  // the rest stay NaN (not examined)
     PoseCheck& pc = r.poses[jobs[k].first];
     if (jobs[k].second)
       pc.dynamic_point_depth = depth.at(pc.dynamic_deepest.isometry()).clearance;
@@ -329,7 +326,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
       MujocoKinematic kin(model);
 #pragma omp for schedule(dynamic, 4)
       for (int i = 0; i < n; ++i) {
-        if (stopped(interrupt)) continue;
+        if (stop_requested(interrupt)) continue;
         PoseCheck& pc = r.poses[i];
         const Eigen::Isometry3d iso = pc.pose.isometry();
         double t = thread_cpu();
@@ -359,7 +356,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   r.mujoco_seconds = t_mj;
   r.fcl_seconds = t_fcl;
   // (A flag set after the last pose is seen by the next stage instead.)
-  if (stopped(interrupt) && std::find(checked.begin(), checked.end(), 0) != checked.end()) {
+  if (stop_requested(interrupt) && std::find(checked.begin(), checked.end(), 0) != checked.end()) {
     std::vector<PoseCheck> done;
     for (std::size_t i = 0; i < r.poses.size(); ++i)
       if (checked[i]) done.push_back(r.poses[i]);
@@ -389,7 +386,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   }
 
   r.scene.xml.clear();
-  if (c.dynamic && stopped(interrupt)) {
+  if (c.dynamic && stop_requested(interrupt)) {
     mark_interrupted(r, "before the dynamic run (every pose checked by SDF, MuJoCo and FCL)");
     return r;
   }
