@@ -254,7 +254,8 @@ int run_plan(PlanOptions& o) {
   write_file_atomic(report_file, report.dump(2) + "\n");
 
   std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n", pc.planner.c_str(),
-              solved                                ? "SOLVED"
+              solved && interrupt.interrupted()     ? "SOLVED, then INTERRUPTED"
+              : solved                              ? "SOLVED"
               : result.status == PlanStatus::kAbort ? "INTERRUPTED, not solved"
                                                     : "not solved",
               report["planning_time_s"].get<double>(),
@@ -283,6 +284,9 @@ int run_plan(PlanOptions& o) {
     return kInputError;
   }
   if (result.status == PlanStatus::kAbort) return kInterrupted;
+  // Ctrl-C that stopped only the retries (or came after the checks): the report and the kept path
+  // are complete, but the run did not do all it was asked, so a script must not read 0.
+  if (interrupt.interrupted()) return kInterrupted;
   return solved ? verify_code : kFailed;
 }
 

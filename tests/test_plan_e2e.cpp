@@ -327,6 +327,53 @@ TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
+// Ctrl-C during the `--exact-retries` searches: 50 samples per part make every ring_on_rod path
+// about 1.8 delta deep by the exact check, so the run keeps searching (0.3 s per attempt) until
+// the signal. It keeps the earlier path, solved on the grid and written whole, says that Ctrl-C
+// stopped the retries, and exits 130 like every interrupted run (it exited 0 until session 24).
+TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
+  const auto dir = test::scratch_dir("plan_interrupt_retries");
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  test::CmgProcess plan(dir / "log", {"plan",
+                                      problem,
+                                      "--feature-samples",
+                                      "false",
+                                      "--sdf-resolution",
+                                      "64",
+                                      "--no-cache",
+                                      "--exact-repair",
+                                      "0",
+                                      "--samples",
+                                      "50",
+                                      "--seed",
+                                      "3",
+                                      "--threads",
+                                      "2",
+                                      "--workspace",
+                                      "1",
+                                      "--time-limit",
+                                      "300",
+                                      "--exact-retries",
+                                      "100000",
+                                      "--out",
+                                      dir.string()});
+  ASSERT_TRUE(plan.wait_for("(retry 3 of")) << plan.log();
+  EXPECT_EQ(plan.interrupt(), 130) << plan.log();
+  EXPECT_NE(plan.log().find("SOLVED, then INTERRUPTED"), std::string::npos) << plan.log();
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_TRUE(report["interrupted"].get<bool>());
+  EXPECT_EQ(report["status"], "exact solution");
+  EXPECT_NE(report["message"].get<std::string>().find("Ctrl-C stopped the exact-check retries"),
+            std::string::npos);
+  EXPECT_GE(report["attempts"].size(), 4u);
+  EXPECT_FALSE(report["exact_check"]["within_delta"].get<bool>());
+  ASSERT_TRUE(report["path_file"].is_string());
+  const Path path = read_path(report["path_file"].get<std::string>());
+  EXPECT_EQ(path.poses.size(), report["path"]["poses"].get<std::size_t>());
+  EXPECT_TRUE(report["revalidation"]["valid"].get<bool>());
+}
+
 // A coarse sample set (500 per part, no crease samples) lets the planner's grid check miss points
 // between samples, so its first ring_on_rod path is beyond delta by the exact check (1.07 delta,
 // repair off). `--exact-retries` then searches again with derived seeds: the report lists every
