@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace cmg {
 
@@ -25,11 +26,20 @@ void sort_deepest_first(std::vector<Contact>& contacts) {
 }
 }  // namespace
 
-void cluster_greedy(std::vector<Contact>& contacts, int max_clusters, double cosine,
+void cluster_greedy(const std::vector<Contact>& contacts, int max_clusters, double cosine,
                     std::vector<ConstraintRow>& clusters) {
   clusters.clear();
-  sort_deepest_first(contacts);
-  for (const auto& contact : contacts) {
+  // Sorting (distance, index) keys instead of the 88-byte contacts: std::sort makes the same
+  // comparisons on the same distances, so the visiting order (ties included) is the one sorting
+  // the contacts gave, at a fraction of the moves (the sort was 7 % of an 08862 run).
+  thread_local std::vector<std::pair<float, int>> order;
+  order.resize(contacts.size());
+  for (std::size_t i = 0; i < contacts.size(); ++i)
+    order[i] = {contacts[i].distance, static_cast<int>(i)};
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [distance, index] : order) {
+    const Contact& contact = contacts[index];
     const double n = contact.row.norm();
     if (n < 1e-9) continue;
     const ConstraintRow r = contact.row / n;

@@ -19,8 +19,9 @@ const char* to_string(ContactClustering c);
 /// "greedy" | "kmeans"; anything else is an InputError naming the value.
 ContactClustering parse_contact_clustering(const std::string& name);
 
-/// Sorts `contacts` deepest first and writes at most `max_clusters` rows to `clusters`.
-void cluster_greedy(std::vector<Contact>& contacts, int max_clusters, double cosine,
+/// Visits `contacts` deepest first (without reordering them) and writes at most `max_clusters`
+/// rows to `clusters`: a row within `cosine` of a kept one joins it.
+void cluster_greedy(const std::vector<Contact>& contacts, int max_clusters, double cosine,
                     std::vector<ConstraintRow>& clusters);
 
 /// Sorts `contacts` deepest first and writes TR-RRT's K-means constraint rows to `clusters`.

@@ -1,7 +1,8 @@
 // Contact clustering: K-means against brute force, the silhouette against a hand computation,
-// and TR-RRT's choice of k.
+// TR-RRT's choice of k, and the greedy clusters by hand and against their definition.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -126,6 +127,74 @@ TEST(ContactClustering, KMeansChoosesKBySilhouetteLikeTrRrt) {
   std::vector<Contact> none;
   cluster_kmeans(none, clusters);
   EXPECT_TRUE(clusters.empty());
+}
+
+Contact contact(const ConstraintRow& r, float distance) {
+  Contact c;
+  c.row = r;
+  c.distance = distance;
+  return c;
+}
+
+// Greedy clusters by hand: deepest first, a row within the cosine of a kept one joins it, a zero
+// row is skipped, at most max_clusters rows; the contacts keep their order.
+TEST(ContactClustering, GreedyKeepsTheDeepestRowOfEachDirection) {
+  ConstraintRow e[4];
+  for (int i = 0; i < 4; ++i) e[i] = ConstraintRow::Unit(i);
+  const ConstraintRow near_e0 = (e[0] + 0.1 * e[1]).eval();  // cosine 0.995 with e0
+  const std::vector<Contact> contacts = {
+      contact(e[0], -3.0f),    contact(2.0 * e[1], -1.0f), contact(ConstraintRow::Zero(), -9.0f),
+      contact(near_e0, -5.0f), contact(-e[0], -2.0f),      contact(e[2], -0.5f),
+      contact(e[3], -0.1f)};
+  std::vector<ConstraintRow> clusters;
+  cluster_greedy(contacts, 4, 0.9, clusters);
+  ASSERT_EQ(clusters.size(), 4u);
+  EXPECT_EQ(clusters[0], near_e0);  // the deepest; e0 (-3) joins it
+  EXPECT_EQ(clusters[1], -e[0]);
+  EXPECT_EQ(clusters[2], 2.0 * e[1]);  // the row as it is, not normalized
+  EXPECT_EQ(clusters[3], e[2]);        // the fourth: e3 is left out
+  EXPECT_EQ(contacts[0].distance, -3.0f);
+  cluster_greedy(contacts, 8, 0.9, clusters);
+  EXPECT_EQ(clusters.size(), 5u);
+  cluster_greedy(contacts, 8, 0.999, clusters);  // now e0 and near_e0 are two directions
+  EXPECT_EQ(clusters.size(), 6u);
+  cluster_greedy({}, 4, 0.9, clusters);
+  EXPECT_TRUE(clusters.empty());
+}
+
+// Against the definition on random contacts: sort a copy deepest first, then keep each row whose
+// cosine with every kept row is at most the threshold.
+TEST(ContactClustering, GreedyMatchesTheDefinitionOnRandomContacts) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<float> depth(-0.01f, 0.005f);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<Contact> contacts;
+    const int n = 1 + trial * 7;
+    for (int i = 0; i < n; ++i) {
+      ConstraintRow r;
+      for (int d = 0; d < 6; ++d) r[d] = g(rng);
+      contacts.push_back(contact(r, depth(rng)));
+    }
+    const int max_clusters = 1 + trial % 6;
+    const double cosine = trial % 2 ? 0.9 : 0.5;
+    std::vector<Contact> sorted = contacts;
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const Contact& a, const Contact& b) { return a.distance < b.distance; });
+    std::vector<ConstraintRow> expected;
+    for (const auto& c : sorted) {
+      bool joins = false;
+      for (const auto& k : expected)
+        joins = joins || k.normalized().dot(c.row.normalized()) > cosine;
+      if (!joins) expected.push_back(c.row);
+      if (static_cast<int>(expected.size()) == max_clusters) break;
+    }
+    std::vector<ConstraintRow> clusters;
+    cluster_greedy(contacts, max_clusters, cosine, clusters);
+    ASSERT_EQ(clusters.size(), expected.size()) << trial;
+    for (std::size_t i = 0; i < clusters.size(); ++i)
+      EXPECT_TRUE(clusters[i] == expected[i]) << trial << " " << i;
+  }
 }
 
 TEST(ContactClustering, NamesRoundTripAndTyposAreRejected) {
