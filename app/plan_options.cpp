@@ -2,6 +2,7 @@
 #include "app/plan_options.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "models/error.h"
@@ -60,6 +61,12 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
   }
 }
 
+std::string shortest(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 }  // namespace
 
 PlannerConfig resolve_planner(const PlanOptions& o) {
@@ -87,8 +94,10 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   if (use_ompl && pc.goal_test != "pose")
     throw InputError("--goal-test " + pc.goal_test +
                      ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
-  if (!(o.output_resolution > 0) || !(o.validation_resolution > 0))
-    throw InputError("--output-resolution and --validation-resolution must be positive");
+  // Finer than 1e-6 (delta / 5000) a path would need millions of poses or checks per unit.
+  if (!(o.output_resolution >= 1e-6) || !(o.validation_resolution >= 1e-6))
+    throw InputError("--output-resolution and --validation-resolution must be at least 1e-6, got " +
+                     shortest(o.output_resolution) + " and " + shortest(o.validation_resolution));
   validate(o.exact);
   if (!(o.repair.target >= 0 && o.repair.target <= 1))
     throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +
@@ -268,11 +277,11 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
       ->capture_default_str()
       ->group("Output");
   app.add_option("--output-resolution", o.output_resolution,
-                 "max sample displacement between written poses (normalized)")
+                 "max sample displacement between written poses (normalized, >= 1e-6)")
       ->capture_default_str()
       ->group("Output");
   app.add_option("--validation-resolution", o.validation_resolution,
-                 "max sample displacement between re-validation checks (normalized)")
+                 "max sample displacement between re-validation checks (normalized, >= 1e-6)")
       ->capture_default_str()
       ->group("Output");
   add_exact_check_options(app, o.exact);

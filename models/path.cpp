@@ -69,7 +69,7 @@ nlohmann::json read_sidecar(const std::filesystem::path& path_file) {
                      " (it names the problem; written by `cmg plan`)");
   try {
     return nlohmann::json::parse(read_file(file));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or a number overflow
     throw InputError("path sidecar " + file.string() + " is not valid JSON: " + e.what());
   }
 }
@@ -98,8 +98,11 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     const Pose& b = path.poses[i];
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
-    const int steps =
-        std::max(1, static_cast<int>(std::ceil(std::max(dt / max_translation, dr / max_rotation))));
+    const double want = std::ceil(std::max(dt / max_translation, dr / max_rotation));
+    if (!(want <= 1e8))  // an int would overflow (and check 1 pose), or it would never end
+      throw InputError("densify: poses " + std::to_string(i - 1) + " and " + std::to_string(i) +
+                       " would need more than 1e8 steps at these step limits (too fine)");
+    const int steps = std::max(1, static_cast<int>(want));
     for (int s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;
       Pose p;

@@ -95,7 +95,7 @@ Problem load_problem(const std::filesystem::path& file) {
   json root;
   try {
     root = json::parse(read_file(file));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw InputError("problem file " + name + " is not valid JSON: " + e.what());
   }
   const std::string where = name;
@@ -195,6 +195,26 @@ NormalizedProblem normalize(const Problem& problem) {
   out.moving_part = problem.moving_mesh.translated_scaled(-out.normalization.moving_offset, s);
   out.start = out.normalization.to_normalized(problem.start);
   out.goal = out.normalization.to_normalized(problem.goal);
+  // The oracle transforms its samples in single precision, and edge checks and step counts scale
+  // with the distance, so far poses are not checked meaningfully: a goal at 1e30 gave a
+  // "re-validated" two-pose path (the step count overflowed: 2 checks over 1e30 units).
+  constexpr double kMaxReach = 1000.0;  // assembly radii
+  const double goal_reach = out.goal.position.norm();
+  if (!(goal_reach <= kMaxReach))
+    throw InputError("problem " + problem.name + ": the goal is " + fmt(goal_reach) +
+                     " assembly radii (" + fmt(goal_reach * radius) +
+                     " input units) from the assembled pair; at most " + fmt(kMaxReach) +
+                     " are supported (single-precision collision checks): check the goal's units");
+  for (const auto* part : {&out.static_part, &out.moving_part}) {
+    const Eigen::AlignedBox3d b = part->bounds();
+    const double part_radius = 0.5 * b.sizes().norm();
+    if (!(part_radius * kMaxReach >= 1.0))
+      throw InputError("problem " + problem.name + ": the " +
+                       (part == &out.static_part ? "static" : "moving") + " part (radius " +
+                       fmt(part_radius * radius) + " input units) is over " + fmt(kMaxReach) +
+                       " times smaller than the start's assembly (radius " + fmt(radius) +
+                       "): check the start pose and the meshes' units");
+  }
   return out;
 }
 

@@ -33,7 +33,7 @@ std::vector<Config> densify_chart(const std::vector<Config>& path, const StateVa
   out.push_back(path.front());
   for (std::size_t i = 1; i < path.size(); ++i) {
     const double disp = validity.displacement(path[i - 1], path[i]);
-    const int steps = std::max(1, static_cast<int>(std::ceil(disp / max_displacement)));
+    const int steps = interpolation_steps(disp, max_displacement);
     for (int s = 1; s < steps; ++s)
       out.push_back(interpolate(path[i - 1], path[i], static_cast<double>(s) / steps));
     out.push_back(path[i]);
@@ -75,7 +75,7 @@ Revalidation revalidate(const std::vector<Pose>& poses, const ClearanceOracle& o
     const double rho = std::max(radius, static_radius + std::max(a.position.norm(), b.position.norm()));
     const double disp = (b.position - a.position).norm() +
                         rho * a.orientation.angularDistance(b.orientation);
-    const int steps = std::max(1, static_cast<int>(std::ceil(disp / resolution)));
+    const int steps = interpolation_steps(disp, resolution);
     for (int s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;
       Pose p;

@@ -490,8 +490,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     auto emit_edge = [&](const Config& a_cur, const Config& b_cur, const Eigen::Matrix3d& fe) {
       const Eigen::Matrix3d to_e = fe * current_t, to_oracle = fe.transpose();
       const Config a = rotate_config(to_e, a_cur), b = rotate_config(to_e, b_cur);
-      const int steps =
-          std::max(1, static_cast<int>(std::ceil(sv.displacement(a, b) / config.path_resolution)));
+      const int steps = interpolation_steps(sv.displacement(a, b), config.path_resolution);
       for (int k = 1; k <= steps; ++k)
         result.path.push_back(rotate_config(to_oracle, interpolate(a, b, double(k) / steps)));
     };

@@ -447,6 +447,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --step-halvings 11"), 2);
   EXPECT_EQ(run("plan " + problem + " --section-search -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-repair 1.5"), 2);
+  // A resolution whose step count overflowed re-validated each edge at its ends only.
+  EXPECT_EQ(run("plan " + problem + " --validation-resolution 1e-12"), 2);
+  EXPECT_EQ(run("plan " + problem + " --output-resolution 1e-7"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.99"), 2);  // below -node_margin

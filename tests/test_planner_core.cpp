@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <string>
 
+#include "models/error.h"
+#include "models/path.h"
 #include "planner/metric.h"
 #include "planner/nearest_neighbor.h"
 #include "planner/rrt_planner.h"
@@ -92,6 +95,27 @@ TEST(Metric, RotationTravelBoundHoldsAndIsTight) {
   b[5] = 0.6;  // yaw +0.2
   EXPECT_NEAR(swept(a, b), rotation_travel_bound(0.3, 0.0, 0.2), 1e-6);
   EXPECT_NEAR(rotation_travel_bound(0.3, 0.0, 0.2), 0.5, 1e-12);
+}
+
+// Step counts for densifying and re-validating a motion: the smallest count that keeps each step
+// within the resolution, and an InputError where the count would not fit (it overflowed to one
+// step before, which re-validated a motion at its two ends only).
+TEST(Metric, InterpolationStepsAreExactOrRefused) {
+  EXPECT_EQ(interpolation_steps(0.0, 0.01), 1);
+  EXPECT_EQ(interpolation_steps(0.01, 0.01), 1);
+  EXPECT_EQ(interpolation_steps(0.0101, 0.01), 2);
+  EXPECT_EQ(interpolation_steps(1.0, 0.001), 1000);
+  EXPECT_EQ(interpolation_steps(1.0, 1e-8), 100000000);
+  EXPECT_THROW(interpolation_steps(1.0, 1e-9), InputError);
+  EXPECT_THROW(interpolation_steps(1e30, 0.001), InputError);
+  EXPECT_THROW(interpolation_steps(std::nan(""), 0.001), InputError);
+  EXPECT_THROW(interpolation_steps(1.0, 0.0), InputError);
+  // densify (the replay's) follows the same rule.
+  Path path;
+  path.poses.resize(2);
+  path.poses[1].position = Eigen::Vector3d(1, 0, 0);
+  EXPECT_EQ(densify(path, 0.25, 1.0).poses.size(), 5u);
+  EXPECT_THROW(densify(path, 1e-14, 1.0), InputError);
 }
 
 TEST(Workspace, AutoHoldsTheAssemblyStartAndGoalWithOneRadiusToSpare) {

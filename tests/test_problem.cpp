@@ -99,6 +99,35 @@ TEST(Problem, MissingPiecesAreNamed) {
   EXPECT_NE(error_of(dir / "absent.json").find("not found"), std::string::npos);
 }
 
+// Poses so far from the assembly that single-precision checks lose them: a goal at 1e30 used to
+// plan a "re-validated" two-pose path (the step count overflowed). Also a number JSON cannot hold.
+TEST(Problem, RejectsPosesTooFarForTheCollisionChecks) {
+  auto normalize_error = [](const json& j, const std::string& name) {
+    try {
+      normalize(load_problem(write_instance(name, j)));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  json j = good_instance();
+  j["moving"]["goal"]["position"] = {1000, 0, 0};  // about 400 assembly radii: allowed
+  EXPECT_EQ(normalize_error(j, "far_ok"), "");
+  j["moving"]["goal"]["position"] = {1e30, 0, 0};
+  std::string e = normalize_error(j, "far_goal");
+  EXPECT_NE(e.find("the goal is"), std::string::npos) << e;
+  EXPECT_NE(e.find("assembly radii"), std::string::npos) << e;
+  j = good_instance();
+  j["moving"]["start"]["position"] = {1e6, 0, 0};  // both parts tiny against the pair's extent
+  e = normalize_error(j, "far_start");
+  EXPECT_NE(e.find("static part"), std::string::npos) << e;
+  const auto dir = test::scratch_dir("problem_overflow");
+  std::ofstream(dir / "instance.json")
+      << good_instance().dump().replace(good_instance().dump().find("[5,0,0]"), 7, "[1e400,0,0]");
+  e = error_of(dir / "instance.json");
+  EXPECT_NE(e.find("not valid JSON"), std::string::npos) << e;
+}
+
 TEST(Problem, NormalizationFitsUnitSphereAndRoundTrips) {
   json j = good_instance();
   j["static"]["pose"] = {{"position", {1, 2, 3}}, {"quaternion_wxyz", {0.5, 0.5, 0.5, 0.5}}};

@@ -130,7 +130,7 @@ BenchSpec load_spec(const fs::path& file) {
   json j;
   try {
     j = json::parse(read_file(file));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
   try {
