@@ -79,9 +79,13 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != o.workspace.size() || !(pc.workspace > 0) || !std::isfinite(pc.workspace))
-      throw InputError("--workspace must be auto or a positive number, got \"" + o.workspace +
-                       "\"");
+    // Above 1e4 nothing is gained (goals lie within 1,000 radii), and past float range (3.4e38)
+    // the samples overflowed and crashed the oracle.
+    if (used != o.workspace.size() || !(pc.workspace > 0) || !(pc.workspace <= 1e4))
+      throw InputError(
+          "--workspace must be auto or a number in (0, 10000] (normalized: the "
+          "assembled pair has radius 1), got \"" +
+          o.workspace + "\"");
   }
   pc.keep_tree = o.tree;
   pc.threads = o.setup.config.sdf.threads;
@@ -215,7 +219,8 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
       ->group("Planner");
   app.add_option(
          "--workspace", o.workspace,
-         "translation sampling half-width (normalized); auto = max(1, largest |x|, |y|, |z| "
+         "translation sampling half-width (normalized, at most 10000); auto = max(1, largest "
+         "|x|, |y|, |z| "
          "of start and goal) + 1: the assembly, start and goal with one radius to "
          "spare")
       ->capture_default_str()

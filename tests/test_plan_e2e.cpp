@@ -471,6 +471,8 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --workspace 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace 2x"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace nan"), 2);
+  EXPECT_EQ(run("plan " + problem + " --workspace 1e39"), 2);  // crashed (float overflow)
+  EXPECT_EQ(run("plan " + problem + " --workspace 20000"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace automatic"), 2);
   EXPECT_EQ(run("plan " + problem + " --rotation-interval -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --shortcut-attempts -1"), 2);
