@@ -1,6 +1,7 @@
 #include "models/path.h"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "models/atomic_file.h"
@@ -99,9 +100,14 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
     const double want = std::ceil(std::max(dt / max_translation, dr / max_rotation));
-    if (!(want <= 1e8))  // an int would overflow (and check 1 pose), or it would never end
-      throw InputError("densify: poses " + std::to_string(i - 1) + " and " + std::to_string(i) +
-                       " would need more than 1e8 steps at these step limits (too fine)");
+    if (!(want <= 1e8)) {  // an int would overflow (and check 1 pose), or it would never end
+      char why[256];
+      std::snprintf(why, sizeof why,
+                    "densify: poses %zu and %zu are %g apart and %g rad: more than 1e8 steps of at "
+                    "most %g and %g rad (a far pose, or step limits too fine)",
+                    i - 1, i, dt, dr, max_translation, max_rotation);
+      throw InputError(why);
+    }
     const int steps = std::max(1, static_cast<int>(want));
     for (int s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;

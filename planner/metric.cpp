@@ -31,7 +31,7 @@ int interpolation_steps(double travel, double resolution) {
   constexpr double kMaxSteps = 1e8;
   const double steps = std::ceil(travel / resolution);
   if (!(resolution > 0) || !(travel >= 0) || !(steps <= kMaxSteps))
-    throw InputError("a motion of " + std::to_string(travel) + " (normalized) at resolution " +
+    throw InputError("a motion of " + fmt(travel) + " (normalized) at resolution " +
                      fmt(resolution) + " needs more than 1e8 steps: the resolution is too fine");
   return std::max(1, static_cast<int>(steps));
 }
