@@ -66,7 +66,8 @@ void validate(const sim::ReplayConfig& c) {
   check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0,
         "--speed and --angular-speed must be > 0");
   check(c.threads >= 0, "--threads must be >= 0");
-  check(c.point_depth.area_samples >= 0, "--point-samples must be >= 0");
+  check(c.point_depth.area_samples >= 0 && c.point_depth.area_samples <= 10000000,
+        "--point-samples must be in [0, 10000000]");
   check(c.point_check_below >= 0 && c.point_check_below <= 1,
         "--point-check-below must be in [0, 1]");
 }

@@ -1,13 +1,26 @@
 // cmg: plan, prove and show tight two-part assembly motions. One executable, subcommands.
+#include <unistd.h>
 #include <CLI/CLI.hpp>
+
+#include <cstdlib>
 #include <iostream>
 #include <map>
+#include <new>
 
 #include "app/commands.h"
 #include "app/options.h"
 #include "models/error.h"
 
 int main(int argc, char** argv) {
+  // Out of memory in any thread (most allocations run inside OpenMP regions, which cannot pass an
+  // exception on, so std::terminate aborted with a core dump): say so and exit.
+  std::set_new_handler([] {
+    static const char message[] =
+        "error: out of memory (lower --samples, --exact-samples, --point-samples or "
+        "--sdf-resolution, or raise the memory limit)\n";
+    [[maybe_unused]] const auto written = write(STDERR_FILENO, message, sizeof message - 1);
+    std::_Exit(cmg::app::kFailed);
+  });
   CLI::App app{"cmg: CMG-RRT planning of tight two-part assemblies, with verified paths"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "cmg 0.1.0");

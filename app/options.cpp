@@ -111,8 +111,8 @@ void add_exact_check_options(CLI::App& app, ExactPathConfig& c) {
 }
 
 void validate(const ExactPathConfig& c) {
-  if (c.area_samples < 0)
-    throw InputError("--exact-samples must be >= 0 (0 = no exact check), got " +
+  if (c.area_samples < 0 || c.area_samples > 10000000)  // as --samples; 1e9 ran out of memory
+    throw InputError("--exact-samples must be in [0, 10000000] (0 = no exact check), got " +
                      std::to_string(c.area_samples));
   if (!(c.check_below >= 0 && c.check_below < 1))
     throw InputError("--exact-below must be in [0, 1), got " + std::to_string(c.check_below));

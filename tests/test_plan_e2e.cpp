@@ -434,6 +434,22 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   EXPECT_NEAR(sparse["planning_time_s"].get<double>(), sum(b, shallowest), 1e-6);
 }
 
+// Out of memory inside the search's OpenMP region: a clear message and exit 1, where
+// std::terminate used to abort (SIGABRT, core dump). 10M samples under a 3 GB address-space cap.
+TEST(PlanE2E, OutOfMemoryIsReportedNotAborted) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
+  const auto dir = test::scratch_dir("plan_oom");
+  const std::string cmd =
+      "ulimit -v 3000000; " + std::string(CMG_EXE) + " plan " + problem +
+      " --samples 10000000 --sdf-resolution 64 --no-cache --quiet --time-limit 60 --out " +
+      dir.string() + " > " + (dir / "out").string() + " 2> " + (dir / "err").string();
+  const int status = std::system(("bash -c '" + cmd + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_NE(slurp(dir / "err").find("error: out of memory"), std::string::npos)
+      << slurp(dir / "err");
+}
+
 TEST(PlanE2E, BadParametersAreRejected) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
   EXPECT_EQ(run("plan " + problem + " --planner nope"), 2);
@@ -454,6 +470,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.99"), 2);  // below -node_margin
   EXPECT_EQ(run("plan " + problem + " --exact-samples -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-samples 20000000"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-below 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --local-fraction 1.5"), 2);
   EXPECT_EQ(run("plan " + problem + " --local-cell 0"), 2);

@@ -156,6 +156,12 @@ TEST(SimCli, BadInputExitsWithTwo) {
   std::ofstream(bad) << "0 0 0 1 2\n";
   EXPECT_EQ(replay(bad.string() + kOpts, dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "opt", 0.0).string() + " --max-step -1", dir).code, 2);
+  // A step count that overflowed int checked the path poses only, and said PASS.
+  r = replay(write_peg_path(dir, "fine", 0.0).string() + " --max-step 1e-14", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("more than 1e8 steps"), std::string::npos) << r.err;
+  EXPECT_EQ(replay(write_peg_path(dir, "ps", 0.0).string() + " --point-samples 20000000", dir).code,
+            2);
   EXPECT_EQ(replay(write_peg_path(dir, "ex", 0.0).string() + " --exact-below 1.5", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
             2);
