@@ -1,6 +1,8 @@
 #include "app/options.h"
 
 #include <cctype>
+#include <cerrno>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 
@@ -12,7 +14,12 @@ const CLI::Validator kNonNegativeInteger(
     [](std::string& value) -> std::string {
       const bool digits =
           !value.empty() && value.find_first_not_of("0123456789") == std::string::npos;
-      return digits ? std::string() : "must be a non-negative integer, got " + value;
+      if (!digits) return "must be a non-negative integer, got " + value;
+      // Larger values were silently saturated to 2^64 - 1 by the conversion.
+      errno = 0;
+      std::strtoull(value.c_str(), nullptr, 10);
+      return errno == ERANGE ? "must be at most 18446744073709551615 (2^64 - 1), got " + value
+                             : std::string();
     },
     "");
 

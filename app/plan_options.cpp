@@ -94,6 +94,9 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   pc.extend.clustering = parse_contact_clustering(o.clustering);
   const bool use_ompl = uses_ompl(pc);
   if (!use_ompl) validate(pc);  // first: an unknown planner name is the clearer error
+  // Every planner, OMPL's too: 1e300 s overflowed OMPL's clock and stopped it at once.
+  if (!(pc.time_limit > 0 && pc.time_limit <= 1e7))
+    throw InputError("--time-limit must be in (0, 1e7] seconds, got " + shortest(pc.time_limit));
   check_options_apply(o.given, pc, use_ompl);
   if (use_ompl && pc.goal_test != "pose")
     throw InputError("--goal-test " + pc.goal_test +
@@ -128,8 +131,10 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--planner", c.planner,
                  "cmg | trrrt | rrt | RRTConnect | BKPIECE1 | PRMstar | BITstar (OMPL)")
       ->capture_default_str();
-  app.add_option("--time-limit", c.time_limit, "seconds of search")->capture_default_str();
-  app.add_option("--max-iterations", c.max_iterations, "extensions (0 = no limit)")
+  app.add_option("--time-limit", c.time_limit, "seconds of search (at most 1e7)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", c.max_iterations,
+                 "extensions (checked after each round of --batch; 0 = no limit)")
       ->check(kNonNegativeInteger)
       ->capture_default_str();
   app.add_option("--seed", c.seed, "planner seed")

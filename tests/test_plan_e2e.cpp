@@ -455,7 +455,10 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --planner nope"), 2);
   EXPECT_EQ(run("plan " + problem + " --time-limit -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --eta 0"), 2);
-  EXPECT_EQ(run("plan " + problem + " --seed -1"), 2);  // not 2^64 - 1
+  EXPECT_EQ(run("plan " + problem + " --seed -1"), 2);                    // not 2^64 - 1
+  EXPECT_EQ(run("plan " + problem + " --seed 18446744073709551616"), 2);  // was saturated
+  EXPECT_EQ(run("plan " + problem + " --time-limit 1e300"), 2);
+  EXPECT_EQ(run("plan " + problem + " --planner RRTConnect --time-limit 1e300"), 2);  // ran 0 s
   EXPECT_EQ(run("plan " + problem + " --sample-seed -2"), 2);
   EXPECT_EQ(run("plan " + problem + " --max-iterations -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retraction adamw"), 2);
