@@ -63,8 +63,13 @@ void validate(const sim::ReplayConfig& c) {
             std::to_string(c.decomposition.min_thickness));
   check(c.mjcf.margin > 0, "--margin must be > 0");
   check(c.mjcf.timestep > 0 && c.mjcf.timestep <= 0.01, "--timestep must be in (0, 0.01]");
-  check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0,
-        "--speed and --angular-speed must be > 0");
+  check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0 &&
+            std::isfinite(c.dynamic_config.speed) && std::isfinite(c.dynamic_config.angular_speed),
+        "--speed and --angular-speed must be positive numbers");
+  // NaN passed every comparison of the goal test (PASS), and NaN gravity hung the dynamic run.
+  check(c.dynamic_config.goal_tolerance > 0 && std::isfinite(c.dynamic_config.goal_tolerance),
+        "--goal-tolerance must be a positive number");
+  check(std::abs(c.mjcf.gravity) <= 1e3, "--gravity must be a number in [-1000, 1000]");
   check(c.threads >= 0, "--threads must be >= 0");
   check(c.point_depth.area_samples >= 0 && c.point_depth.area_samples <= 10000000,
         "--point-samples must be in [0, 10000000]");

@@ -95,8 +95,15 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
                                                : poses.back().pose;
     set_target(target);
     d->warning[mjWARN_CONTACTFULL].number = 0;
+    const double before = d->time;
     mj_step(m, d);
     ++r.steps;
+    if (d->warning[mjWARN_BADQACC].number > 0 || d->warning[mjWARN_BADQVEL].number > 0 ||
+        d->warning[mjWARN_BADQPOS].number > 0 || !(d->time > before)) {
+      r.diverged = true;
+      r.sim_time = before;
+      break;
+    }
     const ContactSummary cs = summarize_contacts(model, d);
     r.contact_overflows += cs.overflow;
     if (cs.contacts) {
@@ -132,9 +139,9 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   r.final_pose = body_pose();
   r.final_translation_error = (r.final_pose.position - goal.position).norm();
   r.final_rotation_error = r.final_pose.orientation.angularDistance(goal.orientation);
-  r.reached_goal = !r.stuck && r.final_translation_error <= c.goal_tolerance &&
+  r.reached_goal = !r.stuck && !r.diverged && r.final_translation_error <= c.goal_tolerance &&
                    r.final_rotation_error <= c.goal_rotation_tolerance;
-  r.sim_time = d->time;
+  if (!r.diverged) r.sim_time = d->time;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

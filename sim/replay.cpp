@@ -142,11 +142,14 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
     r.warnings.push_back("the path does not begin at the problem's start");
   if (r.dynamic.ran) {
     if (!r.dynamic.reached_goal)
-      r.failures.push_back(r.dynamic.stuck
-                               ? "dynamic: the part got stuck at pose " +
-                                     std::to_string(r.dynamic.stuck_pose)
-                               : "dynamic: the part ended " +
-                                     num(r.dynamic.final_translation_error) + " from the goal");
+      r.failures.push_back(
+          r.dynamic.diverged
+              ? "dynamic: the simulation diverged at t = " + num(r.dynamic.sim_time) +
+                    " s (MuJoCo found the state unstable and reset it)"
+          : r.dynamic.stuck
+              ? "dynamic: the part got stuck at pose " + std::to_string(r.dynamic.stuck_pose)
+              : "dynamic: the part ended " + num(r.dynamic.final_translation_error) +
+                    " from the goal");
     if (r.dynamic.max_penetration > r.allowance_pieces + tiny) {
       const std::string s = "dynamic: penetration " + num(r.dynamic.max_penetration) +
                             " exceeds delta + piece bulge = " + num(r.allowance_pieces);

@@ -118,6 +118,9 @@ struct DynamicResult {
   double sim_time = 0.0, seconds = 0.0;
   int contact_overflows = 0;
   bool interrupted = false;  ///< stopped by the interrupt flag at sim_time (the rest not run)
+  /// MuJoCo found the state unstable (bad qpos / qvel / qacc) and reset it, at sim_time: the run
+  /// stops there (the reset put the clock back to 0, so it never ended).
+  bool diverged = false;
 };
 
 struct ReplayReport {

@@ -56,7 +56,8 @@ json dynamic_json(const DynamicResult& d, double to_input) {
           {"seconds", d.seconds},
           {"steps_per_second", d.seconds > 0 ? d.steps / d.seconds : 0.0},
           {"contact_overflows", d.contact_overflows},
-          {"interrupted", d.interrupted}};
+          {"interrupted", d.interrupted},
+          {"diverged", d.diverged}};
 }
 
 json review_json(const PointDepthReview& v, double to_input) {
@@ -198,7 +199,10 @@ std::string summary(const ReplayReport& r) {
     std::snprintf(b, sizeof b,
                   "  dynamic: %s, final error %.3g, max tracking %.3g (%.3g rad), max penetration "
                   "%.3g, max contact force %.3g, %ld steps in %.2f s\n",
-                  d.reached_goal ? "reached the goal" : (d.stuck ? "STUCK" : "missed the goal"),
+                  d.reached_goal ? "reached the goal"
+                  : d.diverged   ? "DIVERGED"
+                  : d.stuck      ? "STUCK"
+                                 : "missed the goal",
                   d.final_translation_error, d.max_tracking_translation, d.max_tracking_rotation,
                   d.max_penetration, d.max_contact_force, d.steps, d.seconds);
     s += b;

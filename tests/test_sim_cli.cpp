@@ -162,6 +162,13 @@ TEST(SimCli, BadInputExitsWithTwo) {
   EXPECT_NE(r.err.find("more than 1e8 steps"), std::string::npos) << r.err;
   EXPECT_EQ(replay(write_peg_path(dir, "ps", 0.0).string() + " --point-samples 20000000", dir).code,
             2);
+  // NaN passed the goal test (PASS) and hung the dynamic run (MuJoCo reset its clock).
+  EXPECT_EQ(replay(write_peg_path(dir, "gt", 0.0).string() + " --goal-tolerance nan", dir).code, 2);
+  EXPECT_EQ(replay(write_peg_path(dir, "gv", 0.0).string() + " --dynamic --gravity nan", dir).code,
+            2);
+  EXPECT_EQ(
+      replay(write_peg_path(dir, "as", 0.0).string() + " --dynamic --angular-speed inf", dir).code,
+      2);
   EXPECT_EQ(replay(write_peg_path(dir, "ex", 0.0).string() + " --exact-below 1.5", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
             2);

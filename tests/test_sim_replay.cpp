@@ -206,6 +206,25 @@ TEST(SimReplay, DynamicPathIntoTheFloorGetsStuck) {
   EXPECT_GT(r.max_penetration_fcl, 0.15);
 }
 
+// An unstable model (NaN gravity, which the CLI now refuses): MuJoCo resets the state, which put
+// the clock back to 0, so the run never ended. It now stops at the reset and fails the path.
+TEST(SimReplay, DynamicRunStopsWhenTheSimulationDiverges) {
+  const auto& p = prepared("peg_in_hole", 64);
+  sim::ReplayConfig c = config();
+  c.dynamic = true;
+  c.mjcf.gravity = std::nan("");
+  const sim::ReplayReport r = sim::replay_path(p, Path{{p.problem.start, p.problem.goal}}, c);
+  EXPECT_EQ(r.verdict, "fail");
+  ASSERT_TRUE(r.dynamic.ran);
+  EXPECT_TRUE(r.dynamic.diverged);
+  EXPECT_FALSE(r.dynamic.reached_goal);
+  EXPECT_LT(r.dynamic.steps, 100000);
+  bool named = false;
+  for (const auto& f : r.failures) named = named || f.find("diverged") != std::string::npos;
+  EXPECT_TRUE(named) << sim::summary(r);
+  EXPECT_TRUE(sim::to_json(r)["dynamic"]["diverged"].get<bool>());
+}
+
 // A curved passage through many pieces: the ring threaded along the rod, turned with the bend
 // (docs/puzzles.md: the perpendicular ring keeps clearance c all the way), then off the end.
 TEST(SimReplay, RingAlongTheBentRodPasses) {
