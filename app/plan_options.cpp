@@ -102,6 +102,11 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
     throw InputError("--goal-test " + pc.goal_test +
                      ": the OMPL baselines plan to the goal pose only (--goal-test pose)");
   // Finer than 1e-6 (delta / 5000) a path would need millions of poses or checks per unit.
+  // Coarser than 0.1 (a twentieth of the pair's size) a "re-validation" would check almost nothing:
+  // at inf it checked each edge at its ends.
+  if (!(o.validation_resolution <= 0.1))
+    throw InputError("--validation-resolution must be at most 0.1 (normalized), got " +
+                     shortest(o.validation_resolution));
   if (!(o.output_resolution >= 1e-6) || !(o.validation_resolution >= 1e-6))
     throw InputError("--output-resolution and --validation-resolution must be at least 1e-6, got " +
                      shortest(o.output_resolution) + " and " + shortest(o.validation_resolution));
@@ -290,8 +295,9 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "max sample displacement between written poses (normalized, >= 1e-6)")
       ->capture_default_str()
       ->group("Output");
-  app.add_option("--validation-resolution", o.validation_resolution,
-                 "max sample displacement between re-validation checks (normalized, >= 1e-6)")
+  app.add_option(
+         "--validation-resolution", o.validation_resolution,
+         "max sample displacement between re-validation checks (normalized, in [1e-6, 0.1])")
       ->capture_default_str()
       ->group("Output");
   add_exact_check_options(app, o.exact);

@@ -24,7 +24,7 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
   Processed out;
   std::vector<Config> path = search_path;
   const std::size_t raw = path.size();
-  const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL);
+  const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL, stop);
   path = densify_chart(path, sv, o.output_resolution);
   double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
   if (o.repair.target > 0 && o.exact.area_samples > 0 && !stop_requested(stop)) {

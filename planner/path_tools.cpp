@@ -5,13 +5,16 @@
 #include <limits>
 #include <random>
 
+#include "models/stop_flag.h"
+
 namespace cmg {
 
 int shortcut(std::vector<Config>& path, const StateValidity& validity, int attempts,
-             std::uint64_t seed) {
+             std::uint64_t seed, const std::atomic<bool>* stop) {
   std::mt19937_64 rng(seed);
   int applied = 0;
   for (int a = 0; a < attempts && path.size() > 2; ++a) {
+    if ((a & 63) == 0 && stop_requested(stop)) break;  // each applied shortcut is certified
     const std::size_t n = path.size();
     std::size_t i = static_cast<std::size_t>(uniform01(rng) * n);
     std::size_t j = static_cast<std::size_t>(uniform01(rng) * n);

@@ -1,5 +1,6 @@
 #pragma once
 // Path post-processing and independent dense re-validation.
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -10,9 +11,10 @@
 namespace cmg {
 
 /// Random shortcuts: replaces the stretch between two path nodes by a straight chart edge when
-/// that edge is certified valid. Deterministic for a seed. Returns the number applied.
+/// that edge is certified valid. Deterministic for a seed. Returns the number applied. Once
+/// `stop` is set (Ctrl-C) no more attempts are made; the path stays valid.
 int shortcut(std::vector<Config>& path, const StateValidity& validity, int attempts,
-             std::uint64_t seed);
+             std::uint64_t seed, const std::atomic<bool>* stop = nullptr);
 
 /// Inserts chart interpolations so that no sample moves more than `max_displacement` between
 /// consecutive configurations.

@@ -351,10 +351,14 @@ void validate(const Mesh& mesh, const SdfGridConfig& config) {
   if (config.resolution < 8 || config.resolution > 1024)
     throw InputError("sdf resolution must be in [8, 1024], got " +
                      std::to_string(config.resolution));
-  if (!(config.padding >= 0.0) || !std::isfinite(config.padding))
-    throw InputError("sdf padding must be finite and >= 0, got " + describe(config.padding));
-  if (config.band_voxels < 1)
-    throw InputError("sdf band_voxels must be >= 1, got " + std::to_string(config.band_voxels));
+  // Padding is in normalized units (the assembled pair has radius 1); 1e308 overflowed the grid's
+  // extent and crashed.
+  if (!(config.padding >= 0.0 && config.padding <= 10.0))
+    throw InputError("sdf padding must be in [0, 10] (normalized), got " +
+                     describe(config.padding));
+  if (config.band_voxels < 1 || config.band_voxels > 1024)
+    throw InputError("sdf band_voxels must be in [1, 1024], got " +
+                     std::to_string(config.band_voxels));
   if (config.threads < 0)
     throw InputError("sdf threads must be >= 0, got " + std::to_string(config.threads));
   if (mesh.triangles.empty()) throw InputError("sdf: mesh has no triangles");

@@ -327,6 +327,26 @@ TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
+// Ctrl-C while shortcutting (10^8 attempts: minutes): it ignored the signal until session 24.
+// The attempts stop, the shortcut path (valid: each shortcut is certified) is written unchecked.
+TEST(PlanE2E, InterruptDuringShortcuttingStopsIt) {
+  const auto dir = test::scratch_dir("plan_interrupt_shortcut");
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  test::CmgProcess plan(dir / "log",
+                        {"plan", problem, "--sdf-resolution", "128", "--no-cache", "--threads", "1",
+                         "--shortcut-attempts", "100000000", "--out", dir.string()});
+  ASSERT_TRUE(plan.wait_for("post-processing")) << plan.log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(plan.interrupt(), 130) << plan.log();
+  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  EXPECT_EQ(report["status"], "interrupted");
+  EXPECT_NE(report["message"].get<std::string>().find("not re-validated"), std::string::npos);
+  ASSERT_TRUE(report["path_file"].is_string());
+  EXPECT_EQ(read_path(report["path_file"].get<std::string>()).poses.size(),
+            report["path"]["poses"].get<std::size_t>());
+}
+
 // Ctrl-C during the `--exact-retries` searches: 50 samples per part make every ring_on_rod path
 // about 1.8 delta deep by the exact check, so the run keeps searching (0.3 s per attempt) until
 // the signal. It keeps the earlier path, solved on the grid and written whole, says that Ctrl-C
@@ -469,6 +489,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   // A resolution whose step count overflowed re-validated each edge at its ends only.
   EXPECT_EQ(run("plan " + problem + " --validation-resolution 1e-12"), 2);
   EXPECT_EQ(run("plan " + problem + " --output-resolution 1e-7"), 2);
+  EXPECT_EQ(run("plan " + problem + " --validation-resolution inf"), 2);  // checked the ends only
+  EXPECT_EQ(run("plan " + problem + " --sdf-padding 1e308"), 2);          // crashed
+  EXPECT_EQ(run("plan " + problem + " --sdf-band 100000"), 2);
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.99"), 2);  // below -node_margin
