@@ -297,27 +297,25 @@ TEST(PlanE2E, InterruptStillWritesTheReport) {
   }
 }
 
-// Ctrl-C after the search, during the exact repair (2M exact samples make it ~15 s here, against
-// 1.4 s at the default): the run stops within a pose, writes the path it has, valid on the grid
-// but not checked, and says so; the report is not "solved".
-TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
-  const auto dir = test::scratch_dir("plan_interrupt_post");
+// Plans ring_on_rod with `option value`, sends Ctrl-C `delay_ms` after the post-processing starts,
+// and checks what a stop there must give: exit 130, a report that is not "solved" and whose
+// message contains `why`, the path so far written whole (valid on the grid, not checked), and no
+// temporary file left. Not a timed test (the machine may be loaded): the stop shows in the report.
+void expect_stop_in_postprocessing(const std::string& name, const std::string& option,
+                                   const std::string& value, int delay_ms, const std::string& why) {
+  const auto dir = test::scratch_dir("plan_interrupt_" + name);
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
-  test::CmgProcess plan(dir / "log",
-                        {"plan", problem, "--sdf-resolution", "128", "--no-cache", "--threads", "1",
-                         "--exact-samples", "2000000", "--out", dir.string()});
+  test::CmgProcess plan(dir / "log", {"plan", problem, "--sdf-resolution", "128", "--no-cache",
+                                      "--threads", "1", option, value, "--out", dir.string()});
   ASSERT_TRUE(plan.wait_for("post-processing")) << plan.log();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  // Not a timed test (the machine may be loaded): the stop shows in the report. On a quiet
-  // machine the run ends 0.30 s after the signal, against ~13 s for the rest of the stage.
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
   EXPECT_EQ(plan.interrupt(), 130) << plan.log();
   EXPECT_NE(plan.log().find("INTERRUPTED"), std::string::npos) << plan.log();
   const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "interrupted");
   EXPECT_TRUE(report["interrupted"].get<bool>());
-  EXPECT_NE(report["message"].get<std::string>().find("interrupted during post-processing"),
-            std::string::npos);
+  EXPECT_NE(report["message"].get<std::string>().find(why), std::string::npos) << report["message"];
   EXPECT_TRUE(report["max_penetration"].is_null());
   EXPECT_TRUE(report["exact_check"].is_null());
   ASSERT_TRUE(report["path_file"].is_string());
@@ -327,24 +325,19 @@ TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
-// Ctrl-C while shortcutting (10^8 attempts: minutes): it ignored the signal until session 24.
-// The attempts stop, the shortcut path (valid: each shortcut is certified) is written unchecked.
+// Ctrl-C during the exact repair (2M exact samples make it ~15 s here, against 1.4 s at the
+// default): the run stops within a pose. On a quiet machine it ends 0.30 s after the signal,
+// against ~13 s for the rest of the stage.
+TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
+  expect_stop_in_postprocessing("post", "--exact-samples", "2000000", 1000,
+                                "interrupted during post-processing");
+}
+
+// Ctrl-C while shortcutting (10^8 attempts: minutes), which ignored the signal until session 24:
+// the attempts stop, and the shortcut path (each shortcut is certified) is written unchecked.
 TEST(PlanE2E, InterruptDuringShortcuttingStopsIt) {
-  const auto dir = test::scratch_dir("plan_interrupt_shortcut");
-  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
-  test::CmgProcess plan(dir / "log",
-                        {"plan", problem, "--sdf-resolution", "128", "--no-cache", "--threads", "1",
-                         "--shortcut-attempts", "100000000", "--out", dir.string()});
-  ASSERT_TRUE(plan.wait_for("post-processing")) << plan.log();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_EQ(plan.interrupt(), 130) << plan.log();
-  const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
-  EXPECT_FALSE(report["solved"].get<bool>());
-  EXPECT_EQ(report["status"], "interrupted");
-  EXPECT_NE(report["message"].get<std::string>().find("not re-validated"), std::string::npos);
-  ASSERT_TRUE(report["path_file"].is_string());
-  EXPECT_EQ(read_path(report["path_file"].get<std::string>()).poses.size(),
-            report["path"]["poses"].get<std::size_t>());
+  expect_stop_in_postprocessing("shortcut", "--shortcut-attempts", "100000000", 500,
+                                "not re-validated");
 }
 
 // Ctrl-C during the `--exact-retries` searches: 50 samples per part make every ring_on_rod path
