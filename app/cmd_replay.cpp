@@ -53,22 +53,29 @@ void check(bool ok, const std::string& what) {
   if (!ok) throw InputError(what);
 }
 
+// Every bound is in normalized units (the assembled pair has radius 1). Loose values are refused
+// because they would turn the proof off silently: --tolerance or --near inf made every checker
+// agree, --goal-tolerance 1e308 accepted a path ending anywhere, --max-step inf checked the file's
+// poses only (0 says that on purpose), and NaN passed every comparison.
 void validate(const sim::ReplayConfig& c) {
-  check(c.max_step >= 0 && c.max_rotation >= 0, "--max-step and --max-rotation must be >= 0");
-  check(c.tolerance > 0 && c.near > 0, "--tolerance and --near must be > 0");
+  auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+  check(in(c.max_step, 0, 1) && in(c.max_rotation, 0, M_PI),
+        "--max-step must be in [0, 1] and --max-rotation in [0, pi] (0: the file's poses)");
+  check(c.tolerance > 0 && c.near > 0 && c.tolerance <= 1 && c.near <= 1,
+        "--tolerance and --near must be in (0, 1]");
   check(c.decomposition.max_bulge > 0 && c.decomposition.max_bulge < 0.1,
         "--bulge must be in (0, 0.1) normalized units");
-  check(c.decomposition.max_thickness > c.decomposition.min_thickness,
-        "--shell-thickness must exceed the minimum shell thickness " +
-            std::to_string(c.decomposition.min_thickness));
-  check(c.mjcf.margin > 0, "--margin must be > 0");
+  check(c.decomposition.max_thickness > c.decomposition.min_thickness &&
+            c.decomposition.max_thickness <= 1,
+        "--shell-thickness must be in (" + std::to_string(c.decomposition.min_thickness) + ", 1]");
+  check(c.mjcf.margin > 0 && c.mjcf.margin <= 1, "--margin must be in (0, 1]");
   check(c.mjcf.timestep > 0 && c.mjcf.timestep <= 0.01, "--timestep must be in (0, 0.01]");
   check(c.dynamic_config.speed > 0 && c.dynamic_config.angular_speed > 0 &&
-            std::isfinite(c.dynamic_config.speed) && std::isfinite(c.dynamic_config.angular_speed),
-        "--speed and --angular-speed must be positive numbers");
+            c.dynamic_config.speed <= 100 && c.dynamic_config.angular_speed <= 100,
+        "--speed and --angular-speed must be in (0, 100]");
   // NaN passed every comparison of the goal test (PASS), and NaN gravity hung the dynamic run.
-  check(c.dynamic_config.goal_tolerance > 0 && std::isfinite(c.dynamic_config.goal_tolerance),
-        "--goal-tolerance must be a positive number");
+  check(c.dynamic_config.goal_tolerance > 0 && c.dynamic_config.goal_tolerance <= 1,
+        "--goal-tolerance must be in (0, 1]");
   check(std::abs(c.mjcf.gravity) <= 1e3, "--gravity must be a number in [-1000, 1000]");
   check(c.threads >= 0, "--threads must be >= 0");
   check(c.point_depth.area_samples >= 0 && c.point_depth.area_samples <= 10000000,

@@ -162,6 +162,11 @@ TEST(SimCli, BadInputExitsWithTwo) {
   EXPECT_NE(r.err.find("more than 1e8 steps"), std::string::npos) << r.err;
   EXPECT_EQ(replay(write_peg_path(dir, "ps", 0.0).string() + " --point-samples 20000000", dir).code,
             2);
+  // Loose bounds that turned the proof off and said PASS: every checker agreeing, a path ending
+  // anywhere, the file's poses only.
+  for (const char* opt : {" --tolerance inf", " --near inf", " --goal-tolerance 1e308",
+                          " --max-step inf", " --max-rotation 1e308"})
+    EXPECT_EQ(replay(write_peg_path(dir, "loose", 0.0).string() + opt, dir).code, 2) << opt;
   // NaN passed the goal test (PASS) and hung the dynamic run (MuJoCo reset its clock).
   EXPECT_EQ(replay(write_peg_path(dir, "gt", 0.0).string() + " --goal-tolerance nan", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "gv", 0.0).string() + " --dynamic --gravity nan", dir).code,
