@@ -26,10 +26,12 @@ void validate(const RenderConfig& c) {
   check(c.width >= 16 && c.width <= 8192 && c.height >= 16 && c.height <= 8192,
         "frame size must be 16..8192 pixels a side, got " + std::to_string(c.width) + "x" +
             std::to_string(c.height));
-  check(std::isfinite(c.azimuth), "azimuth must be finite");
+  // 1e308 degrees put a NaN into the MuJoCo scene, and a 1e308 distance broke its far plane.
+  check(std::abs(c.azimuth) <= 3600.0, "azimuth must be in [-3600, 3600] degrees");
   check(std::isfinite(c.elevation) && std::abs(c.elevation) < 90.0,
         "elevation must be in (-90, 90) degrees, got " + std::to_string(c.elevation));
-  check(std::isfinite(c.distance) && c.distance >= 0.0, "distance must be >= 0 (0 = fit)");
+  check(c.distance >= 0.0 && c.distance <= 1000.0,
+        "distance must be in [0, 1000] (normalized; 0 = fit)");
   check(c.fovy > 1.0 && c.fovy < 150.0, "fovy must be in (1, 150) degrees");
   check(c.margin >= 0.2 && c.margin <= 10.0, "margin must be in [0.2, 10]");
   check(c.msaa >= 0 && c.msaa <= 16, "msaa must be 0..16, got " + std::to_string(c.msaa));

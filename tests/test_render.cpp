@@ -292,6 +292,14 @@ TEST(RenderConfigParse, SizesAndColours) {
   RenderConfig c;
   c.width = 10;
   EXPECT_THROW(validate(c), InputError);
+  // Finite but absurd camera values put a NaN or a broken far plane into the MuJoCo scene.
+  c = RenderConfig{};
+  EXPECT_NO_THROW(validate(c));
+  c.azimuth = 1e308;
+  EXPECT_THROW(validate(c), InputError);
+  c = RenderConfig{};
+  c.distance = 1e308;
+  EXPECT_THROW(validate(c), InputError);
 }
 
 }  // namespace
