@@ -77,7 +77,7 @@ void validate(const sim::ReplayConfig& c) {
   check(c.dynamic_config.goal_tolerance > 0 && c.dynamic_config.goal_tolerance <= 1,
         "--goal-tolerance must be in (0, 1]");
   check(std::abs(c.mjcf.gravity) <= 1e3, "--gravity must be a number in [-1000, 1000]");
-  check(c.threads >= 0, "--threads must be >= 0");
+  check(c.threads >= 0 && c.threads <= 1024, "--threads must be in [0, 1024] (0 = all cores)");
   check(c.point_depth.area_samples >= 0 && c.point_depth.area_samples <= 10000000,
         "--point-samples must be in [0, 10000000]");
   check(c.point_check_below >= 0 && c.point_check_below <= 1,

@@ -100,8 +100,9 @@ SetupConfig resolve(const SetupOptions& o) {
   if (!(c.oracle.delta >= 0.0 && c.oracle.delta < 1.0))
     throw InputError("--delta must be in [0, 1) (normalized units), got " +
                      std::to_string(c.oracle.delta));
-  if (c.sdf.threads < 0)
-    throw InputError("--threads must be >= 0, got " + std::to_string(c.sdf.threads));
+  if (c.sdf.threads < 0 || c.sdf.threads > 1024)  // 1e9 made libgomp allocate 224 GB
+    throw InputError("--threads must be in [0, 1024] (0 = all cores), got " +
+                     std::to_string(c.sdf.threads));
   return c;
 }
 

@@ -288,6 +288,16 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
   j = good;
   j["params"]["etaa"] = 0.1;
   expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "--etaa");
+  // Limits every run would fail or crash under (session 24: input-error, segfault, libgomp OOM).
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, double>>{{"time_limit_s", 1e300},
+                                                   {"memory_limit_mb", 1},
+                                                   {"memory_limit_mb", 1e300},
+                                                   {"threads", 1e9}}) {
+    j = good;
+    j[key] = value;
+    expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "\"" + key + "\"");
+  }
   // Known options are checked as `cmg plan` checks them: range, and the planner reads them.
   j = good;
   j["params"]["eta"] = -1;

@@ -485,6 +485,7 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --validation-resolution inf"), 2);  // checked the ends only
   EXPECT_EQ(run("plan " + problem + " --sdf-padding 1e308"), 2);          // crashed
   EXPECT_EQ(run("plan " + problem + " --sdf-band 100000"), 2);
+  EXPECT_EQ(run("plan " + problem + " --threads 1000000000"), 2);  // libgomp ran out of memory
   EXPECT_EQ(run("plan " + problem + " --refine-scale 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --node-margin 1"), 2);
   EXPECT_EQ(run("plan " + problem + " --retract-target -0.99"), 2);  // below -node_margin

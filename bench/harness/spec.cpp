@@ -250,9 +250,16 @@ void validate(const BenchSpec& s, const std::vector<std::string>& known) {
   };
   positive(s.time_limit_s, "time_limit_s");
   positive(s.memory_limit_mb, "memory_limit_mb");
+  // The plan's own limit; and a cap the child can start under (its libraries alone map about
+  // 250 MB; 1 MB and 1e300 MB both crashed it, the second by overflowing the limit in bytes).
+  if (!(s.time_limit_s <= 1e7)) throw InputError(where + ": \"time_limit_s\" must be at most 1e7");
+  if (!(s.memory_limit_mb >= 200 && s.memory_limit_mb <= 1e8))
+    throw InputError(where + ": \"memory_limit_mb\" must be in [200, 1e8], got " +
+                     std::to_string(s.memory_limit_mb));
   if (!(s.grace_s >= 0) || !std::isfinite(s.grace_s))
     throw InputError(where + ": \"grace_s\" must be >= 0");
-  if (s.threads < 0) throw InputError(where + ": \"threads\" must be >= 0 (0 = all cores)");
+  if (s.threads < 0 || s.threads > 1024)
+    throw InputError(where + ": \"threads\" must be in [0, 1024] (0 = all cores)");
   if (s.jobs < 1 || s.jobs > 1024) throw InputError(where + ": \"jobs\" must be in [1, 1024]");
   check_params(s.params, where);
   std::set<std::string> labels;
