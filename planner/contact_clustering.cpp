@@ -38,8 +38,8 @@ void cluster_greedy(const std::vector<Contact>& contacts, int max_clusters, doub
     order[i] = {contacts[i].distance, static_cast<int>(i)};
   std::sort(order.begin(), order.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [distance, index] : order) {
-    const Contact& contact = contacts[index];
+  for (const auto& key : order) {
+    const Contact& contact = contacts[key.second];
     const double n = contact.row.norm();
     if (n < 1e-9) continue;
     const ConstraintRow r = contact.row / n;
