@@ -463,6 +463,25 @@ TEST(BenchSweep, SlurmArrayScriptRunsOneShardPerTask) {
   for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(merged.results[i].index, i);
 }
 
+// A torn or edited result.json counts as a missing run (resume redoes it), and the report says
+// which file it could not read instead of only "1 missing".
+TEST(BenchSweep, AnUnreadableResultIsNamedAndCountsAsMissing) {
+  const auto dir = test::scratch_dir("bench_corrupt");
+  const auto spec = write_spec(dir, tiny_spec({"peg_in_hole"}, {"cmg"}, 1));
+  ASSERT_EQ(run("bench run " + spec.string() + " --out " + (dir / "out").string()), 0);
+  ASSERT_EQ(load_sweeps({dir / "out"}).results.size(), 1u);
+  fs::path result;
+  for (const auto& e : fs::directory_iterator(dir / "out" / "runs"))
+    result = e.path() / "result.json";
+  std::ofstream(result) << "{\"outcome\": 5";
+  ASSERT_EQ(run("bench report " + (dir / "out").string() + " --out " + (dir / "rep").string(),
+                dir / "err"),
+            0);
+  EXPECT_NE(read_file(dir / "err").find(result.string() + " is unreadable"), std::string::npos)
+      << read_file(dir / "err");
+  EXPECT_TRUE(load_sweeps({dir / "out"}).results.empty());
+}
+
 TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
   // A 400^3 grid needs 256 MB on its own; the cap leaves room for the program's libraries only.
   const auto dir = test::scratch_dir("bench_memory");

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <iostream>
 #include <map>
 
 #include "models/atomic_file.h"
@@ -305,7 +306,11 @@ SweepData load_sweeps(const std::vector<fs::path>& dirs) {
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(dirs[i] / "runs", ec)) {
       if (!e.is_directory()) continue;
-      if (auto r = read_result(e.path())) by_id.emplace(r->run_id, std::move(*r));
+      if (auto r = read_result(e.path()))
+        by_id.emplace(r->run_id, std::move(*r));
+      else if (fs::exists(e.path() / "result.json"))  // torn or edited: say so, not only "missing"
+        std::cerr << "warning: " << (e.path() / "result.json").string()
+                  << " is unreadable; the run counts as missing (`cmg bench run` redoes it)\n";
     }
   }
   const auto runs = make_run_list(d.spec);
