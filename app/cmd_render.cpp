@@ -101,9 +101,25 @@ nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
             {"prefix", o.sequence.prefix}}}};
 }
 
+// Options of an output that is not asked for would change nothing: refused, as `plan` refuses
+// the options its planner does not read.
+void check_outputs_read(const RenderOptions& o) {
+  const bool frames = !o.sequence_dir.empty() || !o.video.empty();
+  for (const char* name : {"--every", "--step", "--encode-threads"})
+    if (!frames && o.app->count(name) > 0)
+      throw InputError(std::string("render: ") + name +
+                       " sets the image sequence or video: add --sequence DIR or --video FILE");
+  if (o.video.empty() && o.app->count("--fps") > 0)
+    throw InputError("render: --fps sets the video: add --video FILE");
+  for (const char* name : {"--panels", "--columns", "--tight-gap"})
+    if (o.strip.empty() && o.app->count(name) > 0)
+      throw InputError(std::string("render: ") + name + " sets the strip: add --strip FILE");
+}
+
 int run_render(RenderOptions& o) {
   if (o.strip.empty() && o.sequence_dir.empty() && o.video.empty())
     throw InputError("render: nothing to write; give --strip FILE, --sequence DIR or --video FILE");
+  check_outputs_read(o);
   RenderConfig& c = o.config;
   const auto size = parse_size(o.size);
   c.width = size[0];

@@ -94,6 +94,11 @@ TEST(RenderCli, BadInputsExitWithCodeTwo) {
   expect_error(path + strip + " --panels 0" + kSmall, "panels");
   expect_error(path + strip + " --elevation 95" + kSmall, "elevation");
   expect_error((dir / "missing.path").string() + strip, "missing.path");
+  // Options of an output not asked for (they were ignored).
+  expect_error(path + strip + " --fps 10" + kSmall, "--fps sets the video");
+  expect_error(path + strip + " --step 0.1" + kSmall, "--step sets the image sequence");
+  expect_error(path + " --sequence " + (dir / "q").string() + " --panels 3" + kSmall,
+               "--panels sets the strip");
 
   write_file_atomic(dir / "bad.path", "0 0 0.81 0 0 0\n");
   expect_error((dir / "bad.path").string() + strip + kSmall, "bad.path");
