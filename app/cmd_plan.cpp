@@ -146,6 +146,15 @@ int run_plan(PlanOptions& o) {
   };
 
   PlanResult result = search(pc);
+  if (result.status == PlanStatus::kInvalidStart || result.status == PlanStatus::kInvalidGoal) {
+    // The planner speaks normalized units; the user's file is in input units.
+    const bool at_start = result.status == PlanStatus::kInvalidStart;
+    const double f = report[at_start ? "start_clearance" : "goal_clearance"].get<double>();
+    char units[160];
+    std::snprintf(units, sizeof units, " (in input units: penetration %.6g, delta %.6g)", -f,
+                  p.oracle->config().delta / norm.scale);
+    result.message += units;
+  }
   // Refine + search and post-processing over every attempt; the kept path's post-processing is
   // not planning time, the others' is (it decided to search again).
   double refine_s = result.stats.refine_seconds, search_s = result.stats.search_seconds;

@@ -265,8 +265,13 @@ TEST(PlanE2E, StartInCollisionIsAnErrorWithThePenetration) {
   EXPECT_EQ(WEXITSTATUS(status), 2);
   const std::string err = slurp(dir / "err");
   EXPECT_NE(err.find("start is in collision: penetration"), std::string::npos) << err;
-  // The report is still written and says why.
+  // The report is still written and says why, in the file's units too (the report's own
+  // start_clearance is the same penetration).
   const auto report = nlohmann::json::parse(slurp(dir / "out" / "collide.path.json"));
+  char units[64];
+  std::snprintf(units, sizeof units, "in input units: penetration %.6g",
+                -report["start_clearance"].get<double>());
+  EXPECT_NE(err.find(units), std::string::npos) << err;
   EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_EQ(report["status"], "invalid start");
   EXPECT_TRUE(report["path_file"].is_null());
