@@ -86,6 +86,12 @@ std::filesystem::path scratch_dir(const std::string& name) {
   return dir;
 }
 
+std::filesystem::path shared_cache_dir(const std::string& name) {
+  const auto dir = std::filesystem::path(CMG_BINARY_DIR) / "test-scratch" / name;
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 double brute_signed_distance(const Mesh& mesh, const Eigen::Vector3d& p) {
   const double d = brute_force_distance(mesh, p);
   return winding_number(mesh, p) > 0.5 ? -d : d;

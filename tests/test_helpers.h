@@ -22,6 +22,10 @@ Mesh torus_mesh(double R, double r, int major = 32, int minor = 16);
 
 /// A fresh empty folder under the build tree for one test.
 std::filesystem::path scratch_dir(const std::string& name);
+/// A cache folder shared by the test processes that ctest runs side by side: created, never
+/// emptied. (A scratch_dir there was emptied by each process that started, under the others'
+/// feet.) Safe to share: cache files are keyed by their content and written atomically.
+std::filesystem::path shared_cache_dir(const std::string& name);
 
 /// Signed distance by brute force: unsigned distance to every triangle, sign by winding number.
 double brute_signed_distance(const Mesh& mesh, const Eigen::Vector3d& p);

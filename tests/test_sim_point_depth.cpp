@@ -144,7 +144,7 @@ const BarsProblem& bars_problem() {
 }
 
 sim::ReplayConfig replay_config(int point_samples) {
-  static const auto dir = test::scratch_dir("sim_point_depth_cache");
+  static const auto dir = test::shared_cache_dir("sim_point_depth_cache");
   sim::ReplayConfig c;
   c.cache_dir = dir;
   c.point_depth.area_samples = point_samples;

@@ -29,7 +29,7 @@ const PreparedProblem& prepared(const std::string& type, int resolution) {
 }
 
 sim::ReplayConfig config() {
-  static const auto dir = test::scratch_dir("sim_replay_cache");
+  static const auto dir = test::shared_cache_dir("sim_replay_cache");
   sim::ReplayConfig c;
   c.cache_dir = dir;
   return c;
