@@ -292,9 +292,8 @@ int run_plan(PlanOptions& o) {
     std::cerr << "error: " << result.message << "\n";
     return kInputError;
   }
-  if (result.status == PlanStatus::kAbort) return kInterrupted;
-  // Ctrl-C that stopped only the retries (or came after the checks): the report and the kept path
-  // are complete, but the run did not do all it was asked, so a script must not read 0.
+  // Every Ctrl-C (kAbort comes from one), also one that stopped only the retries or came after the
+  // checks: the report and the kept path are complete, but the run did not do all it was asked.
   if (interrupt.interrupted()) return kInterrupted;
   return solved ? verify_code : kFailed;
 }

@@ -2,7 +2,6 @@
 #include "app/plan_options.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include "models/error.h"
@@ -61,12 +60,6 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
   }
 }
 
-std::string shortest(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-
 }  // namespace
 
 PlannerConfig resolve_planner(const PlanOptions& o) {
@@ -79,8 +72,8 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
     } catch (const std::exception&) {
       used = 0;
     }
-    // Above 1e4 nothing is gained (goals lie within 1,000 radii), and past float range (3.4e38)
-    // the samples overflowed and crashed the oracle.
+    // Above 1e4 nothing is gained (goals lie within 1,000 radii); 1e38 still ran, 1e39 (past float
+    // range) crashed with SIGSEGV.
     if (used != o.workspace.size() || !(pc.workspace > 0) || !(pc.workspace <= 1e4))
       throw InputError(
           "--workspace must be auto or a number in (0, 10000] (normalized: the "
@@ -94,9 +87,10 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   pc.extend.clustering = parse_contact_clustering(o.clustering);
   const bool use_ompl = uses_ompl(pc);
   if (!use_ompl) validate(pc);  // first: an unknown planner name is the clearer error
-  // Every planner, OMPL's too: 1e300 s overflowed OMPL's clock and stopped it at once.
+  // Every planner, OMPL's too: at 1e300 s RRTConnect stopped at once ("not solved after 0.00 s").
   if (!(pc.time_limit > 0 && pc.time_limit <= 1e7))
-    throw InputError("--time-limit must be in (0, 1e7] seconds, got " + shortest(pc.time_limit));
+    throw InputError("--time-limit must be in (0, 1e7] seconds, got " +
+                     message_number(pc.time_limit));
   check_options_apply(o.given, pc, use_ompl);
   if (use_ompl && pc.goal_test != "pose")
     throw InputError("--goal-test " + pc.goal_test +
@@ -106,10 +100,11 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   // at inf it checked each edge at its ends.
   if (!(o.validation_resolution <= 0.1))
     throw InputError("--validation-resolution must be at most 0.1 (normalized), got " +
-                     shortest(o.validation_resolution));
+                     message_number(o.validation_resolution));
   if (!(o.output_resolution >= 1e-6) || !(o.validation_resolution >= 1e-6))
     throw InputError("--output-resolution and --validation-resolution must be at least 1e-6, got " +
-                     shortest(o.output_resolution) + " and " + shortest(o.validation_resolution));
+                     message_number(o.output_resolution) + " and " +
+                     message_number(o.validation_resolution));
   validate(o.exact);
   if (!(o.repair.target >= 0 && o.repair.target <= 1))
     throw InputError("--exact-repair must be 0 (off) or in (0, 1], got " +

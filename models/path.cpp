@@ -1,7 +1,7 @@
 #include "models/path.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 #include "models/atomic_file.h"
@@ -88,6 +88,16 @@ std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
   return problem;
 }
 
+int interpolation_steps(double travel, double resolution) {
+  constexpr double kMaxSteps = 1e8;
+  const double steps = std::ceil(travel / resolution);
+  if (!(resolution > 0) || !(travel >= 0) || !(steps <= kMaxSteps))
+    throw InputError("a motion of " + message_number(travel) + " in steps of at most " +
+                     message_number(resolution) +
+                     " needs more than 1e8 steps (a pose far away, or a step limit too fine)");
+  return std::max(1, static_cast<int>(steps));
+}
+
 Path densify(const Path& path, double max_translation, double max_rotation) {
   if (!(max_translation > 0) || !(max_rotation > 0))
     throw InputError("densify needs positive step limits");
@@ -99,16 +109,8 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     const Pose& b = path.poses[i];
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
-    const double want = std::ceil(std::max(dt / max_translation, dr / max_rotation));
-    if (!(want <= 1e8)) {  // an int would overflow (and check 1 pose), or it would never end
-      char why[256];
-      std::snprintf(why, sizeof why,
-                    "densify: poses %zu and %zu are %g apart and %g rad: more than 1e8 steps of at "
-                    "most %g and %g rad (a far pose, or step limits too fine)",
-                    i - 1, i, dt, dr, max_translation, max_rotation);
-      throw InputError(why);
-    }
-    const int steps = std::max(1, static_cast<int>(want));
+    const int steps =
+        std::max(interpolation_steps(dt, max_translation), interpolation_steps(dr, max_rotation));
     for (int s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;
       Pose p;

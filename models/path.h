@@ -41,4 +41,10 @@ std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
 /// (radians). Keeps every original pose.
 Path densify(const Path& path, double max_translation, double max_rotation);
 
+/// Pieces that divide a motion of `travel` into steps of at most `resolution`: at least 1. An
+/// InputError when that takes more than 1e8 pieces (or either value is not a positive number):
+/// an int count would overflow (and check the motion at its ends only), or the check would never
+/// end. Shared by densify, the planner's densification and its dense re-validation.
+int interpolation_steps(double travel, double resolution);
+
 }  // namespace cmg

@@ -1,11 +1,6 @@
 #include "planner/metric.h"
 
-#include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <string>
-
-#include "models/error.h"
 
 namespace cmg {
 
@@ -17,23 +12,6 @@ Config chart_difference(const Config& a, const Config& b) {
 
 double config_distance(const Config& a, const Config& b) {
   return chart_difference(a, b).norm();
-}
-
-namespace {
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-}  // namespace
-
-int interpolation_steps(double travel, double resolution) {
-  constexpr double kMaxSteps = 1e8;
-  const double steps = std::ceil(travel / resolution);
-  if (!(resolution > 0) || !(travel >= 0) || !(steps <= kMaxSteps))
-    throw InputError("a motion of " + fmt(travel) + " (normalized) at resolution " +
-                     fmt(resolution) + " needs more than 1e8 steps: the resolution is too fine");
-  return std::max(1, static_cast<int>(steps));
 }
 
 Config interpolate(const Config& a, const Config& b, double t) {

@@ -18,11 +18,6 @@ double config_distance(const Config& a, const Config& b);
 /// a + t (b - a) along the wrapped difference, angles wrapped back into range.
 Config interpolate(const Config& a, const Config& b, double t);
 
-/// Pieces that divide a motion of `travel` into steps of at most `resolution`: at least 1. An
-/// InputError when that takes more than 1e8 pieces (or either value is not a positive number),
-/// since the count would overflow or the check would never end: the resolution is too fine.
-int interpolation_steps(double travel, double resolution);
-
 /// Brings roll/yaw into [-pi, pi) and pitch into [-pi/2, pi/2] (reflecting through the pole
 /// keeps the same rotation).
 Config canonical(const Config& q);

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "models/error.h"
+#include "models/path.h"
 #include "planner/edge_repair.h"
 #include "planner/manifold_projection.h"
 #include "planner/nearest_neighbor.h"

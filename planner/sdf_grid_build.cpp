@@ -351,8 +351,8 @@ void validate(const Mesh& mesh, const SdfGridConfig& config) {
   if (config.resolution < 8 || config.resolution > 1024)
     throw InputError("sdf resolution must be in [8, 1024], got " +
                      std::to_string(config.resolution));
-  // Padding is in normalized units (the assembled pair has radius 1); 1e308 overflowed the grid's
-  // extent and crashed.
+  // Padding is in normalized units (the assembled pair has radius 1); 1e308 crashed the build
+  // (SIGSEGV).
   if (!(config.padding >= 0.0 && config.padding <= 10.0))
     throw InputError("sdf padding must be in [0, 10] (normalized), got " +
                      describe(config.padding));

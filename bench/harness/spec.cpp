@@ -250,8 +250,8 @@ void validate(const BenchSpec& s, const std::vector<std::string>& known) {
   };
   positive(s.time_limit_s, "time_limit_s");
   positive(s.memory_limit_mb, "memory_limit_mb");
-  // The plan's own limit; and a cap the child can start under (its libraries alone map about
-  // 250 MB; 1 MB and 1e300 MB both crashed it, the second by overflowing the limit in bytes).
+  // The plan's own limit; and no cap that crashes the child (1 MB and 1e300 MB: SIGSEGV). At 200 MB
+  // its libraries still fail to map, which the run records as outcome "memory".
   if (!(s.time_limit_s <= 1e7)) throw InputError(where + ": \"time_limit_s\" must be at most 1e7");
   if (!(s.memory_limit_mb >= 200 && s.memory_limit_mb <= 1e8))
     throw InputError(where + ": \"memory_limit_mb\" must be in [200, 1e8], got " +
