@@ -152,7 +152,8 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "extensions per parallel round (results depend on it, not on threads)")
       ->capture_default_str()
       ->group("Planner");
-  app.add_option("--eta", c.extend.eta, "step length (chart metric, normalized units/radians)")
+  app.add_option("--eta", c.extend.eta,
+                 "step length (chart metric, normalized units/radians), in (0, 10]")
       ->capture_default_str()
       ->group("Planner");
   app.add_option("--max-steps", c.extend.max_steps, "steps per extension")

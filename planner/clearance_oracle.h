@@ -305,7 +305,10 @@ class ClearanceOracle {
   /// dtheta = rotation_travel_bound of the angle changes). Clusters and then single samples whose
   /// end values already clear -delta by the Lipschitz bound over their own travel are settled at
   /// once; only the rest are bisected, down to a travel of `resolution` (then the motion is
-  /// rejected).
+  /// rejected). A motion with an end or a length beyond kMaxCertifiedReach is rejected too:
+  /// float positions there overflow the bounds (a NaN radius read out of range) and one ulp of
+  /// t moves the part by more than any resolution.
+  static constexpr double kMaxCertifiedReach = 1e12;
   bool certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at, double dt,
                       double dtheta, double resolution) const;
 

@@ -257,6 +257,36 @@ TEST(Oracle, CertifiedEdgesStayValidWhenCheckedDensely) {
   EXPECT_GT(uneven, 50);
 }
 
+// Motions too long to certify must be refused, not crash (`plan --eta 1e20` did, both ways):
+// - 5e11: one ulp of t near the contact end still moves a sample by more than the resolution
+//   (1e-5), so the bisection cannot split its interval; it recursed on it until the stack
+//   overflowed;
+// - 1e20: beyond kMaxCertifiedReach; float norms overflow there, and a NaN radius indexed the
+//   surface bricks out of range.
+TEST(Oracle, AnEdgeTooLongToCertifyIsRefused) {
+  const Fixture f;
+  StateValidity sv(*f.oracle);
+  sv.probe_spacing = 0.0;  // the certificate alone
+  // An end just above -delta (bisected from free space to the torus core), so that near it
+  // the bisection must go down to the resolution rather than settle by the Lipschitz bound.
+  Config free, deep;
+  free << 0.5, 0, 0.4, 0, 0, 0;
+  deep << 0.5, 0, 0, 0, 0, 0;
+  for (int i = 0; i < 60; ++i) {
+    const Config mid = 0.5 * (free + deep);
+    (sv.valid(mid) ? free : deep) = mid;
+  }
+  const Config near = free;
+  ASSERT_LT(sv.clearance(near), -sv.delta() + 1e-6);
+  for (double length : {5e11, 1e20}) {
+    Config far = near;
+    far[0] += length;
+    ASSERT_TRUE(sv.valid(far));
+    EXPECT_FALSE(sv.edge_valid(far, near)) << length;
+    EXPECT_FALSE(sv.edge_valid(near, far)) << length;
+  }
+}
+
 TEST(Oracle, ProbedEdgesGetTheCertificatesAnswerWithLessWork) {
   // Probing long edges at single configurations first may only save work: every edge gets the
   // certificate's own answer, and long rejected edges cost fewer sample evaluations.
