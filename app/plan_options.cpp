@@ -153,7 +153,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
       ->capture_default_str()
       ->group("Planner");
   app.add_option("--eta", c.extend.eta,
-                 "step length (chart metric, normalized units/radians), in (0, 10]")
+                 "step length (chart metric, normalized units/radians), in [1e-6, 10]")
       ->capture_default_str()
       ->group("Planner");
   app.add_option("--max-steps", c.extend.max_steps, "steps per extension")

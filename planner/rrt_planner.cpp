@@ -64,9 +64,11 @@ void validate(const PlannerConfig& c) {
   // A step is never longer than the distance to its target, but the section search starts at
   // eta / 2 off the node: with eta 1e20 ring_on_rod's edges reached nodes 5e19 away and the
   // plan crashed; 1e6 never solved it, 1e5 still did. 10 spans the assembly and a full turn.
-  if (c.extend.eta > 10)
+  // Below 1e-6 (the resolutions' floor) an extension of --max-steps steps moves nothing
+  // measurable: 1e-20 ran to its time limit unsolved.
+  if (c.extend.eta > 10 || c.extend.eta < 1e-6)
     throw InputError(
-        "--eta must be at most 10 (normalized: the assembly's radius is 1; the "
+        "--eta must be in [1e-6, 10] (normalized: the assembly's radius is 1; the "
         "default is 0.01), got " +
         message_number(c.extend.eta));
   positive(c.refine_factor, "--refine-factor");

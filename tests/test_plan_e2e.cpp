@@ -473,8 +473,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --planner nope"), 2);
   EXPECT_EQ(run("plan " + problem + " --time-limit -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --eta 0"), 2);
-  EXPECT_EQ(run("plan " + problem + " --eta 1e20"), 2);                   // crashed (SIGSEGV)
-  EXPECT_EQ(run("plan " + problem + " --seed -1"), 2);                    // not 2^64 - 1
+  EXPECT_EQ(run("plan " + problem + " --eta 1e20"), 2);   // crashed (SIGSEGV)
+  EXPECT_EQ(run("plan " + problem + " --eta 1e-20"), 2);  // ran out its time, unsolved
+  EXPECT_EQ(run("plan " + problem + " --seed -1"), 2);    // not 2^64 - 1
   EXPECT_EQ(run("plan " + problem + " --seed 18446744073709551616"), 2);  // was saturated
   EXPECT_EQ(run("plan " + problem + " --time-limit 1e300"), 2);
   EXPECT_EQ(run("plan " + problem + " --planner RRTConnect --time-limit 1e300"), 2);  // ran 0 s
