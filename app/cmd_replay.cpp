@@ -63,8 +63,10 @@ void validate(const sim::ReplayConfig& c) {
         "--max-step must be in [0, 1] and --max-rotation in [0, pi] (0: the file's poses)");
   check(c.tolerance > 0 && c.near > 0 && c.tolerance <= 1 && c.near <= 1,
         "--tolerance and --near must be in (0, 1]");
-  check(c.decomposition.max_bulge > 0 && c.decomposition.max_bulge < 0.1,
-        "--bulge must be in (0, 0.1) normalized units");
+  // Below the hull's own rounding (3.7e-13 on ring_on_rod's exactly convex rod) every patch
+  // split to single triangles: --bulge 1e-20 ran past 120 s, 1e-12 took 14 s as the default does.
+  check(c.decomposition.max_bulge >= 1e-6 && c.decomposition.max_bulge < 0.1,
+        "--bulge must be in [1e-6, 0.1) normalized units");
   check(c.decomposition.max_thickness > c.decomposition.min_thickness &&
             c.decomposition.max_thickness <= 1,
         "--shell-thickness must be in (" + std::to_string(c.decomposition.min_thickness) + ", 1]");
@@ -202,7 +204,8 @@ Runner register_replay(CLI::App& root) {
                   "the exact point depth")
       ->capture_default_str();
   sub->add_option("--bulge", c.decomposition.max_bulge,
-                  "convex pieces may stick out this far beyond the surface (normalized)")
+                  "convex pieces may stick out this far beyond the surface (normalized), in "
+                  "[1e-6, 0.1)")
       ->capture_default_str()
       ->group("Decomposition");
   sub->add_option("--shell-thickness", c.decomposition.max_thickness,

@@ -28,6 +28,19 @@ struct DataPtr {
 
 }  // namespace
 
+std::vector<double> dynamic_arrival_times(const std::vector<PoseCheck>& poses,
+                                          const DynamicConfig& c, double dt) {
+  std::vector<double> t(poses.size(), 0.0);
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Pose& a = poses[i - 1].pose;
+    const Pose& b = poses[i].pose;
+    const double move = std::max((b.position - a.position).norm() / c.speed,
+                                 a.orientation.angularDistance(b.orientation) / c.angular_speed);
+    t[i] = t[i - 1] + std::max(move, dt);
+  }
+  return t;
+}
+
 DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses, const Pose& goal,
                           const DynamicConfig& c, const std::atomic<bool>* interrupt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -43,15 +56,7 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   const int qadr = m->jnt_qposadr[m->body_jntadr[body]];
   const double dt = m->opt.timestep;
 
-  // Arrival time of the target at each pose: bounded translation and rotation speed.
-  std::vector<double> t(poses.size(), 0.0);
-  for (std::size_t i = 1; i < poses.size(); ++i) {
-    const Pose& a = poses[i - 1].pose;
-    const Pose& b = poses[i].pose;
-    const double move = std::max((b.position - a.position).norm() / c.speed,
-                                 a.orientation.angularDistance(b.orientation) / c.angular_speed);
-    t[i] = t[i - 1] + std::max(move, dt);
-  }
+  const std::vector<double> t = dynamic_arrival_times(poses, c, dt);
   auto set_target = [&](const Pose& p) {
     for (int k = 0; k < 3; ++k) d->mocap_pos[3 * mocap + k] = p.position[k];
     const auto& q = p.orientation;

@@ -285,6 +285,22 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                      "' (expected 'pose' or 'disassembled')");
   ReplayReport r;
   r.poses = poses_to_check(p, path, c);
+  if (c.dynamic) {
+    // Before any check: --speed 1e-20 or --timestep 1e-20 ran for ever (killed after 120 s).
+    const double dt = c.mjcf.timestep;
+    const double duration =
+        dynamic_arrival_times(r.poses, c.dynamic_config, dt).back() + c.dynamic_config.settle_time;
+    if (!(duration / dt <= kMaxDynamicSteps)) {
+      char what[320];
+      std::snprintf(what, sizeof what,
+                    "the dynamic run would take %.3g time steps of %g s (the target follows the "
+                    "path in %.3g s at %g units/s and %g rad/s), more than %.0e: raise the speeds "
+                    "or the time step",
+                    duration / dt, dt, duration, c.dynamic_config.speed,
+                    c.dynamic_config.angular_speed, kMaxDynamicSteps);
+      throw InputError(what);
+    }
+  }
   r.path_poses = static_cast<int>(path.poses.size());
   r.delta = p.oracle->config().delta;
   r.scale = p.normalized.normalization.scale;

@@ -158,6 +158,13 @@ ReplayReport replay_path(const PreparedProblem& problem, const Path& path,
 std::vector<PoseCheck> poses_to_check(const PreparedProblem& problem, const Path& path,
                                       const ReplayConfig& config);
 
+/// When the dynamic run's target reaches each of `poses` (s): each motion at most `speed` and
+/// `angular_speed`, and at least one time step `dt`.
+std::vector<double> dynamic_arrival_times(const std::vector<PoseCheck>& poses,
+                                          const DynamicConfig& config, double dt);
+/// The most time steps a dynamic run may take; more is refused before any check (InputError).
+inline constexpr double kMaxDynamicSteps = 1e7;
+
 /// Runs the dynamic replay over `poses` (normalized), filling their dynamic fields. `interrupt`
 /// (may be null) stops it within a few hundred steps (DynamicResult::interrupted).
 DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses, const Pose& goal,

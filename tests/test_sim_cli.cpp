@@ -175,6 +175,14 @@ TEST(SimCli, BadInputExitsWithTwo) {
       replay(write_peg_path(dir, "as", 0.0).string() + " --dynamic --angular-speed inf", dir).code,
       2);
   EXPECT_EQ(replay(write_peg_path(dir, "ex", 0.0).string() + " --exact-below 1.5", dir).code, 2);
+  // These ran for ever (killed after 120 s): a dynamic run of 4e23 or 2e21 steps, and a
+  // decomposition splitting every patch below the hulls' own rounding.
+  for (const char* opt : {" --dynamic --speed 1e-20", " --dynamic --timestep 1e-20"}) {
+    r = replay(write_peg_path(dir, "slow", 0.0).string() + opt, dir);
+    EXPECT_EQ(r.code, 2) << opt;
+    EXPECT_NE(r.err.find("time steps"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(replay(write_peg_path(dir, "bulge", 0.0).string() + " --bulge 1e-20", dir).code, 2);
   EXPECT_EQ(replay(write_peg_path(dir, "np", 0.0).string() + " --mujoco-narrowphase gjk", dir).code,
             2);
   // The dynamic run's options without --dynamic would change nothing.
