@@ -298,6 +298,18 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
     j[key] = value;
     expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "\"" + key + "\"");
   }
+  // Session 25: 4294967297 wrapped to 1 (one job at a time, silently), 2.5 was truncated to 2,
+  // 100000000 seeds filled the run list for over a minute, grace 1e20 never killed a run.
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, json>>{{"jobs", json(std::int64_t{4294967297})},
+                                                 {"threads", json(std::int64_t{4294967297})},
+                                                 {"jobs", json(2.5)},
+                                                 {"seeds", json(100000000)},
+                                                 {"grace_s", json(1e20)}}) {
+    j = good;
+    j[key] = value;
+    expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "\"" + key + "\"");
+  }
   // Known options are checked as `cmg plan` checks them: range, and the planner reads them.
   j = good;
   j["params"]["eta"] = -1;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <set>
 
@@ -38,6 +39,22 @@ T get(const json& j, const std::string& key, const std::string& where) {
   } catch (const json::exception&) {
     throw InputError(where + ": key \"" + key + "\" has the wrong type (" + j.at(key).dump() + ")");
   }
+}
+
+// An integer within [lo, hi]: nlohmann's get<int> wraps 4294967297 to 1 and truncates 2.5 to 2,
+// both silently ("jobs": 4294967297 ran one job at a time).
+int get_int_in(const json& j, const std::string& key, const std::string& where, int lo, int hi) {
+  const json& v = j.at(key);
+  // Above 2^63 an unsigned value would read as negative: saturate it instead.
+  const std::int64_t x =
+      !v.is_number_integer() ? std::int64_t(lo) - 1
+      : v.is_number_unsigned()
+          ? std::int64_t(std::min<std::uint64_t>(v.get<std::uint64_t>(), INT64_MAX))
+          : v.get<std::int64_t>();
+  if (x < lo || x > hi)
+    throw InputError(where + ": \"" + key + "\" must be an integer in [" + std::to_string(lo) +
+                     ", " + std::to_string(hi) + "], got " + v.dump());
+  return static_cast<int>(x);
 }
 
 void check_params(const json& params, const std::string& where) {
@@ -98,10 +115,9 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
     const json& seeds = j.at("seeds");
     s.seeds.clear();
     if (seeds.is_number_integer()) {  // a count: seeds 1..N
-      if (seeds.get<std::int64_t>() < 1)
-        throw InputError(where + ": \"seeds\" must be a count >= 1 or a list, got " + seeds.dump());
-      for (std::int64_t i = 1; i <= seeds.get<std::int64_t>(); ++i)
-        s.seeds.push_back(static_cast<std::uint64_t>(i));
+      // 100000000 filled the run list for over a minute (killed) before a run started.
+      const int count = get_int_in(j, "seeds", where + " (a count of seeds)", 1, kMaxSeeds);
+      for (int i = 1; i <= count; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
     } else {
       // nlohmann would cast -1 to 2^64 - 1 and 1.5 to 1: only non-negative integers are seeds.
       if (!seeds.is_array() || seeds.empty() ||
@@ -118,8 +134,8 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
   if (j.contains("time_limit_s")) s.time_limit_s = get<double>(j, "time_limit_s", where);
   if (j.contains("grace_s")) s.grace_s = get<double>(j, "grace_s", where);
   if (j.contains("memory_limit_mb")) s.memory_limit_mb = get<double>(j, "memory_limit_mb", where);
-  if (j.contains("threads")) s.threads = get<int>(j, "threads", where);
-  if (j.contains("jobs")) s.jobs = get<int>(j, "jobs", where);
+  if (j.contains("threads")) s.threads = get_int_in(j, "threads", where, 0, 1024);
+  if (j.contains("jobs")) s.jobs = get_int_in(j, "jobs", where, 1, 1024);
   if (j.contains("replay")) s.replay = get<bool>(j, "replay", where);
   if (j.contains("params")) s.params = j.at("params");
   validate(s, {});
@@ -256,8 +272,10 @@ void validate(const BenchSpec& s, const std::vector<std::string>& known) {
   if (!(s.memory_limit_mb >= 200 && s.memory_limit_mb <= 1e8))
     throw InputError(where + ": \"memory_limit_mb\" must be in [200, 1e8], got " +
                      std::to_string(s.memory_limit_mb));
-  if (!(s.grace_s >= 0) || !std::isfinite(s.grace_s))
-    throw InputError(where + ": \"grace_s\" must be >= 0");
+  if (!(s.grace_s >= 0 && s.grace_s <= 1e7))
+    throw InputError(where + ": \"grace_s\" must be in [0, 1e7]");
+  if (s.seeds.size() > static_cast<std::size_t>(kMaxSeeds))
+    throw InputError(where + ": \"seeds\" lists more than " + std::to_string(kMaxSeeds));
   if (s.threads < 0 || s.threads > 1024)
     throw InputError(where + ": \"threads\" must be in [0, 1024] (0 = all cores)");
   if (s.jobs < 1 || s.jobs > 1024) throw InputError(where + ": \"jobs\" must be in [1, 1024]");

@@ -17,6 +17,9 @@ struct PlannerEntry {
   nlohmann::json params = nlohmann::json::object();
 };
 
+/// The most seeds a spec may give (a count or a list).
+inline constexpr int kMaxSeeds = 100000;
+
 struct BenchSpec {
   std::string name = "sweep";
   std::vector<std::string> instances;  ///< files or folders (resolved: files only, absolute)
