@@ -164,7 +164,9 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   if (seq.every < 1)
     throw InputError("render: --every must be >= 1, got " + std::to_string(seq.every));
   if (!(seq.step >= 0 && seq.step < 1)) throw InputError("render: --step must be in [0, 1)");
-  if (!(seq.fps > 0 && seq.fps <= 240)) throw InputError("render: --fps must be in (0, 240]");
+  // ffmpeg reads the rate as written (%.6g): 1e-20 failed to parse after every frame was rendered.
+  if (!(seq.fps >= 0.01 && seq.fps <= 240))
+    throw InputError("render: --fps must be in [0.01, 240]");
   SequenceResult result;
   std::optional<std::filesystem::path> ffmpeg;
   if (!seq.video.empty()) {

@@ -93,6 +93,8 @@ TEST(RenderCli, BadInputsExitWithCodeTwo) {
   expect_error(path + strip + " --size 640by480" + kSmall, "WIDTHxHEIGHT");
   expect_error(path + strip + " --panels 0" + kSmall, "panels");
   expect_error(path + strip + " --elevation 95" + kSmall, "elevation");
+  // ffmpeg could not parse 1e-20, after every frame was rendered (exit 1).
+  expect_error(path + " --video " + (dir / "v.mp4").string() + " --fps 1e-20" + kSmall, "--fps");
   expect_error((dir / "missing.path").string() + strip, "missing.path");
   // Options of an output not asked for (they were ignored).
   expect_error(path + strip + " --fps 10" + kSmall, "--fps sets the video");
