@@ -340,11 +340,36 @@ json puzzle_defaults(const std::string& type) {
 }
 
 Puzzle generate_puzzle(const std::string& type, const json& parameters) {
-  Puzzle puzzle = lookup(type).generate(parameters);
-  // Construction guarantees the orientation; this guards against a future builder mistake.
-  if (!(meshing::signed_volume(puzzle.static_part) > 0.0) ||
-      !(meshing::signed_volume(puzzle.moving_part) > 0.0)) {
-    throw std::logic_error("generate_puzzle(" + type + "): a mesh is inside out");
+  const Entry& entry = lookup(type);
+  // Each generator checks how its parameters relate; a dimension tiny against the rest still
+  // passes those and gives a part with zero-area triangles or no solid at all (peg_width 1e-20:
+  // "cell_complex: the solid is empty", ring_tube_radius 1e-20: an inside-out torus, rod_radius
+  // 1e-20: 4,992 zero-area triangles). That is the user's input, not a builder mistake.
+  auto degenerate = [&](const std::string& what) {
+    return InputError("puzzle '" + type + "': " + what +
+                      ": a dimension is too small against the others (parameters " +
+                      Params(type, entry.defaults(), parameters).resolved().dump() + ")");
+  };
+  Puzzle puzzle;
+  try {
+    puzzle = entry.generate(parameters);
+  } catch (const std::logic_error& e) {
+    throw degenerate(std::string("the parts could not be built (") + e.what() + ")");
+  }
+  for (const auto& [name, mesh] :
+       {std::pair<const char*, const Mesh&>{"static", puzzle.static_part},
+        {"moving", puzzle.moving_part}}) {
+    MeshReport report;
+    clean_mesh(mesh, report);
+    if (report.degenerate_triangles > 0 || !report.watertight())
+      throw degenerate(std::string("the ") + name + " part comes out degenerate (" +
+                       std::to_string(report.degenerate_triangles) + " of " +
+                       std::to_string(mesh.triangles.size()) + " triangles of zero area, " +
+                       std::to_string(report.open_edges) + " open edges)");
+    // Construction guarantees the orientation of a sound mesh; this guards against a future
+    // builder mistake.
+    if (!(meshing::signed_volume(mesh) > 0.0))
+      throw std::logic_error("generate_puzzle(" + type + "): the " + name + " mesh is inside out");
   }
   return puzzle;
 }

@@ -95,6 +95,17 @@ TEST(PuzzleRegistry, BadParametersNameTheKey) {
   // Tessellation too coarse for the clearance.
   expect_error("ring_on_rod", {{"rod_segments", 12}}, "rod_segments");
   expect_error("ring_on_rod", {{"clearance", 0.0002}}, "segments");
+  // A dimension tiny against the rest: no solid, zero-area triangles or an inside-out torus
+  // (internal errors, exit 1, or a mesh that plan refused as not closed, until session 25).
+  for (const auto& [type, key] :
+       std::vector<std::pair<std::string, std::string>>{{"peg_in_hole", "peg_width"},
+                                                        {"twisted_slots", "wall_thickness"},
+                                                        {"ring_on_rod", "rod_radius"},
+                                                        {"ring_on_rod", "ring_tube_radius"}})
+    expect_error(type, {{key, 1e-20}}, "too small");
+  // Tiny but sound, and a tiny clearance (zero-clearance puzzles are the point).
+  EXPECT_NO_THROW(generate_puzzle("ring_on_rod", {{"rod_radius", 1e-9}}));
+  EXPECT_NO_THROW(generate_puzzle("peg_in_hole", {{"clearance", 1e-20}}));
 }
 
 TEST(PuzzleScenes, SceneFilesUseTheLoaderLayoutAndGenerate) {
