@@ -269,6 +269,13 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
           << p.y << ", " << p.z << ")";
         throw InputError(s.str());
       }
+      if (!(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) <= kMaxCoordinate)) {
+        std::ostringstream s;
+        s << "mesh " << name << ": vertex " << v << " (" << p.x << ", " << p.y << ", " << p.z
+          << ") is too far from the origin (a coordinate beyond " << kMaxCoordinate
+          << "): check the units";
+        throw InputError(s.str());
+      }
       raw.vertices.emplace_back(p.x, p.y, p.z);
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {

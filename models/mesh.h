@@ -61,9 +61,14 @@ Mesh clean_mesh(const Mesh& input, MeshReport& report);
 /// Counts open, non-manifold and misoriented edges of `mesh` into `report` (other fields untouched).
 void count_edge_defects(const Mesh& mesh, MeshReport& report);
 
+/// Largest coordinate accepted in a mesh or a pose (input units): sums of squares stay finite
+/// and no part of a real assembly is that far out in any unit.
+inline constexpr double kMaxCoordinate = 1e12;
+
 /// Loads OBJ, STL, PLY, OFF (anything assimp reads), merges all sub-meshes, cleans it.
 /// Throws InputError naming the file for: missing or unreadable file, parse failure, no triangles,
-/// non-finite coordinates, nothing left after removing degenerate triangles.
+/// non-finite coordinates or ones beyond kMaxCoordinate, nothing left after removing degenerate
+/// triangles.
 Mesh load_mesh(const std::filesystem::path& file, MeshReport& report);
 
 /// Writes a mesh as Wavefront OBJ (atomically: temp file + rename).

@@ -71,6 +71,12 @@ Mesh load_part_mesh(const json& part, const std::filesystem::path& folder, const
 Pose parse_pose(const json& value, const std::string& where) {
   check_keys(value, {"position", "quaternion_wxyz"}, where);
   const auto p = number_array(require(value, "position", where), 3, where + ".position");
+  // Farther, sums of coordinates overflow (a static position of 1e308 gave a NaN radius).
+  for (double x : p)
+    if (!(std::abs(x) <= kMaxCoordinate))
+      throw InputError(where + ".position " + value.at("position").dump() +
+                       " is too far from the origin (a coordinate beyond " + fmt(kMaxCoordinate) +
+                       "): check the units");
   const auto q =
       number_array(require(value, "quaternion_wxyz", where), 4, where + ".quaternion_wxyz");
   const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);

@@ -104,6 +104,8 @@ TEST(MeshIo, BadFilesGiveClearErrors) {
   expect_error([&] { load_mesh(dir / "garbage.stl", r); }, {"garbage.stl"});
   write_text(dir / "nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
   expect_error([&] { load_mesh(dir / "nan.obj", r); }, {"nan.obj", "non-finite"});
+  write_text(dir / "far.obj", "v 0 0 0\nv 1 0 0\nv 1e30 1 0\nf 1 2 3\n");
+  expect_error([&] { load_mesh(dir / "far.obj", r); }, {"far.obj", "vertex 2", "too far"});
   write_text(dir / "degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n");
   expect_error([&] { load_mesh(dir / "degenerate.obj", r); }, {"degenerate.obj", "degenerate"});
   write_text(dir / "points.obj", "v 0 0 0\nv 1 0 0\n");

@@ -75,6 +75,12 @@ TEST(Problem, RejectsBadQuaternionsAndPositions) {
   j["moving"]["goal"]["quaternion_wxyz"] = {"nan", 0, 0, 0};
   e = error_of(write_instance("nan", j));
   EXPECT_NE(e.find("numbers"), std::string::npos) << e;
+  // Finite but far: the static part's radius came out NaN (session 25).
+  j = good_instance();
+  j["static"]["pose"]["position"] = {1e308, 0, 0};
+  e = error_of(write_instance("far", j));
+  EXPECT_NE(e.find("static.pose.position"), std::string::npos) << e;
+  EXPECT_NE(e.find("too far from the origin"), std::string::npos) << e;
   j = good_instance();
   j["moving"]["goal"]["position"] = {1, 2};
   e = error_of(write_instance("short", j));
@@ -113,7 +119,7 @@ TEST(Problem, RejectsPosesTooFarForTheCollisionChecks) {
   json j = good_instance();
   j["moving"]["goal"]["position"] = {1000, 0, 0};  // about 400 assembly radii: allowed
   EXPECT_EQ(normalize_error(j, "far_ok"), "");
-  j["moving"]["goal"]["position"] = {1e30, 0, 0};
+  j["moving"]["goal"]["position"] = {1e11, 0, 0};  // within kMaxCoordinate, beyond the limit
   std::string e = normalize_error(j, "far_goal");
   EXPECT_NE(e.find("the goal is"), std::string::npos) << e;
   EXPECT_NE(e.find("assembly radii"), std::string::npos) << e;
