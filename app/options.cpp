@@ -89,20 +89,7 @@ SetupConfig resolve(const SetupOptions& o) {
     c.cache_dir.clear();
   else
     c.cache_dir = o.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(o.cache_dir);
-  if (c.samples < 1 || c.samples > 10'000'000)
-    throw InputError("--samples must be in [1, 10000000], got " + std::to_string(c.samples));
-  if (!(c.features.edge_spacing >= 1e-4 && c.features.edge_spacing <= 1.0))
-    throw InputError("--edge-spacing must be in [0.0001, 1] (normalized units), got " +
-                     std::to_string(c.features.edge_spacing));
-  if (!(c.features.crease_angle_deg >= 0.0 && c.features.crease_angle_deg < 180.0))
-    throw InputError("--crease-angle must be in [0, 180) degrees, got " +
-                     std::to_string(c.features.crease_angle_deg));
-  if (!(c.oracle.delta >= 0.0 && c.oracle.delta < 1.0))
-    throw InputError("--delta must be in [0, 1) (normalized units), got " +
-                     std::to_string(c.oracle.delta));
-  if (c.sdf.threads < 0 || c.sdf.threads > 1024)  // 1e9 made libgomp allocate 224 GB
-    throw InputError("--threads must be in [0, 1024] (0 = all cores), got " +
-                     std::to_string(c.sdf.threads));
+  validate(c, true);
   return c;
 }
 

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdlib>
 
+#include "models/error.h"
+
 namespace cmg {
 
 nlohmann::json to_json(const SdfGridConfig& c) {
@@ -25,6 +27,26 @@ nlohmann::json to_json(const SetupConfig& c) {
           {"crease_angle_deg", c.features.crease_angle_deg},
           {"edge_spacing", c.features.edge_spacing},
           {"cache_dir", c.cache_dir.string()}};
+}
+
+void validate(const SetupConfig& c, bool from_cli) {
+  auto fail = [from_cli](const char* option, const char* key, const std::string& rule,
+                         double value) {
+    throw InputError((from_cli ? std::string(option) : "sidecar setup." + std::string(key)) +
+                     " must be " + rule + ", got " + message_number(value));
+  };
+  if (c.samples < 1 || c.samples > 10'000'000)
+    fail("--samples", "samples", "in [1, 10000000]", c.samples);
+  if (!(c.features.edge_spacing >= 1e-4 && c.features.edge_spacing <= 1.0))
+    fail("--edge-spacing", "edge_spacing", "in [0.0001, 1] (normalized units)",
+         c.features.edge_spacing);
+  if (!(c.features.crease_angle_deg >= 0.0 && c.features.crease_angle_deg < 180.0))
+    fail("--crease-angle", "crease_angle_deg", "in [0, 180) degrees", c.features.crease_angle_deg);
+  // A sidecar's delta is the replay's allowance: 1e20 passed every path.
+  if (!(c.oracle.delta >= 0.0 && c.oracle.delta < 1.0))
+    fail("--delta", "oracle.delta", "in [0, 1) (normalized units)", c.oracle.delta);
+  if (c.sdf.threads < 0 || c.sdf.threads > 1024)  // 1e9 made libgomp allocate 224 GB
+    fail("--threads", "sdf.threads", "in [0, 1024] (0 = all cores)", c.sdf.threads);
 }
 
 std::filesystem::path default_cache_dir() {

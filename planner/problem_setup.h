@@ -27,6 +27,10 @@ nlohmann::json to_json(const SdfGridConfig& c);
 nlohmann::json to_json(const OracleConfig& c);
 nlohmann::json to_json(const SetupConfig& c);
 
+/// Throws InputError for a value out of range, as the command line and a path's sidecar give
+/// them: names are the options (`--samples`) when `from_cli`, else `sidecar setup.<key>`.
+void validate(const SetupConfig& c, bool from_cli);
+
 /// Default cache folder: $CMG_CACHE_DIR, else $XDG_CACHE_HOME/cmg, else $HOME/.cache/cmg.
 std::filesystem::path default_cache_dir();
 

@@ -1,8 +1,11 @@
 // Replay report: JSON (keys documented in docs/replay.md), terminal summary, and the sidecar's
 // set-up object read back into a SetupConfig.
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <type_traits>
 
 #include "models/error.h"
 #include "sim/replay.h"
@@ -87,11 +90,23 @@ json review_json(const PointDepthReview& v, double to_input) {
 template <class T>
 void read(const json& j, const char* key, T& out, const std::string& where) {
   if (!j.contains(key)) return;
+  const json& v = j.at(key);
+  // nlohmann converts any number to an integer type: 4294967536 wrapped to 240, 2.5 was cut to
+  // 2 and -1 became 2^64 - 1, silently. Integers must be integers that fit.
+  bool fits = true;
+  if constexpr (std::is_same_v<T, int>)
+    fits = v.is_number_integer() && (v.is_number_unsigned() ? v.get<std::uint64_t>() <= INT_MAX
+                                                            : v.get<std::int64_t>() >= INT_MIN &&
+                                                                  v.get<std::int64_t>() <= INT_MAX);
+  else if constexpr (std::is_same_v<T, std::uint64_t>)
+    fits = v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+  if (!fits)
+    throw InputError("sidecar setup." + where + key + " must be an integer that fits, got " +
+                     v.dump());
   try {
-    out = j.at(key).get<T>();
+    out = v.get<T>();
   } catch (const json::exception&) {
-    throw InputError("sidecar setup: '" + where + key +
-                     "' has the wrong type: " + j.at(key).dump());
+    throw InputError("sidecar setup: '" + where + key + "' has the wrong type: " + v.dump());
   }
 }
 
@@ -238,9 +253,15 @@ SetupConfig setup_from_json(const json& setup) {
   }
   read(setup, "samples", c.samples, "");
   read(setup, "sample_seed", c.sample_seed, "");
+  // The plan's sample set, so the replay's SDF checker reads what the planner read (these were
+  // not read before session 25: a plan with --feature-samples false was replayed with them on).
+  read(setup, "feature_samples", c.feature_samples, "");
+  read(setup, "crease_angle_deg", c.features.crease_angle_deg, "");
+  read(setup, "edge_spacing", c.features.edge_spacing, "");
   std::string cache;
   read(setup, "cache_dir", cache, "");
   c.cache_dir = cache;
+  validate(c, false);
   return c;
 }
 

@@ -315,14 +315,27 @@ TEST(SimReplay, DisassembledGoalTestAcceptsAPathEndingApart) {
 TEST(SimReplay, SetupFromSidecarJson) {
   const auto s = sim::setup_from_json({{"sdf", {{"resolution", 80}}},
                                        {"oracle", {{"delta", 0.004}, {"reverse", false}}},
-                                       {"samples", 1234}});
+                                       {"samples", 1234},
+                                       {"feature_samples", false},
+                                       {"edge_spacing", 0.02}});
   EXPECT_EQ(s.sdf.resolution, 80);
   EXPECT_EQ(s.oracle.delta, 0.004);
   EXPECT_FALSE(s.oracle.reverse);
   EXPECT_EQ(s.samples, 1234);
+  EXPECT_FALSE(s.feature_samples);  // the plan's sample set (ignored until session 25)
+  EXPECT_EQ(s.features.edge_spacing, 0.02);
   EXPECT_EQ(s.sample_seed, SetupConfig{}.sample_seed);  // missing keys keep defaults
   EXPECT_THROW(sim::setup_from_json({{"samples", "many"}}), InputError);
   EXPECT_THROW(sim::setup_from_json(nlohmann::json::array()), InputError);
+  // Values the plan would refuse (session 25): a delta of 1e20 let replay pass every path;
+  // 4294967536 wrapped to 240, 2.5 was cut to 2 and -1 became 2^64 - 1, silently.
+  for (const auto& bad :
+       {nlohmann::json{{"oracle", {{"delta", 1e20}}}},
+        nlohmann::json{{"sdf", {{"resolution", std::int64_t{4294967536}}}}},
+        nlohmann::json{{"sdf", {{"resolution", 2.5}}}},
+        nlohmann::json{{"samples", std::int64_t{4294967297}}}, nlohmann::json{{"sample_seed", -1}},
+        nlohmann::json{{"edge_spacing", 0}}, nlohmann::json{{"crease_angle_deg", 1e308}}})
+    EXPECT_THROW(sim::setup_from_json(bad), InputError) << bad.dump();
 }
 
 }  // namespace
