@@ -105,6 +105,10 @@ int run_bench(const BenchRunOptions& o) {
   if (!o.instances.empty()) spec.instances = o.instances;
   if (o.jobs > 0) spec.jobs = o.jobs;
   validate(spec, known_planners());
+  // NaN or 1e308 turned the SIGKILL off (a run that ignores SIGTERM then never ends).
+  if (!(o.kill_after >= 0 && o.kill_after <= 3600))
+    throw InputError("--kill-after must be in [0, 3600] seconds, got " +
+                     message_number(o.kill_after));
   const Shard shard = parse_shard(o.shard);
   spec = resolve(spec);
   check_overrides(spec);
@@ -199,7 +203,7 @@ Runner register_bench(CLI::App& root) {
   run->add_option("--executable", ro->executable, "program run as `<exe> plan ...` for each run")
       ->capture_default_str();
   run->add_option("--kill-after", ro->kill_after,
-                  "seconds between the watchdog's SIGTERM and SIGKILL")
+                  "seconds between the watchdog's SIGTERM and SIGKILL, in [0, 3600]")
       ->capture_default_str();
   run->add_flag("--dry-run", ro->dry_run, "print this shard's run list and commands, run nothing");
   run->add_flag("--no-progress", ro->no_progress, "no progress lines on stderr");

@@ -273,6 +273,8 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
   expect_error("bench run " + spec + " --shard 3/2 --dry-run", "I must be in [1, N]");
   expect_error("bench run " + spec + " --shard 0/2 --dry-run", "I must be in [1, N]");
   expect_error("bench run " + spec + " --shard x --dry-run", "expected I/N");
+  expect_error("bench run " + spec + " --kill-after nan --dry-run", "--kill-after");  // no SIGKILL
+  expect_error("bench run " + spec + " --kill-after -1 --dry-run", "--kill-after");
   expect_error("bench run --dry-run", "give either a spec file or --preset");
   json j = good;
   j["timelimit"] = 3;
