@@ -64,7 +64,7 @@ void validate(const sim::ReplayConfig& c) {
   check(c.tolerance > 0 && c.near > 0 && c.tolerance <= 1 && c.near <= 1,
         "--tolerance and --near must be in (0, 1]");
   // Below the hull's own rounding (3.7e-13 on ring_on_rod's exactly convex rod) every patch
-  // split to single triangles: --bulge 1e-20 ran past 120 s, 1e-12 took 14 s as the default does.
+  // split to single triangles: --bulge 1e-20 ran past 120 s; 1e-12 replayed in 14 s.
   check(c.decomposition.max_bulge >= 1e-6 && c.decomposition.max_bulge < 0.1,
         "--bulge must be in [1e-6, 0.1) normalized units");
   check(c.decomposition.max_thickness > c.decomposition.min_thickness &&

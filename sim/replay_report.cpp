@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "models/error.h"
+#include "models/json_integer.h"
 #include "sim/replay.h"
 
 namespace cmg::sim {
@@ -91,15 +92,13 @@ template <class T>
 void read(const json& j, const char* key, T& out, const std::string& where) {
   if (!j.contains(key)) return;
   const json& v = j.at(key);
-  // nlohmann converts any number to an integer type: 4294967536 wrapped to 240, 2.5 was cut to
-  // 2 and -1 became 2^64 - 1, silently. Integers must be integers that fit.
+  // Integers must be integers that fit: 4294967536 wrapped to 240, 2.5 was cut to 2 and -1
+  // became 2^64 - 1, silently.
   bool fits = true;
   if constexpr (std::is_same_v<T, int>)
-    fits = v.is_number_integer() && (v.is_number_unsigned() ? v.get<std::uint64_t>() <= INT_MAX
-                                                            : v.get<std::int64_t>() >= INT_MIN &&
-                                                                  v.get<std::int64_t>() <= INT_MAX);
+    fits = integer_in(v, INT_MIN, INT_MAX).has_value();
   else if constexpr (std::is_same_v<T, std::uint64_t>)
-    fits = v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+    fits = is_non_negative_integer(v);
   if (!fits)
     throw InputError("sidecar setup." + where + key + " must be an integer that fits, got " +
                      v.dump());

@@ -9,6 +9,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/json_integer.h"
 
 namespace cmg::bench {
 namespace {
@@ -41,20 +42,13 @@ T get(const json& j, const std::string& key, const std::string& where) {
   }
 }
 
-// An integer within [lo, hi]: nlohmann's get<int> wraps 4294967297 to 1 and truncates 2.5 to 2,
-// both silently ("jobs": 4294967297 ran one job at a time).
+// An integer within [lo, hi] ("jobs": 4294967297 wrapped to 1 and ran one job at a time).
 int get_int_in(const json& j, const std::string& key, const std::string& where, int lo, int hi) {
-  const json& v = j.at(key);
-  // Above 2^63 an unsigned value would read as negative: saturate it instead.
-  const std::int64_t x =
-      !v.is_number_integer() ? std::int64_t(lo) - 1
-      : v.is_number_unsigned()
-          ? std::int64_t(std::min<std::uint64_t>(v.get<std::uint64_t>(), INT64_MAX))
-          : v.get<std::int64_t>();
-  if (x < lo || x > hi)
+  const std::optional<std::int64_t> x = integer_in(j.at(key), lo, hi);
+  if (!x)
     throw InputError(where + ": \"" + key + "\" must be an integer in [" + std::to_string(lo) +
-                     ", " + std::to_string(hi) + "], got " + v.dump());
-  return static_cast<int>(x);
+                     ", " + std::to_string(hi) + "], got " + j.at(key).dump());
+  return static_cast<int>(*x);
 }
 
 void check_params(const json& params, const std::string& where) {
@@ -121,9 +115,7 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
     } else {
       // nlohmann would cast -1 to 2^64 - 1 and 1.5 to 1: only non-negative integers are seeds.
       if (!seeds.is_array() || seeds.empty() ||
-          !std::all_of(seeds.begin(), seeds.end(), [](const json& v) {
-            return v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
-          }))
+          !std::all_of(seeds.begin(), seeds.end(), is_non_negative_integer))
         throw InputError(where +
                          ": \"seeds\" must be a count >= 1 or a non-empty list of "
                          "non-negative integers, got " +
