@@ -239,7 +239,9 @@ Runner register_replay(CLI::App& root) {
   sub->add_option("--sdf-resolution", o->sdf_resolution,
                   "SDF grid resolution (0: the sidecar's set-up)")
       ->capture_default_str();
-  sub->add_option("--threads", c.threads, "worker threads (0 = all cores)")->capture_default_str();
+  sub->add_option("--threads", c.threads,
+                  "worker threads (0 = all cores, or $OMP_NUM_THREADS when set)")
+      ->capture_default_str();
   add_exact_check_options(*sub, o->exact);
   sub->add_option("--cache-dir", o->cache_dir,
                   "SDF and convex-piece cache (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or "

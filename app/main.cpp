@@ -1,4 +1,5 @@
 // cmg: plan, prove and show tight two-part assembly motions. One executable, subcommands.
+#include <omp.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
@@ -44,6 +45,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : cmg::app::kInputError;
+  }
+  // --threads 0 takes OpenMP's default, which OMP_NUM_THREADS sets: 100000000 crashed the plan
+  // with SIGSEGV, as --threads 1e9 once did, so it gets the same bound.
+  if (const int n = omp_get_max_threads(); n > 1024) {
+    std::cerr << "error: OMP_NUM_THREADS asks for " << n
+              << " threads, more than 1024: unset it or lower it\n";
+    return cmg::app::kInputError;
   }
   try {
     for (auto* sub : app.get_subcommands()) return runners.at(sub)();

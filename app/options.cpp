@@ -45,7 +45,8 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
   app.add_option("--sdf-band", c.sdf.band_voxels, "exact-distance band half-width (voxels)")
       ->capture_default_str()
       ->group("SDF");
-  app.add_option("--threads", c.sdf.threads, "worker threads (0 = all cores)")
+  app.add_option("--threads", c.sdf.threads,
+                 "worker threads (0 = all cores, or $OMP_NUM_THREADS when set)")
       ->capture_default_str();
   app.add_option("--cache-dir", o.cache_dir,
                  "SDF cache folder (default $CMG_CACHE_DIR, $XDG_CACHE_HOME/cmg or ~/.cache/cmg)")

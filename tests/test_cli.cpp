@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -86,6 +87,18 @@ TEST(Cli, BadInputsExitWithCodeTwoAndAClearMessage) {
   const CliRun e = run("inspect " + (dir / "inst.json").string() + kFast, "empty_mesh");
   EXPECT_EQ(e.code, 2);
   EXPECT_NE(e.err.find("empty"), std::string::npos) << e.err;
+  // OMP_NUM_THREADS sets the count of --threads 0: 100000000 crashed plan with SIGSEGV.
+  const char* before = std::getenv("OMP_NUM_THREADS");
+  const std::string saved = before ? before : "";
+  setenv("OMP_NUM_THREADS", "100000000", 1);
+  const CliRun omp =
+      run("plan " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json" + kFast, "omp");
+  if (before)
+    setenv("OMP_NUM_THREADS", saved.c_str(), 1);
+  else
+    unsetenv("OMP_NUM_THREADS");
+  EXPECT_EQ(omp.code, 2);
+  EXPECT_NE(omp.err.find("OMP_NUM_THREADS"), std::string::npos) << omp.err;
 }
 
 TEST(Cli, StartInCollisionIsReported) {
