@@ -226,14 +226,23 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         std::memory_order_relaxed);
     return keep;
   };
+  // A refine stops with the search: at Ctrl-C or the time limit (the level is then dropped).
+  const std::function<bool()> refine_stop = [&] {
+    return (interrupt && interrupt->load(std::memory_order_relaxed)) ||
+           elapsed() >= config.time_limit;
+  };
   auto do_refine = [&] {
     const auto r0 = clock::now();
-    if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads);
+    if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads, refine_stop);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
     st.refine_work = refine_counted.load();
   };
+  // The time limit holds here too: 60 initial refines ran 34 s (12.5M boxes) of a 20 s limit.
   if (use_boxes)
-    for (int i = 0; i < config.initial_refines && !(interrupt && *interrupt); ++i) do_refine();
+    for (int i = 0;
+         i < config.initial_refines && !(interrupt && *interrupt) && elapsed() < config.time_limit;
+         ++i)
+      do_refine();
 
   // The tree, in the current (rotated) frame.
   Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 
@@ -21,7 +22,8 @@ Config SubdivisionSampler::center(std::size_t i) const {
   return q;
 }
 
-bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>& near, int threads) {
+bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>& near, int threads,
+                                const std::function<bool()>& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   int axis = 0;
   for (int a = 1; a < 6; ++a)
@@ -36,8 +38,15 @@ bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>
   const std::size_t chunks = (n + chunk - 1) / chunk;
   std::vector<std::vector<float>> kept(chunks);
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
+  // A level of 14M boxes takes 15 s: long enough to overrun the time limit or keep Ctrl-C waiting.
+  std::atomic<bool> stopped{false};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads)
   for (std::size_t c = 0; c < chunks; ++c) {
+    if (stopped.load(std::memory_order_relaxed)) continue;
+    if (stop && stop()) {
+      stopped.store(true, std::memory_order_relaxed);
+      continue;
+    }
     std::vector<float>& out = kept[c];
     const std::size_t end = std::min(n, (c + 1) * chunk);
     for (std::size_t i = c * chunk; i < end; ++i) {
@@ -50,6 +59,7 @@ bool SubdivisionSampler::refine(const std::function<bool(const Config&, double)>
       }
     }
   }
+  if (stopped) return false;
   std::size_t total = 0;
   for (const auto& k : kept) total += k.size();
   SubdivisionLevelStats stats;

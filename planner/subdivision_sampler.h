@@ -29,7 +29,10 @@ class SubdivisionSampler {
   /// thread-safe (two early-exit threshold queries are much cheaper than the exact F). The work
   /// runs in parallel and the result (order included) does not depend on the thread count.
   /// An empty result keeps the previous boxes (and returns false): sampling never runs dry.
-  bool refine(const std::function<bool(const Config&, double)>& near, int threads = 0);
+  /// `stop` (may be empty), polled every 4,096 boxes, abandons the level: the previous boxes
+  /// stay, nothing is recorded, and it returns false.
+  bool refine(const std::function<bool(const Config&, double)>& near, int threads = 0,
+              const std::function<bool()>& stop = {});
 
   /// How "uniformly" is measured when a box and a point in it are drawn.
   enum class Measure {

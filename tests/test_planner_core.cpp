@@ -256,6 +256,30 @@ double ks_uniform(std::vector<double> v) {
   return d;
 }
 
+TEST(SubdivisionSampler, AStoppedRefineKeepsThePreviousLevel) {
+  // A stop mid-level (Ctrl-C, time limit) leaves the boxes, the level and the statistics as
+  // they were; the next refine then gives the level an unstopped one would have.
+  auto near = [](const Config& q, double r) { return std::abs(q[0] - 0.3) < r; };
+  SubdivisionSampler s(ChartBounds{}), reference(ChartBounds{});
+  for (int level = 0; level < 14; ++level) {
+    s.refine(near, 2);
+    reference.refine(near, 2);
+  }
+  ASSERT_GE(s.size(), 3u * 4096u);  // three chunks or more: the third poll stops it mid-level
+  const std::size_t size = s.size();
+  const int level = s.level();
+  const std::size_t recorded = s.levels().size();
+  std::atomic<int> polls{0};
+  EXPECT_FALSE(s.refine(near, 2, [&] { return ++polls > 2; }));
+  EXPECT_EQ(s.size(), size);
+  EXPECT_EQ(s.level(), level);
+  EXPECT_EQ(s.levels().size(), recorded);
+  EXPECT_TRUE(s.refine(near, 2));
+  EXPECT_TRUE(reference.refine(near, 2));
+  ASSERT_EQ(s.size(), reference.size());
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(s.center(i), reference.center(i));
+}
+
 TEST(SubdivisionSampler, HaarMeasureSamplesRotationsUniformly) {
   // Under Haar-uniform rotations R v is uniform on the sphere for every fixed v, so each
   // coordinate of R e_x and R e_z is uniform on [-1, 1]. Checked at the root box and after
