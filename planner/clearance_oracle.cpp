@@ -210,9 +210,10 @@ bool certify_points(const MotionSide& side, std::vector<PendingPoint> points, do
     if (open.empty()) return true;
     if (scale * (dt + rho_max * dtheta) < resolution) return false;
     const double tm = 0.5 * (t0 + t1);
-    // An interval one ulp of t wide that still moves a sample by more than the resolution (a
-    // motion of ~1e19 or more) cannot be split: tm rounds to an end, and recursing on the same
-    // interval overflowed the stack (`plan --eta 1e20`). Not certified.
+    // An interval one ulp of t wide that still moves a sample by more than the resolution (beside
+    // a contact, from a motion of about resolution / 1.1e-16 = 1e11 on) cannot be split: tm
+    // rounds to an end, and recursing on the same interval overflowed the stack (`plan --eta
+    // 1e20`). Not certified.
     if (!(tm > t0 && tm < t1)) return false;
     Eigen::Isometry3d mid = pose_at(tm);
     if (side.reverse) mid = mid.inverse();
@@ -292,8 +293,12 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
                   float delta, double resolution) {
   const SampleHierarchy& s = side.samples;
   const GridContext& g = side.grid;
-  ++oracle_counters().queries;
   Eigen::Isometry3d a = pose_at(0.0), b = pose_at(1.0);
+  constexpr double kReach = ClearanceOracle::kMaxCertifiedReach;
+  if (!(dt <= kReach && a.translation().norm() <= kReach && b.translation().norm() <= kReach &&
+        std::isfinite(dtheta)))
+    return false;
+  ++oracle_counters().queries;
   const Eigen::Vector3f origin_a = a.translation().cast<float>();  // moving origin, world
   if (side.reverse) {
     a = a.inverse();
@@ -368,10 +373,6 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
 
 bool ClearanceOracle::certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at,
                                      double dt, double dtheta, double resolution) const {
-  const double reach =
-      std::max(pose_at(0.0).translation().norm(), pose_at(1.0).translation().norm());
-  if (!(dt <= kMaxCertifiedReach && reach <= kMaxCertifiedReach && std::isfinite(dtheta)))
-    return false;
   const float delta = static_cast<float>(config_.delta);
   const GridContext forward(*static_sdf_, static_coarse_, static_boxes_);
   if (!certify_side({moving_, forward, false}, *static_sdf_, pose_at, dt, dtheta, delta,

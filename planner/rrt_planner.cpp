@@ -9,6 +9,7 @@
 
 #include "models/error.h"
 #include "models/path.h"
+#include "models/stop_flag.h"
 #include "planner/edge_repair.h"
 #include "planner/manifold_projection.h"
 #include "planner/nearest_neighbor.h"
@@ -63,7 +64,7 @@ void validate(const PlannerConfig& c) {
   positive(c.extend.eta, "--eta");
   // A step is never longer than the distance to its target, but the section search starts at
   // eta / 2 off the node: with eta 1e20 ring_on_rod's edges reached nodes 5e19 away and the
-  // plan crashed; 1e6 never solved it, 1e5 still did. 10 spans the assembly and a full turn.
+  // plan crashed; 1e6 did not solve it in 15 s, 1e5 still did. 10 spans the assembly and a turn.
   // Below 1e-6 (the resolutions' floor) an extension of --max-steps steps moves nothing
   // measurable: 1e-20 ran to its time limit unsolved.
   if (c.extend.eta > 10 || c.extend.eta < 1e-6)
@@ -228,8 +229,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   };
   // A refine stops with the search: at Ctrl-C or the time limit (the level is then dropped).
   const std::function<bool()> refine_stop = [&] {
-    return (interrupt && interrupt->load(std::memory_order_relaxed)) ||
-           elapsed() >= config.time_limit;
+    return stop_requested(interrupt) || elapsed() >= config.time_limit;
   };
   auto do_refine = [&] {
     const auto r0 = clock::now();
@@ -239,10 +239,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   };
   // The time limit holds here too: 60 initial refines ran 34 s (12.5M boxes) of a 20 s limit.
   if (use_boxes)
-    for (int i = 0;
-         i < config.initial_refines && !(interrupt && *interrupt) && elapsed() < config.time_limit;
-         ++i)
-      do_refine();
+    for (int i = 0; i < config.initial_refines && !refine_stop(); ++i) do_refine();
 
   // The tree, in the current (rotated) frame.
   Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -46,8 +47,11 @@ T get(const json& j, const std::string& key, const std::string& where) {
 int get_int_in(const json& j, const std::string& key, const std::string& where, int lo, int hi) {
   const std::optional<std::int64_t> x = integer_in(j.at(key), lo, hi);
   if (!x)
-    throw InputError(where + ": \"" + key + "\" must be an integer in [" + std::to_string(lo) +
-                     ", " + std::to_string(hi) + "], got " + j.at(key).dump());
+    throw InputError(where + ": \"" + key + "\" must be an integer " +
+                     (lo == INT_MIN && hi == INT_MAX
+                          ? std::string("that fits an int")
+                          : "in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]") +
+                     ", got " + j.at(key).dump());
   return static_cast<int>(*x);
 }
 
@@ -109,7 +113,7 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
     const json& seeds = j.at("seeds");
     s.seeds.clear();
     if (seeds.is_number_integer()) {  // a count: seeds 1..N
-      // 100000000 filled the run list for over a minute (killed) before a run started.
+      // 100000000 was still filling the run list when killed after 60 s.
       const int count = get_int_in(j, "seeds", where + " (a count of seeds)", 1, kMaxSeeds);
       for (int i = 1; i <= count; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
     } else {
@@ -126,8 +130,9 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
   if (j.contains("time_limit_s")) s.time_limit_s = get<double>(j, "time_limit_s", where);
   if (j.contains("grace_s")) s.grace_s = get<double>(j, "grace_s", where);
   if (j.contains("memory_limit_mb")) s.memory_limit_mb = get<double>(j, "memory_limit_mb", where);
-  if (j.contains("threads")) s.threads = get_int_in(j, "threads", where, 0, 1024);
-  if (j.contains("jobs")) s.jobs = get_int_in(j, "jobs", where, 1, 1024);
+  // Integers that fit; validate() checks their ranges.
+  if (j.contains("threads")) s.threads = get_int_in(j, "threads", where, INT_MIN, INT_MAX);
+  if (j.contains("jobs")) s.jobs = get_int_in(j, "jobs", where, INT_MIN, INT_MAX);
   if (j.contains("replay")) s.replay = get<bool>(j, "replay", where);
   if (j.contains("params")) s.params = j.at("params");
   validate(s, {});
