@@ -167,7 +167,8 @@ int run_plan(PlanOptions& o) {
   // A path the exact check puts beyond delta is replaced by a new search's, if one is within it
   // (or shallower), in the time left.
   for (int a = 1;
-       a <= o.exact_retries && best.solved && !best.exact_within && !interrupt.interrupted(); ++a) {
+       a <= o.exact_retries && best.revalidated && !best.exact_within && !interrupt.interrupted();
+       ++a) {
     PlannerConfig retry = pc;
     retry.seed = pc.seed + static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL;
     retry.time_limit = pc.time_limit - (refine_s + search_s + post_all);
@@ -187,7 +188,7 @@ int run_plan(PlanOptions& o) {
     if (r.status == PlanStatus::kExactSolution) pr = process(r, retry.seed);
     post_all += pr.seconds;
     attempts.push_back(attempt_json(retry.seed, r, pr));
-    if (pr.solved && (pr.exact_within || pr.exact_depth < best.exact_depth)) {
+    if (pr.revalidated && (pr.exact_within || pr.exact_depth < best.exact_depth)) {
       best = std::move(pr);
       result = std::move(r);
     }
@@ -195,15 +196,29 @@ int run_plan(PlanOptions& o) {
   const double post_s = best.seconds;
   const double planning_s = refine_s + search_s + (post_all - post_s);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
-  const bool solved = best.solved;
+  // A success is valid on the grid and within delta by the exact check (unless that is off). A
+  // path that only the grid passes is written for inspection but is not solved (before session
+  // 26 it was, with "BEYOND delta" in the report, and replay then failed it).
+  const bool solved = best.solved();
+  const bool beyond_delta = best.revalidated && !best.exact_within && !best.interrupted;
   const bool have_path = result.status == PlanStatus::kExactSolution;
   if (have_path) {
     if (!best.message.empty()) result.message = best.message;
+    if (beyond_delta) {
+      char why[320];
+      std::snprintf(why, sizeof why,
+                    "not solved: the path is valid on the planner's grid but beyond delta by the "
+                    "exact check (max penetration %.4g input units, delta %.4g) after %zu "
+                    "search(es); it is written for inspection only",
+                    best.exact_depth / norm.scale, p.oracle->config().delta / norm.scale,
+                    attempts.size());
+      result.message = why;
+    }
     write_path(best.path, path_file);
   }
   if (best.interrupted) result.status = PlanStatus::kAbort;  // its path is written, unchecked
   // Ctrl-C during a retry keeps the earlier, checked path (beyond delta by its exact check).
-  if (interrupt.interrupted() && solved && !best.exact_within)
+  if (interrupt.interrupted() && beyond_delta)
     result.message += " (Ctrl-C stopped the exact-check retries)";
   if (o.tree && !result.tree.empty()) {
     const std::string text = tree_text(result, norm);
@@ -263,10 +278,12 @@ int run_plan(PlanOptions& o) {
   write_file_atomic(report_file, report.dump(2) + "\n");
 
   std::printf("%s: %s after %.2f s (%llu iterations, %llu nodes, %zu boxes)\n", pc.planner.c_str(),
-              solved && interrupt.interrupted()     ? "SOLVED, then INTERRUPTED"
-              : solved                              ? "SOLVED"
-              : result.status == PlanStatus::kAbort ? "INTERRUPTED, not solved"
-                                                    : "not solved",
+              solved && interrupt.interrupted()         ? "SOLVED, then INTERRUPTED"
+              : solved                                  ? "SOLVED"
+              : beyond_delta && interrupt.interrupted() ? "INTERRUPTED, not solved (beyond delta)"
+              : beyond_delta                            ? "not solved (beyond delta)"
+              : result.status == PlanStatus::kAbort     ? "INTERRUPTED, not solved"
+                                                        : "not solved",
               report["planning_time_s"].get<double>(),
               static_cast<unsigned long long>(result.stats.iterations),
               static_cast<unsigned long long>(result.stats.nodes), result.stats.boxes);
@@ -279,7 +296,7 @@ int run_plan(PlanOptions& o) {
   else if (!path_json.is_null())
     std::printf("  path %s: %zu poses, max penetration %.4g (input units), re-validation %s\n",
                 path_file.string().c_str(), path_json["poses"].get<std::size_t>(),
-                best.max_penetration, solved ? "passed" : "FAILED");
+                best.max_penetration, best.revalidated ? "passed" : "FAILED");
   if (!exact_json.is_null())
     std::printf(
         "  exact point depth: max penetration %.4g (input units) over %zu deep poses, %s "

@@ -318,7 +318,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--exact-retries", o.exact_retries,
                  "when the exact check puts the path beyond delta, search again with derived "
                  "seeds up to this many times in the time left, and keep the first path within "
-                 "delta (else the shallowest); 0 = off")
+                 "delta (else the shallowest, which is then not solved); 0 = off")
       ->capture_default_str()
       ->group("Exact check");
   add_setup_options(app, o.setup);

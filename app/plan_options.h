@@ -24,7 +24,7 @@ struct PlanOptions {
   double validation_resolution = 0.001;
   ExactPathConfig exact;           ///< exact point depth of the written path's deep poses
   ExactRepairConfig repair;        ///< moves poses the exact depth puts beyond target x delta
-  int exact_retries = 2;           ///< new searches when the exact check puts the path beyond delta
+  int exact_retries = 10;          ///< new searches when the exact check puts the path beyond delta
   std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning

@@ -84,7 +84,7 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
     out.exact_json["within_delta"] = out.exact_within;
     out.exact_json["interpolant_beyond_delta"] = between;
   }
-  out.solved = rv.valid;
+  out.revalidated = rv.valid;
   if (!rv.valid)
     out.message = "the path failed dense re-validation (min clearance " +
                   std::to_string(rv.min_clearance) + " normalized)";
@@ -97,7 +97,8 @@ json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
           {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
           {"postprocess_s", p.seconds},
           {"iterations", r.stats.iterations},
-          {"solved", p.solved},
+          {"solved", p.solved()},
+          {"revalidated", p.revalidated},
           {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
           {"exact_max_penetration_normalized",
            p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};

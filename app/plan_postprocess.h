@@ -15,9 +15,11 @@ namespace cmg::app {
 
 /// One search's post-processed path and its checks (cmg plan's report keys).
 struct Processed {
-  bool solved = false;       ///< the dense re-validation passed
+  bool revalidated = false;  ///< the dense re-validation (planner's grid) passed
   bool interrupted = false;  ///< stopped before its checks finished (`path` is written, unchecked)
   bool exact_within = true;  ///< the exact check is within delta (or off)
+  /// A success: valid on the grid and, unless the exact check is off, within delta by it.
+  bool solved() const { return revalidated && exact_within; }
   double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
   double max_penetration = 0.0;
   double seconds = 0.0;  ///< post-processing and checks

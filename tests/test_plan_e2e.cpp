@@ -82,6 +82,7 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
             !deepest.is_null() && deepest.get<double>() * norm.scale < -delta);
   EXPECT_EQ(ec["within_delta"].get<bool>(),
             exact * norm.scale < delta && !ec["interpolant_beyond_delta"].get<bool>());
+  EXPECT_TRUE(ec["within_delta"].get<bool>());  // `solved` (above) needs it since session 26
   if (ec["poses_checked"].get<std::size_t>() > 0) {
     EXPECT_LT(ec["worst_pose"].get<std::size_t>(), path.poses.size());
   }
@@ -347,8 +348,9 @@ TEST(PlanE2E, InterruptDuringShortcuttingStopsIt) {
 
 // Ctrl-C during the `--exact-retries` searches: 50 samples per part make every ring_on_rod path
 // about 1.8 delta deep by the exact check, so the run keeps searching (0.3 s per attempt) until
-// the signal. It keeps the earlier path, solved on the grid and written whole, says that Ctrl-C
+// the signal. It keeps the earlier path, valid on the grid and written whole, says that Ctrl-C
 // stopped the retries, and exits 130 like every interrupted run (it exited 0 until session 24).
+// The path is beyond delta by the exact check, so it is not solved (it was until session 26).
 TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
   const auto dir = test::scratch_dir("plan_interrupt_retries");
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
@@ -377,13 +379,15 @@ TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
                                       dir.string()});
   ASSERT_TRUE(plan.wait_for("(retry 3 of")) << plan.log();
   EXPECT_EQ(plan.interrupt(), 130) << plan.log();
-  EXPECT_NE(plan.log().find("SOLVED, then INTERRUPTED"), std::string::npos) << plan.log();
+  EXPECT_NE(plan.log().find("INTERRUPTED, not solved (beyond delta)"), std::string::npos)
+      << plan.log();
   const auto report = nlohmann::json::parse(slurp(dir / "ring_on_rod.path.json"));
-  EXPECT_TRUE(report["solved"].get<bool>());
+  EXPECT_FALSE(report["solved"].get<bool>());
   EXPECT_TRUE(report["interrupted"].get<bool>());
   EXPECT_EQ(report["status"], "exact solution");
-  EXPECT_NE(report["message"].get<std::string>().find("Ctrl-C stopped the exact-check retries"),
-            std::string::npos);
+  const std::string message = report["message"].get<std::string>();
+  EXPECT_NE(message.find("beyond delta by the exact check"), std::string::npos) << message;
+  EXPECT_NE(message.find("Ctrl-C stopped the exact-check retries"), std::string::npos) << message;
   EXPECT_GE(report["attempts"].size(), 4u);
   EXPECT_FALSE(report["exact_check"]["within_delta"].get<bool>());
   ASSERT_TRUE(report["path_file"].is_string());
@@ -396,16 +400,22 @@ TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
 // between samples, so its first ring_on_rod path is beyond delta by the exact check (1.07 delta,
 // repair off). `--exact-retries` then searches again with derived seeds: the report lists every
 // attempt, keeps the first path within delta or else the shallowest, and counts the replaced
-// attempts' post-processing as planning time.
+// attempts' post-processing as planning time. A kept path beyond delta is written but is not
+// solved, and the run exits 1 (since session 26; it was solved, exit 0).
 TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const std::string coarse =
       " --feature-samples false --sdf-resolution 64 --no-cache --quiet "
       "--exact-repair 0 --time-limit 60 --threads 2 --workspace 1";  // seeds measured at 1
-  auto plan = [&](const std::string& name, const std::string& extra) {
+  auto plan = [&](const std::string& name, const std::string& extra, int exit_code) {
     const auto dir = test::scratch_dir("plan_retry_" + name);
-    EXPECT_EQ(run("plan " + problem + coarse + extra + " --out " + dir.string()), 0) << name;
-    return nlohmann::json::parse(slurp(sidecar_file(dir / "ring_on_rod.path")));
+    EXPECT_EQ(run("plan " + problem + coarse + extra + " --out " + dir.string()), exit_code)
+        << name;
+    auto report = nlohmann::json::parse(slurp(sidecar_file(dir / "ring_on_rod.path")));
+    EXPECT_TRUE(std::filesystem::exists(report["path_file"].get<std::string>())) << name;
+    EXPECT_TRUE(report["revalidation"]["valid"].get<bool>()) << name;
+    EXPECT_EQ(report["solved"].get<bool>(), report["exact_check"]["within_delta"].get<bool>());
+    return report;
   };
   auto sum = [](const nlohmann::json& attempts, std::size_t kept) {
     double t = 0;
@@ -415,12 +425,18 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
     return t;
   };
   // No retries: the one path, beyond delta.
-  const auto once = plan("off", " --exact-retries 0 --samples 500 --seed 1");
+  const auto once = plan("off", " --exact-retries 0 --samples 500 --seed 1", 1);
   ASSERT_EQ(once["attempts"].size(), 1u);
   EXPECT_FALSE(once["exact_check"]["within_delta"].get<bool>());
-  EXPECT_TRUE(once["solved"].get<bool>());  // still a valid path on the planner's grid
+  EXPECT_FALSE(once["solved"].get<bool>());  // a valid path on the grid only
+  EXPECT_TRUE(once["attempts"][0]["revalidated"].get<bool>());
+  EXPECT_FALSE(once["attempts"][0]["solved"].get<bool>());
+  EXPECT_NE(once["message"].get<std::string>().find("not solved: the path is valid on the "
+                                                    "planner's grid but beyond delta"),
+            std::string::npos)
+      << once["message"];
   // Two allowed: the first retry is within delta and is kept.
-  const auto again = plan("on", " --exact-retries 2 --samples 500 --seed 1");
+  const auto again = plan("on", " --exact-retries 2 --samples 500 --seed 1", 0);
   const auto& a = again["attempts"];
   ASSERT_EQ(a.size(), 2u);
   EXPECT_EQ(a[0]["seed"].get<std::uint64_t>(), 1u);
@@ -429,6 +445,9 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
             once["exact_check"]["max_penetration_normalized"]);  // the same first search
   EXPECT_NE(a[1]["seed"].get<std::uint64_t>(), 1u);
   EXPECT_TRUE(a[1]["exact_within_delta"].get<bool>());
+  EXPECT_FALSE(a[0]["solved"].get<bool>());
+  EXPECT_TRUE(a[1]["solved"].get<bool>());
+  EXPECT_TRUE(again["solved"].get<bool>());
   EXPECT_TRUE(again["exact_check"]["within_delta"].get<bool>());
   EXPECT_EQ(again["exact_check"]["max_penetration_normalized"],
             a[1]["exact_max_penetration_normalized"]);
@@ -436,7 +455,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   EXPECT_NEAR(again["planning_time_s"].get<double>(), sum(a, 1), 1e-6);
   // A sparser sample set: every attempt beyond delta, the shallowest kept (here the middle one, so
   // a shallower retry replaces the first path and a deeper one does not replace it).
-  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 3");
+  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 3", 1);
   const auto& b = sparse["attempts"];
   ASSERT_EQ(b.size(), 3u);
   std::size_t shallowest = 0;
