@@ -94,6 +94,7 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["repair_max_move"] = o.repair.max_move;
   report["parameters"]["repair_edge_limit"] = o.repair.edge_limit;
   report["parameters"]["exact_retries"] = o.exact_retries;
+  report["parameters"]["exact_accept"] = o.exact_accept;
   report["parameters"]["workspace_rule"] = auto_ws ? "auto" : "given";
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
@@ -175,9 +176,10 @@ int run_plan(PlanOptions& o) {
     if (!(retry.time_limit > 0)) break;
     if (!o.quiet)
       std::fprintf(stderr,
-                   "exact check: max penetration %.4g, beyond delta (%.4g input units); "
+                   "exact check: max penetration %.4g, beyond %.3g x delta (%.4g input units); "
                    "searching again with seed %llu (retry %d of %d, %.1f s left)\n",
-                   best.exact_depth / norm.scale, p.oracle->config().delta / norm.scale,
+                   best.exact_depth / norm.scale, o.exact_accept,
+                   o.exact_accept * p.oracle->config().delta / norm.scale,
                    static_cast<unsigned long long>(retry.seed), a, o.exact_retries,
                    retry.time_limit);
     last_line = -100;
@@ -208,10 +210,10 @@ int run_plan(PlanOptions& o) {
       char why[320];
       std::snprintf(why, sizeof why,
                     "not solved: the path is valid on the planner's grid but beyond delta by the "
-                    "exact check (max penetration %.4g input units, delta %.4g) after %zu "
-                    "search(es); it is written for inspection only",
-                    best.exact_depth / norm.scale, p.oracle->config().delta / norm.scale,
-                    attempts.size());
+                    "exact check (max penetration %.4g input units, accepted below %.3g x delta "
+                    "= %.4g) after %zu search(es); it is written for inspection only",
+                    best.exact_depth / norm.scale, o.exact_accept,
+                    o.exact_accept * p.oracle->config().delta / norm.scale, attempts.size());
       result.message = why;
     }
     write_path(best.path, path_file);
@@ -300,9 +302,9 @@ int run_plan(PlanOptions& o) {
   if (!exact_json.is_null())
     std::printf(
         "  exact point depth: max penetration %.4g (input units) over %zu deep poses, %s "
-        "delta (%.4g input units)\n",
+        "%.3g x delta (delta %.4g input units)\n",
         exact_json["max_penetration"].get<double>(), exact_json["poses_checked"].get<std::size_t>(),
-        exact_json["within_delta"].get<bool>() ? "within" : "BEYOND",
+        exact_json["within_delta"].get<bool>() ? "within" : "BEYOND", o.exact_accept,
         p.oracle->config().delta / norm.scale);
   std::printf("  report %s\n", report_file.string().c_str());
   if (result.status == PlanStatus::kInvalidStart || result.status == PlanStatus::kInvalidGoal) {

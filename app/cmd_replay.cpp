@@ -84,6 +84,10 @@ void validate(const sim::ReplayConfig& c) {
         "--point-samples must be in [0, 10000000]");
   check(c.point_check_below >= 0 && c.point_check_below <= 1,
         "--point-check-below must be in [0, 1]");
+  check(c.point_refine_steps >= 0 && c.point_refine_steps <= 1000,
+        "--point-refine-steps must be in [0, 1000] (0: off)");
+  check(c.point_refine_above >= 0 && c.point_refine_above <= 1,
+        "--point-refine-above must be in [0, 1]");
 }
 
 int run_replay(ReplayOptions o) {
@@ -146,6 +150,8 @@ int run_replay(ReplayOptions o) {
                         {"margin", c.mjcf.margin},
                         {"point_samples", c.point_depth.area_samples},
                         {"point_check_below", c.point_check_below},
+                        {"point_refine_steps", c.point_refine_steps},
+                        {"point_refine_above", c.point_refine_above},
                         {"decomposition", json(c.decomposition)}};
   for (const char* key : {"planner", "seed", "solved"})
     if (sidecar.contains(key)) j["sidecar"][key] = sidecar[key];
@@ -202,6 +208,16 @@ Runner register_replay(CLI::App& root) {
   sub->add_option("--point-check-below", c.point_check_below,
                   "fraction of delta: poses where the SDF, FCL or MuJoCo read deeper than this get "
                   "the exact point depth")
+      ->capture_default_str();
+  sub->add_option("--point-refine-steps", c.point_refine_steps,
+                  "the motions next to a pose whose exact point depth is deeper than "
+                  "--point-refine-above x delta are measured again at this many - 1 evenly spaced "
+                  "interpolants (a path's deepest point can lie between the checked poses); "
+                  "0 or 1: off")
+      ->capture_default_str();
+  sub->add_option("--point-refine-above", c.point_refine_above,
+                  "fraction of delta: the exact point depth that gets the motions next to a pose "
+                  "measured between poses")
       ->capture_default_str();
   sub->add_option("--bulge", c.decomposition.max_bulge,
                   "convex pieces may stick out this far beyond the surface (normalized), in "

@@ -118,6 +118,8 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   if (o.shortcut_attempts < 0)
     throw InputError("--shortcut-attempts must be >= 0 (0 = no shortcutting), got " +
                      std::to_string(o.shortcut_attempts));
+  if (!(o.exact_accept > 0 && o.exact_accept <= 1))
+    throw InputError("--exact-accept must be in (0, 1], got " + std::to_string(o.exact_accept));
   if (o.exact_retries < 0)
     throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
   return pc;
@@ -313,6 +315,13 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "exact repair: the edges with a deep end are bisected until the exact depth's "
                  "Lipschitz bound keeps them above -this x delta; deeper interpolants become "
                  "poses and are repaired; in (0, 1]")
+      ->capture_default_str()
+      ->group("Exact check");
+  app.add_option(
+         "--exact-accept", o.exact_accept,
+         "the exact check puts a path within delta when its deepest point (poses and the "
+         "repair's interpolants) is shallower than this x delta: below 1, a margin for its "
+         "sampling (another sample set, such as replay's, reads a little deeper); in (0, 1]")
       ->capture_default_str()
       ->group("Exact check");
   app.add_option("--exact-retries", o.exact_retries,

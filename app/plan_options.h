@@ -22,9 +22,13 @@ struct PlanOptions {
   int shortcut_attempts = 300;
   double output_resolution = 0.01;
   double validation_resolution = 0.001;
-  ExactPathConfig exact;           ///< exact point depth of the written path's deep poses
-  ExactRepairConfig repair;        ///< moves poses the exact depth puts beyond target x delta
-  int exact_retries = 10;          ///< new searches when the exact check puts the path beyond delta
+  ExactPathConfig exact;     ///< exact point depth of the written path's deep poses
+  ExactRepairConfig repair;  ///< moves poses the exact depth puts beyond target x delta
+  int exact_retries = 10;    ///< new searches when the exact check puts the path beyond delta
+  /// The exact check accepts a path whose deepest point is shallower than this x delta. Another
+  /// sample set reads a little deeper (up to 0.67 % of delta on 08862, session 26), but at 0.99
+  /// 08862 cmg seed 1 found no path in 11 searches: 1 (no margin) stays the default.
+  double exact_accept = 1.0;
   std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning

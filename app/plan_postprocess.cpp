@@ -75,13 +75,14 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
                          (rv.valid ? "passed)" : "FAILED)"));
     // A point between two poses that the repair's edge scan measured beyond delta makes the
     // path beyond delta too (replay interpolates between the poses and would fail it).
-    const double delta = p.oracle->config().delta;
-    const bool between = deepest_interpolant < -delta;
-    out.exact_within = (ec.poses_checked == 0 || ec.min_depth > -delta) && !between;
+    const double delta = p.oracle->config().delta, accept = o.exact_accept * delta;
+    const bool between = deepest_interpolant < -accept;
+    out.exact_within = (ec.poses_checked == 0 || ec.min_depth > -accept) && !between;
     out.exact_depth =
         std::max(ec.poses_checked > 0 ? -ec.min_depth : 0.0, between ? -deepest_interpolant : 0.0);
     out.exact_json = to_json(ec, o.exact, delta, norm.scale);
-    out.exact_json["within_delta"] = out.exact_within;
+    out.exact_json["within_delta"] = out.exact_within;  // with the --exact-accept margin
+    out.exact_json["accept"] = o.exact_accept;
     out.exact_json["interpolant_beyond_delta"] = between;
   }
   out.revalidated = rv.valid;

@@ -105,6 +105,12 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                          where(r.poses[v.worst_pose]) + " exceeds delta = " + num(r.delta) + " (" +
                          std::to_string(v.beyond_delta) + " of " + std::to_string(v.examined) +
                          " examined poses beyond delta)");
+  if (v.refined_beyond_delta > 0)
+    r.failures.push_back("exact point depth " + num(-v.refined_worst_clearance) + " between " +
+                         where(r.poses[v.refined_worst_after]) + " and the next pose (at " +
+                         num(v.refined_worst_t) + " of the motion) exceeds delta = " +
+                         num(r.delta) + " (" + std::to_string(v.refined_beyond_delta) + " of " +
+                         std::to_string(v.refined_poses) + " interpolants beyond delta)");
   auto piece_depth = [&](const char* who, double depth, const PoseCheck& at) {
     const std::string s = std::string(who) + ": penetration " + num(depth) + " at " + where(at) +
                           " exceeds delta + piece bulge = " + num(r.allowance_pieces);
@@ -177,6 +183,54 @@ void mark_interrupted(ReplayReport& r, const std::string& what) {
   if (!r.poses.empty()) deepest_poses(r);
   r.verdict = "interrupted";
   r.failures.push_back("interrupted " + what + ": no verdict");
+}
+
+// The exact point depth between checked poses, on the motions (lerp + slerp, as consumers
+// interpolate) next to each examined pose deeper than refine_above x delta: in session 26 a path
+// that passed at its checked poses (0.9994 delta at most) went 1.003 delta deep between two of
+// them. Each sample's depth is a lower bound on the pose's, so an interpolant beyond delta is a
+// real excess. Returns false when the interrupt stopped it.
+bool refine_between_poses(ReplayReport& r, const ReplayConfig& c, const PointDepth& depth,
+                          const std::vector<int>& examined, const std::atomic<bool>* interrupt) {
+  PointDepthReview& v = r.point_review;
+  v.refine_steps = c.point_refine_steps;
+  v.refine_above = c.point_refine_above;
+  if (c.point_refine_steps < 2) return true;
+  const double tiny = 1e-12;
+  std::vector<int> after;  // motion k goes from pose k to pose k + 1
+  for (const int i : examined)
+    if (r.poses[i].point_depth < -c.point_refine_above * r.delta) {
+      if (i > 0) after.push_back(i - 1);
+      if (i + 1 < static_cast<int>(r.poses.size())) after.push_back(i);
+    }
+  std::sort(after.begin(), after.end());
+  after.erase(std::unique(after.begin(), after.end()), after.end());
+  const int inner = c.point_refine_steps - 1, n = static_cast<int>(after.size()) * inner;
+  std::vector<double> clearance(n, std::numeric_limits<double>::quiet_NaN());
+#pragma omp parallel for schedule(dynamic, 4) \
+    num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
+  for (int k = 0; k < n; ++k) {
+    if (stop_requested(interrupt)) continue;
+    const Pose& a = r.poses[after[k / inner]].pose;
+    const Pose& b = r.poses[after[k / inner] + 1].pose;
+    const double t = static_cast<double>(k % inner + 1) / c.point_refine_steps;
+    Pose q;
+    q.position = a.position + t * (b.position - a.position);
+    q.orientation = a.orientation.slerp(t, b.orientation);
+    clearance[k] = depth.at(q.isometry()).clearance;
+  }
+  v.refined_motions = static_cast<int>(after.size());
+  for (int k = 0; k < n; ++k) {
+    if (std::isnan(clearance[k])) continue;
+    ++v.refined_poses;
+    v.refined_beyond_delta += clearance[k] < -r.delta - tiny;
+    if (clearance[k] < v.refined_worst_clearance) {
+      v.refined_worst_clearance = clearance[k];
+      v.refined_worst_after = after[k / inner];
+      v.refined_worst_t = static_cast<double>(k % inner + 1) / c.point_refine_steps;
+    }
+  }
+  return v.refined_poses == n;
 }
 
 // Exact point depth at every pose some checker reads deeper than below x delta (in parallel);
@@ -252,8 +306,9 @@ bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
       v.confirmed_pose = i;
     }
   }
+  const bool refined = complete && refine_between_poses(r, c, depth, todo, interrupt);
   v.seconds = seconds_since(t0);
-  return complete;
+  return complete && refined;
 }
 
 }  // namespace

@@ -40,6 +40,11 @@ struct ReplayConfig {
   /// path by itself.
   PointDepthConfig point_depth;
   double point_check_below = 0.8;
+  /// Between the checked poses: each motion next to an examined pose whose exact point depth is
+  /// deeper than point_refine_above x delta is measured again at point_refine_steps - 1 evenly
+  /// spaced interpolants (0 or 1: off). A path's deepest point often lies between checked poses.
+  int point_refine_steps = 8;
+  double point_refine_above = 0.95;
   std::filesystem::path cache_dir;  ///< decomposition cache; empty: none
   std::filesystem::path mjcf_file;  ///< also write the model here when non-empty
   double max_step = 0.005;          ///< densify: translation between checked poses (0: as given)
@@ -92,6 +97,16 @@ struct PointDepthReview {
   int dynamic_beyond_delta = 0;
   int dynamic_worst_pose = -1;  ///< the pose whose interval it is
   double dynamic_worst_clearance = std::numeric_limits<double>::infinity();
+  /// Interpolants between checked poses (ReplayConfig::point_refine_steps): the motions next to
+  /// the examined poses deeper than refine_above x delta, each measured at steps - 1 points.
+  int refine_steps = 0;
+  double refine_above = 0.0;
+  int refined_motions = 0;
+  int refined_poses = 0;
+  int refined_beyond_delta = 0;
+  int refined_worst_after = -1;  ///< the deepest interpolant lies after this pose...
+  double refined_worst_t = 0.0;  ///< ...at this fraction of the motion to the next
+  double refined_worst_clearance = std::numeric_limits<double>::infinity();
   std::size_t points = 0;  ///< surface points per pose (both parts)
   double seconds = 0.0;
 };

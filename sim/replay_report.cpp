@@ -65,7 +65,7 @@ json dynamic_json(const DynamicResult& d, double to_input) {
 }
 
 json review_json(const PointDepthReview& v, double to_input) {
-  const bool some = v.worst_pose >= 0;
+  const bool some = v.worst_pose >= 0, refined = v.refined_worst_after >= 0;
   return {
       {"ran", v.ran},
       {"area_samples", v.area_samples},
@@ -85,6 +85,17 @@ json review_json(const PointDepthReview& v, double to_input) {
        v.dynamic_worst_pose >= 0 ? json(v.dynamic_worst_pose) : json(nullptr)},
       {"dynamic_max_point_depth",
        v.dynamic_worst_pose >= 0 ? json(std::max(0.0, -v.dynamic_worst_clearance)) : json(nullptr)},
+      {"refine_steps", v.refine_steps},
+      {"refine_above", v.refine_above},
+      {"refined_motions", v.refined_motions},
+      {"refined_poses", v.refined_poses},
+      {"refined_beyond_delta", v.refined_beyond_delta},
+      {"refined_worst_after", refined ? json(v.refined_worst_after) : json(nullptr)},
+      {"refined_worst_t", refined ? json(v.refined_worst_t) : json(nullptr)},
+      {"refined_max_point_depth",
+       refined ? json(std::max(0.0, -v.refined_worst_clearance)) : json(nullptr)},
+      {"refined_max_point_depth_input_units",
+       refined ? json(std::max(0.0, -v.refined_worst_clearance) * to_input) : json(nullptr)},
       {"seconds", v.seconds}};
 }
 
@@ -229,6 +240,14 @@ std::string summary(const ReplayReport& r) {
                   v.points, v.examined, v.below, std::max(0.0, -v.worst_clearance), v.beyond_delta,
                   v.piece_flagged);
     s += b;
+    if (v.refined_motions > 0) {
+      std::snprintf(b, sizeof b,
+                    "  exact point depth between poses (%d interpolants on the %d motions next to "
+                    "the poses deeper than %.2g delta): max %.4g, %d beyond delta\n",
+                    v.refined_poses, v.refined_motions, v.refine_above,
+                    std::max(0.0, -v.refined_worst_clearance), v.refined_beyond_delta);
+      s += b;
+    }
   }
   for (const auto& f : r.failures) s += "  failure: " + f + "\n";
   for (const auto& w : r.warnings) s += "  warning: " + w + "\n";

@@ -435,6 +435,18 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
                                                     "planner's grid but beyond delta"),
             std::string::npos)
       << once["message"];
+  // The margin: the same first path, checked against 0.001 x delta, is beyond it; at 1 x delta
+  // (the default) the verdict is the plain comparison with delta (beyond, as above).
+  const auto strict =
+      plan("strict", " --exact-retries 0 --samples 500 --seed 1 --exact-accept 0.001", 1);
+  EXPECT_EQ(strict["exact_check"]["max_penetration_normalized"],
+            once["exact_check"]["max_penetration_normalized"]);
+  EXPECT_EQ(strict["exact_check"]["accept"].get<double>(), 0.001);
+  EXPECT_EQ(once["exact_check"]["accept"].get<double>(), 1.0);  // the default
+  const auto plain = plan("plain", " --exact-retries 0 --samples 500 --seed 1 --exact-accept 1", 1);
+  EXPECT_FALSE(plain["exact_check"]["within_delta"].get<bool>());
+  EXPECT_GT(plain["exact_check"]["max_penetration_normalized"].get<double>(),
+            plain["setup"]["oracle"]["delta"].get<double>());
   // Two allowed: the first retry is within delta and is kept.
   const auto again = plan("on", " --exact-retries 2 --samples 500 --seed 1", 0);
   const auto& a = again["attempts"];
@@ -531,6 +543,9 @@ TEST(PlanE2E, BadParametersAreRejected) {
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth -1"), 2);
   EXPECT_EQ(run("plan " + problem + " --lazy-repair-depth 9"), 2);
   EXPECT_EQ(run("plan " + problem + " --exact-retries -1"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-accept 0"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-accept 1.01"), 2);
+  EXPECT_EQ(run("plan " + problem + " --exact-accept nan"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace 0"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace 2x"), 2);
   EXPECT_EQ(run("plan " + problem + " --workspace nan"), 2);

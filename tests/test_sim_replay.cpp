@@ -142,6 +142,63 @@ TEST(SimReplay, PosesNearTheLimitGetTheExactPointDepth) {
   }
 }
 
+// The deepest point can lie between two checked poses. The peg stands on the block's top face
+// (beside the hole) and tilts about y through the angle at which its bottom edge reaches lowest,
+// theta* = atan(0.2 / 0.6): that edge dips R cos(theta - theta*) below the centre (R = |(0.2,
+// 0.6)|), 0.97 delta into the face at both checked poses and 1.05 delta half-way. The review
+// alone passes the two poses; measuring the motion between them finds the excess, at t = 0.5, as
+// deep as the geometry says (the edge's vertices are among the samples).
+TEST(SimReplay, TheMotionBetweenDeepPosesIsMeasuredToo) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const double delta_input = p.oracle->config().delta / p.normalized.normalization.scale;
+  const double R = std::hypot(0.2, 0.6), theta_star = std::atan2(0.2, 0.6);
+  const double phi = std::acos(1 - 0.08 * delta_input / R);  // R (1 - cos phi) = 0.08 delta
+  const double zc = 1.0 + R - 1.05 * delta_input;            // top face at z = 1
+  auto tilted = [&](double theta) {
+    Pose q;
+    q.position = Vector3d(0.35, 0, zc);  // the dipping edge over solid block, beside the hole
+    q.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(theta, Vector3d::UnitY()));
+    return q;
+  };
+  const Path path{{tilted(theta_star - phi), tilted(theta_star + phi)}};
+  sim::ReplayConfig c = config();
+  c.max_step = 0;  // exactly the two poses
+  c.point_refine_steps = 0;
+  const sim::ReplayReport off = sim::replay_path(p, path, c);
+  ASSERT_EQ(off.poses.size(), 2u);
+  EXPECT_EQ(off.point_review.examined, 2);
+  EXPECT_NEAR(-off.point_review.worst_clearance, 0.97 * off.delta, 1e-6);
+  EXPECT_EQ(off.point_review.beyond_delta, 0);
+  EXPECT_EQ(off.point_review.refined_motions, 0);
+  for (const auto& f : off.failures) EXPECT_EQ(f.find("exact point depth"), std::string::npos) << f;
+
+  c.point_refine_steps = 8;
+  const sim::ReplayReport on = sim::replay_path(p, path, c);
+  const sim::PointDepthReview& v = on.point_review;
+  EXPECT_EQ(v.refined_motions, 1);
+  EXPECT_EQ(v.refined_poses, 7);
+  EXPECT_EQ(v.refined_worst_after, 0);
+  EXPECT_DOUBLE_EQ(v.refined_worst_t, 0.5);
+  EXPECT_NEAR(-v.refined_worst_clearance, 1.05 * on.delta, 1e-6);
+  // Beyond delta where R (1 - cos(theta - theta*)) < 0.05 delta (theta - theta* = phi (2t - 1)).
+  int beyond = 0;
+  for (int k = 1; k < 8; ++k)
+    beyond += R * (1 - std::cos(phi * (2.0 * k / 8 - 1))) < 0.05 * delta_input;
+  EXPECT_EQ(beyond, 7);  // the ends of the motion are 0.97 delta, t = 1/8 already 1.005
+  EXPECT_EQ(v.refined_beyond_delta, beyond);
+  EXPECT_EQ(on.verdict, "fail");
+  std::string all;
+  for (const auto& f : on.failures) all += f + "\n";
+  EXPECT_NE(all.find("between pose 0"), std::string::npos) << all;
+  EXPECT_NE(sim::summary(on).find("exact point depth between poses"), std::string::npos);
+  const auto j = sim::to_json(on)["point_depth_review"];
+  EXPECT_EQ(j["refined_beyond_delta"], beyond);
+  EXPECT_EQ(j["refined_worst_after"], 0);
+  // Only the motions next to poses deeper than refine_above x delta: none at 0.98.
+  c.point_refine_above = 0.98;
+  EXPECT_EQ(sim::replay_path(p, path, c).point_review.refined_motions, 0);
+}
+
 TEST(SimReplay, DynamicCleanPathReachesTheGoal) {
   const auto& p = prepared("peg_in_hole", 64);
   sim::ReplayConfig c = config();
