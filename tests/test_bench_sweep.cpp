@@ -127,6 +127,7 @@ case "$seed" in
   1) kill -SEGV $$ ;;
   2) sleep 60 ;;
   3) echo "error: bad input" >&2; exit 2 ;;
+  10) printf '{"solved": true, "status": "exact solution", "status_code": 6, "message": "fake", "planning_time_s": 0.25, "verification": {"verdict": "fail"}}' > "$out/fake.path.json"; exit 1 ;;
 esac
 sleep )" + std::to_string(nap) +
                            R"(
@@ -150,7 +151,7 @@ json fake_spec(const std::vector<int>& seeds, double limit = 1.0) {
 TEST(BenchSweep, CrashHangAndInputErrorAreRecordedAndTheSweepGoesOn) {
   const auto dir = test::scratch_dir("bench_crash");
   const auto exe = fake_planner(dir);
-  const auto spec = write_spec(dir, fake_spec({1, 2, 3, 4, 5}));
+  const auto spec = write_spec(dir, fake_spec({1, 2, 3, 4, 5, 10}));
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run("bench run " + spec.string() + " --kill-after 1 --executable " + exe.string() +
                     " --out " + (dir / "out").string(),
@@ -161,7 +162,7 @@ TEST(BenchSweep, CrashHangAndInputErrorAreRecordedAndTheSweepGoesOn) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_LT(seconds, 20.0);  // the hang was cut at time limit + grace, not after 60 s
   const SweepData d = load_sweeps({dir / "out"});
-  ASSERT_EQ(d.results.size(), 5u);
+  ASSERT_EQ(d.results.size(), 6u);
   std::map<std::uint64_t, RunResult> by_seed;
   for (const auto& r : d.results) by_seed[r.seed] = r;
   EXPECT_EQ(by_seed[1].outcome, "crashed");
@@ -181,12 +182,17 @@ TEST(BenchSweep, CrashHangAndInputErrorAreRecordedAndTheSweepGoesOn) {
     EXPECT_TRUE(by_seed[s].solved);
     EXPECT_EQ(by_seed[s].iterations, s);
   }
+  // Solved by the planner, failed by its replay (exit 1): a success that the report flags.
+  EXPECT_EQ(by_seed[10].outcome, "failed");
+  EXPECT_TRUE(by_seed[10].solved);
+  EXPECT_EQ(by_seed[10].replay_verdict, "fail");
   const std::string md = read_file(dir / "out" / "report.md");
-  EXPECT_NE(md.find("| cmg | 5 | 40 | 0.004 | 0.004 |"), std::string::npos) << md;  // 0.25 s
+  EXPECT_NE(md.find("| cmg | 6 | 50 | 0.004 | 0.004 |"), std::string::npos) << md;  // 0.25 s
   EXPECT_NE(md.find("1 crashed"), std::string::npos) << md;
   EXPECT_NE(md.find("1 timeout"), std::string::npos) << md;
+  EXPECT_NE(md.find("1 replay failed"), std::string::npos) << md;
   const std::string csv = read_file(dir / "out" / "runs.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
 }
 
 std::string started_at(const fs::path& run_dir) {

@@ -33,6 +33,7 @@ std::string fmt(const std::optional<double>& v, const char* f = "%.3g") {
 
 struct Group {
   std::size_t runs = 0, solved = 0;
+  std::size_t replay_failed = 0;  ///< solved runs whose replay did not pass
   std::vector<double> times, lengths, penetrations, exact_penetrations;
   std::vector<double> cpu_shares;  ///< every run's cpu_s / (wall_s x threads)
   std::map<std::string, std::size_t> outcomes;
@@ -42,6 +43,7 @@ struct Group {
     if (r.cpu_s && r.wall_s > 0) cpu_shares.push_back(*r.cpu_s / (r.wall_s * threads));
     if (!r.solved) return;
     ++solved;
+    if (r.replay_verdict && *r.replay_verdict != "pass") ++replay_failed;
     // The paper's running time: SDF grids (build, or load on a cache hit) + refine + search.
     if (r.time_s) times.push_back(*r.time_s + r.sdf_s.value_or(0.0));
     if (r.path_length) lengths.push_back(*r.path_length);
@@ -52,6 +54,8 @@ struct Group {
     std::string s;
     for (const auto& [k, n] : outcomes)
       if (k != "ok" && k != "failed") s += (s.empty() ? "" : ", ") + std::to_string(n) + " " + k;
+    if (replay_failed)
+      s += (s.empty() ? "" : ", ") + std::to_string(replay_failed) + " replay failed";
     return s.empty() ? "-" : s;
   }
 };
@@ -80,9 +84,11 @@ std::string markdown_report(const SweepData& d) {
       << fmt(median(all.cpu_shares), "%.2f") << ", lowest "
       << fmt(*std::min_element(all.cpu_shares.begin(), all.cpu_shares.end()), "%.2f") << ".\n\n";
   o << "## All instances (paper Table 1)\n\n";
-  o << "Success: solved and densely re-validated. AST: average success time, the running time of "
-       "the successful runs including the SDF grids (build, or load on a cache hit) + refine + "
-       "search, as in the paper.\n\n";
+  o << "Success: solved (reached the goal, densely re-validated and within delta by the exact "
+       "check); a solved run whose replay failed is counted here too, and listed as `replay "
+       "failed` in the last column. AST: average success time, the running time of the successful "
+       "runs including the "
+       "SDF grids (build, or load on a cache hit) + refine + search, as in the paper.\n\n";
   o << "| planner | runs | success (%) | AST (min) | median success time (min) | crashes, "
        "timeouts, ... |\n";
   o << "|---|---|---|---|---|---|\n";
