@@ -112,11 +112,7 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     const int steps =
         std::max(interpolation_steps(dt, max_translation), interpolation_steps(dr, max_rotation));
     for (int s = 1; s <= steps; ++s) {
-      const double t = static_cast<double>(s) / steps;
-      Pose p;
-      p.position = a.position + t * (b.position - a.position);
-      p.orientation = a.orientation.slerp(t, b.orientation);
-      out.poses.push_back(s == steps ? b : p);
+      out.poses.push_back(s == steps ? b : interpolate(a, b, static_cast<double>(s) / steps));
     }
   }
   return out;

@@ -30,4 +30,13 @@ struct Pose {
   }
 };
 
+/// The pose a fraction t of the way from a to b: position linear, orientation by slerp. Every
+/// consumer of a path interpolates its poses this way (densify, re-validation, replay).
+inline Pose interpolate(const Pose& a, const Pose& b, double t) {
+  Pose p;
+  p.position = a.position + t * (b.position - a.position);
+  p.orientation = a.orientation.slerp(t, b.orientation);
+  return p;
+}
+
 }  // namespace cmg

@@ -80,11 +80,7 @@ Revalidation revalidate(const std::vector<Pose>& poses, const ClearanceOracle& o
                         rho * a.orientation.angularDistance(b.orientation);
     const int steps = interpolation_steps(disp, resolution);
     for (int s = 1; s <= steps; ++s) {
-      const double t = static_cast<double>(s) / steps;
-      Pose p;
-      p.position = a.position + t * (b.position - a.position);
-      p.orientation = a.orientation.slerp(t, b.orientation);
-      check(s == steps ? b : p, i - 1);
+      check(s == steps ? b : interpolate(a, b, static_cast<double>(s) / steps), i - 1);
     }
   }
   r.valid = r.min_clearance > -oracle.config().delta;

@@ -14,13 +14,6 @@
 namespace cmg::sim {
 namespace {
 
-Pose interpolate(const Pose& a, const Pose& b, double s) {
-  Pose p;
-  p.position = a.position + s * (b.position - a.position);
-  p.orientation = a.orientation.slerp(s, b.orientation);
-  return p;
-}
-
 struct DataPtr {
   mjData* d;
   ~DataPtr() { mj_deleteData(d); }

@@ -188,8 +188,8 @@ void mark_interrupted(ReplayReport& r, const std::string& what) {
 // The exact point depth between checked poses, on the motions (lerp + slerp, as consumers
 // interpolate) next to each examined pose deeper than refine_above x delta: a session-22 path
 // that passed at its checked poses (0.9994 delta at most) went 1.003 delta deep between two of
-// them (found in session 26). Each sample's depth is a lower bound on the pose's, so an interpolant beyond delta is a
-// real excess. Returns false when the interrupt stopped it.
+// them (found in session 26). Each sample's depth is a lower bound on the pose's, so an interpolant
+// beyond delta is a real excess. Returns false when the interrupt stopped it.
 bool refine_between_poses(ReplayReport& r, const ReplayConfig& c, const PointDepth& depth,
                           const std::vector<int>& examined, const std::atomic<bool>* interrupt) {
   PointDepthReview& v = r.point_review;
@@ -211,12 +211,9 @@ bool refine_between_poses(ReplayReport& r, const ReplayConfig& c, const PointDep
     num_threads(c.threads > 0 ? c.threads : omp_get_max_threads())
   for (int k = 0; k < n; ++k) {
     if (stop_requested(interrupt)) continue;
-    const Pose& a = r.poses[after[k / inner]].pose;
-    const Pose& b = r.poses[after[k / inner] + 1].pose;
     const double t = static_cast<double>(k % inner + 1) / c.point_refine_steps;
-    Pose q;
-    q.position = a.position + t * (b.position - a.position);
-    q.orientation = a.orientation.slerp(t, b.orientation);
+    const Pose q =
+        interpolate(r.poses[after[k / inner]].pose, r.poses[after[k / inner] + 1].pose, t);
     clearance[k] = depth.at(q.isometry()).clearance;
   }
   v.refined_motions = static_cast<int>(after.size());
@@ -306,9 +303,9 @@ bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
       v.confirmed_pose = i;
     }
   }
-  const bool refined = complete && refine_between_poses(r, c, depth, todo, interrupt);
+  const bool done = complete && refine_between_poses(r, c, depth, todo, interrupt);
   v.seconds = seconds_since(t0);
-  return complete && refined;
+  return done;
 }
 
 }  // namespace
