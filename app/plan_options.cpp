@@ -1,6 +1,7 @@
 // `cmg plan`'s options: the command line and the checks of each value.
 #include "app/plan_options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -36,6 +37,10 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
   // The subdivision sampler and its schedule: cmg only.
   const auto cmg_only = {"--initial-refines", "--refine-factor",    "--refine-scale",
                          "--box-measure",     "--uniform-fraction", "--manifold-steps"};
+  for (const auto& name : given)
+    if (name == "--sampler" && pc.planner != "cmg")
+      throw InputError("--sampler sets cmg's sampler; " + pc.planner +
+                       " samples uniformly and does not read it");
   // The contact-aware extension (retraction, contacts, projection): cmg and trrrt.
   const auto contact_only = {"--node-margin",      "--deep-margin",     "--retract-target",
                              "--retraction",       "--clustering",      "--section-search",
@@ -53,6 +58,9 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
     if (sampler && pc.planner != "cmg")
       throw InputError(name + " sets cmg's subdivision sampler; " + pc.planner +
                        " samples uniformly and does not read it");
+    if (sampler && pc.sampler != "subdivision")
+      throw InputError(name + " sets cmg's subdivision sampler; --sampler " + pc.sampler +
+                       " does not read it");
     if (contact && pc.planner == "rrt")
       throw InputError(name +
                        " sets the contact-aware extension of cmg and trrrt; rrt takes straight "
@@ -82,9 +90,18 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
   }
   pc.keep_tree = o.tree;
   pc.threads = o.setup.config.sdf.threads;
-  if (o.no_tangent_cone) pc.extend.tangent_cone = false;
-  pc.extend.retraction = parse_retraction(o.retraction);
-  pc.extend.clustering = parse_contact_clustering(o.clustering);
+  // trrrt is TR-RRT as published: its own extension (equality projection, Adam retraction,
+  // K-means clustering) unless an option says otherwise. Uniform sampling with our extension
+  // is cmg's ablation `--sampler uniform`.
+  const bool trrrt = pc.planner == "trrrt";
+  auto given = [&o](const char* name) {
+    return std::find(o.given.begin(), o.given.end(), name) != o.given.end();
+  };
+  if (o.no_tangent_cone || trrrt) pc.extend.tangent_cone = false;
+  pc.extend.retraction =
+      parse_retraction(trrrt && !given("--retraction") ? std::string("adam") : o.retraction);
+  pc.extend.clustering = parse_contact_clustering(
+      trrrt && !given("--clustering") ? std::string("kmeans") : o.clustering);
   const bool use_ompl = uses_ompl(pc);
   if (!use_ompl) validate(pc);  // first: an unknown planner name is the clearer error
   // Every planner, OMPL's too: at 1e300 s RRTConnect stopped at once ("not solved after 0.00 s").
@@ -131,7 +148,9 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
       ->check(CLI::ExistingFile);
   auto& c = o.planner;
   app.add_option("--planner", c.planner,
-                 "cmg | trrrt | rrt | RRTConnect | BKPIECE1 | PRMstar | BITstar (OMPL)")
+                 "cmg | trrrt (TR-RRT as published: uniform sampling, equality projection, Adam "
+                 "retraction, K-means clustering) | rrt | RRTConnect | BKPIECE1 | PRMstar | "
+                 "BITstar (OMPL)")
       ->capture_default_str();
   app.add_option("--time-limit", c.time_limit, "seconds of search (at most 1e7)")
       ->capture_default_str();
@@ -213,6 +232,11 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
       ->group("Planner");
   app.add_flag("--no-tangent-cone", o.no_tangent_cone,
                "project onto all contact constraints (TR-RRT) instead of the tangent cone")
+      ->group("Planner");
+  app.add_option("--sampler", c.sampler,
+                 "cmg: subdivision (the paper's boxes) | uniform (the ablation: uniform samples, "
+                 "the same extension)")
+      ->capture_default_str()
       ->group("Planner");
   app.add_option("--initial-refines", c.initial_refines, "Refine calls before the search (cmg)")
       ->capture_default_str()

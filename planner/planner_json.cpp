@@ -27,6 +27,7 @@ nlohmann::json to_json(const ExtendConfig& c) {
 
 nlohmann::json to_json(const PlannerConfig& c) {
   return {{"planner", c.planner},
+          {"sampler", c.sampler},
           {"time_limit", c.time_limit},
           {"max_iterations", c.max_iterations},
           {"seed", c.seed},

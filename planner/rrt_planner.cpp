@@ -107,6 +107,10 @@ void validate(const PlannerConfig& c) {
     throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
   if (!(c.extend.retract_target > -c.extend.node_margin && c.extend.retract_target < 1))
     throw InputError("--retract-target must be in (-node_margin, 1)");
+  if (c.sampler != "subdivision" && c.sampler != "uniform")
+    throw InputError("--sampler must be subdivision or uniform, got \"" + c.sampler + "\"");
+  if (c.sampler != "subdivision" && c.planner != "cmg")
+    throw InputError("--sampler sets cmg's sampler; " + c.planner + " samples uniformly");
   if (c.box_measure != "chart" && c.box_measure != "haar")
     throw InputError("--box-measure must be chart or haar, got \"" + c.box_measure + "\"");
   if (!is_goal_test(c.goal_test))
@@ -197,7 +201,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   StateValidity sv(oracle);
   if (!check_endpoints(sv, start_in, goal_in, result)) return result;
 
-  const bool use_boxes = config.planner == "cmg";
+  const bool use_boxes = config.planner == "cmg" && config.sampler == "subdivision";
   const SubdivisionSampler::Measure box_measure = config.box_measure == "haar"
                                                       ? SubdivisionSampler::Measure::kHaar
                                                       : SubdivisionSampler::Measure::kChart;

@@ -1,7 +1,9 @@
 #pragma once
 // CMG-RRT (paper Algorithm 1) and its baselines over one clearance oracle:
-//   cmg   - subdivision sampler + contact-aware extension + random rotations
-//   trrrt - uniform sampling + contact-aware extension + random rotations (TR-RRT)
+//   cmg   - subdivision sampler + contact-aware extension + random rotations; with
+//           sampler "uniform" the ablation that samples uniformly (same extension)
+//   trrrt - TR-RRT as published: uniform sampling + its own extension (equality projection,
+//           Adam retraction, K-means clustering: the defaults `cmg plan` resolves for it)
 //   rrt   - uniform sampling + straight steps
 // Exploration runs in rounds of `batch` extensions computed in parallel against the frozen tree
 // and inserted in order, so results depend on the seed and batch size, not on the thread count.
@@ -32,6 +34,9 @@ const char* to_string(PlanStatus s);
 
 struct PlannerConfig {
   std::string planner = "cmg";       ///< cmg | trrrt | rrt
+  /// cmg: "subdivision" (the paper's boxes) or "uniform" (the ablation: uniform samples, the
+  /// same extension); trrrt and rrt always sample uniformly.
+  std::string sampler = "subdivision";
   double time_limit = 600.0;         ///< seconds of search (refine included)
   std::uint64_t max_iterations = 0;  ///< extensions; 0 = no limit
   std::uint64_t seed = 1;

@@ -202,14 +202,19 @@ TEST(BenchSpecFile, PlanArgumentsPassBooleansWithTheirValue) {
 TEST(BenchSpecFile, PresetsAreTheDocumentedSweeps) {
   const BenchSpec q = preset("quick", "/data/rotational");
   EXPECT_EQ(q.instances, std::vector<std::string>{"/data/rotational"});
-  ASSERT_EQ(q.planners.size(), 7u);
+  ASSERT_EQ(q.planners.size(), 8u);
   EXPECT_EQ(q.planners[0].planner, "cmg");
-  EXPECT_EQ(q.planners[6].planner, "BITstar");
+  // The sampler's ablation: cmg with uniform samples, next to it.
+  EXPECT_EQ(q.planners[1].label, "cmg-uniform");
+  EXPECT_EQ(q.planners[1].planner, "cmg");
+  EXPECT_EQ(q.planners[1].params, json({{"sampler", "uniform"}}));
+  EXPECT_EQ(q.planners[2].planner, "trrrt");
+  EXPECT_EQ(q.planners[7].planner, "BITstar");
   EXPECT_EQ(q.seeds.size(), 2u);
   EXPECT_EQ(q.jobs, 2);
-  // 10 instances: 140 runs of at most limit + ~1.5 s (measured, docs/bench.md), 2 at a time,
+  // 10 instances: 160 runs of at most limit + ~1.5 s (measured, docs/bench.md), 2 at a time,
   // must stay under 30 minutes.
-  EXPECT_LE(10 * 7 * q.seeds.size() * (q.time_limit_s + 1.5) / q.jobs, 30 * 60);
+  EXPECT_LE(10 * 8 * q.seeds.size() * (q.time_limit_s + 1.5) / q.jobs, 30 * 60);
   EXPECT_EQ(q.params, json({{"no-cache", true}}));
   const BenchSpec p = preset("paper", "/data/rotational");
   EXPECT_EQ(p.seeds.size(), 10u);

@@ -94,6 +94,39 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   EXPECT_LE(er["flagged"].get<std::size_t>(), er["poses_checked"].get<std::size_t>());
 }
 
+// trrrt is TR-RRT as published (its own extension); cmg --sampler uniform is the ablation that
+// keeps our extension. Both resolve to what config.json says, and they grow different trees.
+TEST(PlanE2E, TrrrtIsTrRrtAsPublishedAndTheUniformAblationIsCmg) {
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
+  auto config_of = [&](const std::string& name, const std::string& args) {
+    const auto dir = test::scratch_dir("plan_names_" + name);
+    // config.json is written before the search: its outcome does not matter here.
+    const int code = run("plan " + problem + args + " --seed 2 --time-limit 0.001 --max-steps 1 --out " +
+                         dir.string() + " --sdf-resolution 64 --no-cache --quiet --exact-samples 0");
+    EXPECT_TRUE(code == 0 || code == 1) << code;
+    return nlohmann::json::parse(slurp(dir / "config.json"))["parameters"];
+  };
+  const auto tr = config_of("trrrt", " --planner trrrt");
+  EXPECT_EQ(tr["planner"], "trrrt");
+  EXPECT_FALSE(tr["extend"]["tangent_cone"].get<bool>());
+  EXPECT_EQ(tr["extend"]["retraction"], "adam");
+  EXPECT_EQ(tr["extend"]["clustering"], "kmeans");
+  const auto ab = config_of("uniform", " --sampler uniform");
+  EXPECT_EQ(ab["planner"], "cmg");
+  EXPECT_EQ(ab["sampler"], "uniform");
+  EXPECT_TRUE(ab["extend"]["tangent_cone"].get<bool>());
+  EXPECT_EQ(ab["extend"]["retraction"], "gauss-newton-adam");
+  EXPECT_EQ(ab["extend"]["clustering"], "greedy");
+  // trrrt's extension is a default, not a lock: an option still changes it.
+  const auto tr_gn = config_of("trrrt_gn", " --planner trrrt --retraction gauss-newton");
+  EXPECT_EQ(tr_gn["extend"]["retraction"], "gauss-newton");
+  // The sampler options of the boxes mean nothing to uniform sampling: refused.
+  const std::string quick = " --time-limit 5 --no-cache --sdf-resolution 64";
+  EXPECT_EQ(run("plan " + problem + " --sampler uniform --initial-refines 3" + quick), 2);
+  EXPECT_EQ(run("plan " + problem + " --planner trrrt --sampler uniform" + quick), 2);
+  EXPECT_EQ(run("plan " + problem + " --sampler boxes" + quick), 2);
+}
+
 TEST(PlanE2E, PegInHoleSeveralSeeds) {
   for (std::uint64_t seed : {1, 2, 3}) expect_solves("peg_in_hole", seed);
 }

@@ -180,11 +180,13 @@ BenchSpec preset(const std::string& name, const fs::path& dataset_dir) {
   s.instances = {dataset_dir.string()};
   for (const char* p : {"cmg", "trrrt", "rrt", "RRTConnect", "BKPIECE1", "PRMstar", "BITstar"})
     s.planners.push_back({p, p, json::object()});
+  // The sampler's ablation: cmg's extension with uniform samples.
+  s.planners.insert(s.planners.begin() + 1, {"cmg-uniform", "cmg", json{{"sampler", "uniform"}}});
   // The paper's running time includes the SDF grid construction: build it in every run.
   s.params = {{"no-cache", true}};
   if (name == "quick") {
-    // 10 instances x 7 planners x 2 seeds = 140 runs of at most 20 s search + ~1.5 s set-up,
-    // 2 at a time: 140 * 21.5 / 2 = 1505 s ~ 25 min when nothing solves early (docs/bench.md).
+    // 10 instances x 8 planners x 2 seeds = 160 runs of at most 20 s search + ~1.5 s set-up,
+    // 2 at a time: 160 * 21.5 / 2 = 1720 s ~ 29 min when nothing solves early (docs/bench.md).
     s.seeds = {1, 2};
     s.time_limit_s = 20;
     s.grace_s = 40;
