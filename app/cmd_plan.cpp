@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -120,10 +121,14 @@ int run_plan(PlanOptions& o) {
                     static_cast<unsigned long long>(s.lazy_repaired),
                     static_cast<unsigned long long>(s.lazy_failures),
                     static_cast<unsigned long long>(s.dead_nodes));
+    // Cells and reach grow while the part threads through tunnels, long before the distance
+    // to the goal moves (docs/planner.md, "Progress").
     std::fprintf(stderr,
-                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f%s%s",
+                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  cells %zu  reach %.3f / "
+                 "%.0f deg  closest to goal %.4f%s%s",
                  tty ? "\r" : "", pr.elapsed, static_cast<unsigned long long>(s.iterations),
                  static_cast<unsigned long long>(s.nodes), s.boxes, s.refine_level,
+                 s.explored_cells, s.farthest_translation, s.farthest_rotation * 180.0 / M_PI,
                  s.best_goal_distance, lazy, tty ? "   " : "\n");
     std::fflush(stderr);
   };

@@ -11,6 +11,7 @@
 #include "models/path.h"
 #include "models/stop_flag.h"
 #include "planner/edge_repair.h"
+#include "planner/exploration_coverage.h"
 #include "planner/manifold_projection.h"
 #include "planner/nearest_neighbor.h"
 #include "planner/sparse_cells.h"
@@ -348,6 +349,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   const bool use_cells = config.local_fraction > 0;
   if (use_cells) cells.add(start.head<3>(), 0);
   st.best_goal_distance = config_distance(start, goal);
+  ExplorationCoverage coverage(start_in);
 
   std::mt19937_64 rotation_rng(splitmix(config.seed ^ 0x5eed0f0e));
   std::vector<ExtendWorkspace> workspaces(config.batch);
@@ -463,6 +465,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         nn.add(dead.back() ? far_away : q);
         if (use_cells) cells.add(frame.transpose() * q.head<3>(), p);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
+        coverage.add(rotate_config(frame.transpose(), q));
       }
       ++st.iterations;
       if (reaches_goal[b] && solved_node < 0 && !dead[p] &&
@@ -472,6 +475,9 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     st.nodes = nodes.size();
     st.boxes = sampler.size();
     st.refine_level = sampler.level();
+    st.explored_cells = coverage.cells();
+    st.farthest_translation = coverage.farthest_translation();
+    st.farthest_rotation = coverage.farthest_rotation();
     if (solved_node >= 0) {
       result.status = PlanStatus::kExactSolution;
       result.message = to_pose ? "goal reached" : "disassembled";

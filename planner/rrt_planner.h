@@ -99,6 +99,11 @@ struct PlanStats {
   std::uint64_t expand_work = 0;  ///< oracle work of the extensions and goal edges
   double search_seconds = 0.0;
   double best_goal_distance = 0.0;  ///< closest approach of the tree to the goal (d_C)
+  /// Progress that changes before the goal is reached (planner/exploration_coverage.h):
+  /// distinct pose cells the nodes occupy, and how far any node got from the start.
+  std::size_t explored_cells = 0;
+  double farthest_translation = 0.0;  ///< normalized units
+  double farthest_rotation = 0.0;     ///< radians
   ExtendStats extend;
   std::vector<SubdivisionLevelStats> levels;
 };
