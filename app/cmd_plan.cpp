@@ -29,6 +29,7 @@
 #endif
 #ifdef CMG_HAVE_RENDER
 #include "render/render.h"
+#include "render/tree_picture.h"
 #endif
 
 namespace cmg::app {
@@ -231,6 +232,16 @@ int run_plan(PlanOptions& o) {
     const std::string text = tree_text(result, norm);
     write_file_atomic(out_dir / (stem + ".tree"), text);
     report["tree_file"] = std::filesystem::absolute(out_dir / (stem + ".tree")).string();
+#ifdef CMG_HAVE_RENDER
+    std::vector<Pose> nodes;
+    nodes.reserve(result.tree.size());
+    for (const auto& q : result.tree) nodes.push_back(norm.to_world(config_to_pose(q)));
+    const auto picture = out_dir / (stem + ".tree.png");
+    write_png(draw_tree_picture(p.problem.static_mesh.transformed(p.problem.static_pose.isometry()),
+                                p.problem.moving_mesh, nodes, p.problem.goal),
+              picture);
+    report["tree_picture"] = std::filesystem::absolute(picture).string();
+#endif
   }
   report["solved"] = solved;
   report["status"] = to_string(result.status);

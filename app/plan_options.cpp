@@ -167,7 +167,7 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
   app.add_flag("--render", o.render, "render a frame strip of the path (<name>.strip.png)");
   app.add_flag("--tree", o.tree,
-               "write the explored tree, solved or not (<name>.tree: parent + pose per node; cmg, "
+               "write the explored tree, solved or not (<name>.tree: parent + pose per node, and its picture <name>.tree.png; cmg, "
                "trrrt, rrt)");
   app.add_option("--batch", c.batch,
                  "extensions per parallel round (results depend on it, not on threads)")

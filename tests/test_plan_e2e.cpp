@@ -247,6 +247,11 @@ TEST(PlanE2E, TreeFileHoldsEveryNodeEvenWhenUnsolved) {
     EXPECT_LT(rows[i][0], static_cast<double>(i));  // parents come first
     EXPECT_NEAR(Eigen::Vector4d(rows[i][4], rows[i][5], rows[i][6], rows[i][7]).norm(), 1.0, 1e-6);
   }
+  // With the render library, its picture too (its drawing has its own test).
+  if (report.contains("tree_picture")) {
+    EXPECT_EQ(report["tree_picture"].get<std::string>(), (dir / "ring_on_rod.tree.png").string());
+    EXPECT_GT(std::filesystem::file_size(dir / "ring_on_rod.tree.png"), 1000u);
+  }
 }
 
 // --equality-rescue retries a failed tangent-cone step along the equality projection. On the
