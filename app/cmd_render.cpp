@@ -22,6 +22,7 @@ struct RenderOptions {
   std::string problem_file;
   std::string strip;
   std::string size = "640x480";
+  std::string camera = "follow";
   std::string framing = "path";
   std::string static_colour = "#8ca1bf";
   std::string moving_colour = "#f2801f";
@@ -80,6 +81,7 @@ nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
             {"distance", c.distance},
             {"fovy", c.fovy},
             {"margin", c.margin},
+            {"camera", c.camera == CameraMode::follow ? "follow" : "fixed"},
             {"framing", c.framing == Framing::path ? "path" : "assembly"},
             {"static_rgba", colour(c.static_rgba)},
             {"moving_rgba", colour(c.moving_rgba)},
@@ -98,6 +100,7 @@ nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
             {"step", o.sequence.step},
             {"max_rotation", o.sequence.max_rotation},
             {"fps", o.sequence.fps},
+            {"follow_seconds", o.sequence.follow_seconds},
             {"prefix", o.sequence.prefix}}}};
 }
 
@@ -105,7 +108,7 @@ nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
 // the options its planner does not read.
 void check_outputs_read(const RenderOptions& o) {
   const bool frames = !o.sequence_dir.empty() || !o.video.empty();
-  for (const char* name : {"--every", "--step", "--encode-threads"})
+  for (const char* name : {"--every", "--step", "--encode-threads", "--follow-window"})
     if (!frames && o.app->count(name) > 0)
       throw InputError(std::string("render: ") + name +
                        " sets the image sequence or video: add --sequence DIR or --video FILE");
@@ -124,6 +127,16 @@ int run_render(RenderOptions& o) {
   const auto size = parse_size(o.size);
   c.width = size[0];
   c.height = size[1];
+  if (o.camera == "follow")
+    c.camera = CameraMode::follow;
+  else if (o.camera == "fixed")
+    c.camera = CameraMode::fixed;
+  else
+    throw InputError("render: --camera must be 'follow' or 'fixed', got '" + o.camera + "'");
+  if (c.camera == CameraMode::follow && o.app->count("--framing") > 0)
+    throw InputError("render: --framing sets the fixed camera: add --camera fixed");
+  if (c.camera == CameraMode::fixed && o.app->count("--follow-window") > 0)
+    throw InputError("render: --follow-window sets the following camera, not --camera fixed");
   if (o.framing == "path")
     c.framing = Framing::path;
   else if (o.framing == "assembly")
@@ -252,10 +265,16 @@ Runner register_render(CLI::App& root) {
   opt("--azimuth", o->config.azimuth, "camera azimuth, degrees", "View");
   opt("--elevation", o->config.elevation, "camera elevation, degrees (< 0 looks down)", "View");
   opt("--distance", o->config.distance, "camera distance (normalized; 0 = fit)", "View");
-  opt("--margin", o->config.margin, "fitted distance factor (< 1 zooms in, crops the sphere)",
-      "View");
+  opt("--margin", o->config.margin, "fitted size factor (< 1 zooms in, crops the parts)", "View");
   opt("--fovy", o->config.fovy, "vertical field of view, degrees", "View");
-  opt("--framing", o->framing, "fit the camera to the whole 'path' or the 'assembly'", "View");
+  opt("--camera", o->camera,
+      "'follow': strip panels framed on the parts at their pose, sequences follow the parts; "
+      "'fixed': one camera for all (see --framing)",
+      "View");
+  opt("--framing", o->framing,
+      "fixed camera: fit to the whole 'path' or the 'assembly' (with --camera fixed)", "View");
+  opt("--follow-window", o->sequence.follow_seconds,
+      "following camera: frame the parts over this many seconds of video either side", "Sequence");
   opt("--static-color", o->static_colour, "static part colour (#rrggbb or r,g,b)", "View");
   opt("--moving-color", o->moving_colour, "moving part colour", "View");
   opt("--static-alpha", o->static_alpha, "static part opacity (see inside with < 1)", "View");

@@ -1,8 +1,8 @@
 #pragma once
 // Pictures of a motion: a frame strip (start, tight passages, free moves, goal side by side in
 // one PNG) and image sequences / MP4 videos. Paths are in the input's units and frame (as read
-// from a .path file); everything is rendered in the problem's normalized frame with one camera
-// for every frame of a call.
+// from a .path file); everything is rendered in the problem's normalized frame, by default with
+// cameras framed on the parts (render/framing.h), all looking the same way.
 #include <atomic>
 #include <filesystem>
 #include <optional>
@@ -31,7 +31,8 @@ struct PathSample {
 std::vector<PathSample> sample_path(const PreparedProblem& problem, const Path& path,
                                     double max_step, double max_rotation, bool evaluate);
 
-/// The camera every frame of `samples` is rendered with (RenderConfig::framing).
+/// The fixed camera (CameraMode::fixed) every frame of `samples` is rendered with
+/// (RenderConfig::framing).
 RenderCamera path_camera(const PreparedProblem& problem, const std::vector<PathSample>& samples,
                          const RenderConfig& config);
 
@@ -41,6 +42,7 @@ struct StripPanel {
   PathSample sample;
   PanelKind kind = PanelKind::spread;
   std::string label;
+  RenderCamera camera;  ///< what the panel was rendered from (render_strip)
 };
 
 /// Picks `panels` samples in path order: the start, the goal, up to half of the rest at the
@@ -52,10 +54,16 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
 
 struct StripResult {
   RgbImage image;  ///< columns*width x rows*height
-  std::vector<StripPanel> panels;
-  RenderCamera camera;
+  std::vector<StripPanel> panels;  ///< each with its camera
   double seconds = 0;
 };
+
+/// The camera of each panel: with CameraMode::follow framed on the static part and the moving
+/// part at the panel's pose (same view direction for all), else path_camera.
+std::vector<RenderCamera> panel_cameras(const PreparedProblem& problem,
+                                        const std::vector<PathSample>& samples,
+                                        const std::vector<StripPanel>& panels,
+                                        const RenderConfig& config);
 
 /// Renders the strip and, when `file` is not empty, writes it as PNG (atomically).
 StripResult render_strip(const PreparedProblem& problem, const Path& path,
@@ -68,6 +76,9 @@ struct SequenceConfig {
   double step = 0.01;           ///< densify step, normalized units (0 = the file's poses)
   double max_rotation = 0.02;   ///< densify rotation step, radians
   double fps = 30;
+  /// Following camera (CameraMode::follow): frames the parts over this many seconds of video
+  /// (at `fps`) either side of each frame.
+  double follow_seconds = 1.0;
   std::string prefix = "frame_";
 };
 
@@ -85,6 +96,15 @@ struct SequenceResult {
   bool interrupted = false;
   std::size_t planned_frames = 0;  ///< frames the whole sequence has
 };
+
+/// The camera of each frame (the poses of the densified path a sequence shows): with
+/// CameraMode::follow a camera following the parts (follow_cameras over
+/// round(follow_seconds * fps) frames either side), else path_camera for every frame.
+std::vector<RenderCamera> sequence_cameras(const PreparedProblem& problem,
+                                           const std::vector<PathSample>& samples,
+                                           const std::vector<std::size_t>& frames,
+                                           const RenderConfig& config,
+                                           const SequenceConfig& sequence);
 
 /// Renders every k-th pose; PNGs are encoded and written by parallel threads while the single
 /// GL context renders the next frames; frames go to ffmpeg's stdin for the video. `interrupt`

@@ -13,6 +13,11 @@ enum class Framing {
   assembly,  ///< bounding sphere of the assembled pair (static part + moving part at start)
 };
 
+enum class CameraMode {
+  follow,  ///< strip: each panel framed on the parts at its pose; sequence: a camera following them
+  fixed,   ///< one camera for every panel and frame, fitted as RenderConfig::framing says
+};
+
 struct RenderConfig {
   int width = 640;  ///< frame (panel) size in pixels
   int height = 480;
@@ -20,8 +25,9 @@ struct RenderConfig {
   double elevation = -25.0;  ///< degrees; negative looks down
   double distance = 0.0;     ///< camera distance from the sphere centre; 0 = fit the sphere
   double fovy = 35.0;        ///< vertical field of view, degrees
-  double margin = 1.08;      ///< fitted distance times this: > 1 leaves room, < 1 zooms in
-  Framing framing = Framing::path;
+  double margin = 1.08;      ///< fitted size times this: > 1 leaves room, < 1 zooms in (crops)
+  CameraMode camera = CameraMode::follow;
+  Framing framing = Framing::path;  ///< what the fixed camera frames
   std::array<float, 4> static_rgba{0.55f, 0.63f, 0.75f, 1.0f};
   std::array<float, 4> moving_rgba{0.95f, 0.50f, 0.12f, 1.0f};
   std::array<float, 3> background_top{0.98f, 0.98f, 0.99f};

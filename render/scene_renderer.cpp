@@ -126,14 +126,20 @@ void append_mesh(std::string& xml, const char* name, const Mesh& mesh, double cr
          "\"/>\n";
 }
 
+// Key light from the camera's upper left, fill light from its right: fixed to the camera.
+Eigen::Vector3d key_light(const RenderCamera& cam) {
+  return (cam.forward() + 0.7 * cam.right() - 1.1 * cam.up()).normalized();
+}
+Eigen::Vector3d fill_light(const RenderCamera& cam) {
+  return (cam.forward() - 1.0 * cam.right() - 0.2 * cam.up()).normalized();
+}
+
 }  // namespace
 
 std::string scene_mjcf(const Mesh& static_part, const Mesh& moving_part, const RenderCamera& cam,
                        const RenderConfig& c) {
   const double r = cam.radius;
-  // Key light from the camera's upper left, fill light from its right: fixed to the camera.
-  const Eigen::Vector3d key = (cam.forward() + 0.7 * cam.right() - 1.1 * cam.up()).normalized();
-  const Eigen::Vector3d fill = (cam.forward() - 1.0 * cam.right() - 0.2 * cam.up()).normalized();
+  const Eigen::Vector3d key = key_light(cam), fill = fill_light(cam);
   std::string x;
   x += "<mujoco model=\"cmg_render\">\n  <compiler convexhull=\"false\"/>\n";
   x += "  <statistic center=\"" + vec3(cam.lookat) + "\" extent=\"" + std::to_string(r) + "\"/>\n";
@@ -182,6 +188,30 @@ struct SceneRenderer::Impl {
 
   bool backdrop = true;  // background composited here (skybox only for transparent parts)
   std::array<float, 3> top{}, bottom{};
+
+  // Points the free camera and moves with it what the MJCF sized by the first camera: the
+  // lights (fixed to the camera), the clipping planes and the directional shadow map's extent
+  // (both scaled by stat.extent), and the contact markers' size.
+  void apply(const RenderCamera& cam) {
+    for (int i = 0; i < 3; ++i) camera.lookat[i] = cam.lookat[i];
+    camera.distance = cam.distance;
+    camera.azimuth = cam.azimuth;
+    camera.elevation = cam.elevation;
+    const double r = cam.radius;
+    model->stat.extent = r;
+    for (int i = 0; i < 3; ++i) model->stat.center[i] = cam.lookat[i];
+    model->vis.map.zfar = static_cast<float>(4.0 + cam.distance / r);
+    const Eigen::Vector3d dirs[2] = {key_light(cam), fill_light(cam)};
+    for (int l = 0; l < std::min(2, model->nlight); ++l)
+      for (int i = 0; i < 3; ++i) {
+        model->light_pos[3 * l + i] = cam.lookat[i] - 3 * r * dirs[l][i];
+        model->light_dir[3 * l + i] = dirs[l][i];
+      }
+    mj_camlight(model, data);
+    if (context_made) context.shadowClip = static_cast<float>(r * model->vis.map.shadowclip);
+    // Markers about 3 pixels across at the look-at distance.
+    marker_radius = 1.5 * 2.0 * std::tan(cam.fovy * M_PI / 360.0) * cam.distance / cam.height;
+  }
 
   // Resolves the multisampled buffer and reads RGBA (rows bottom-up). The clear leaves alpha 0,
   // so alpha is each pixel's coverage by geometry.
@@ -266,13 +296,7 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
                              std::to_string(config.width) + "x" + std::to_string(config.height));
   s.scene.flags[mjRND_SHADOW] = config.shadows ? 1 : 0;
   s.camera.type = mjCAMERA_FREE;
-  for (int i = 0; i < 3; ++i) s.camera.lookat[i] = camera.lookat[i];
-  s.camera.distance = camera.distance;
-  s.camera.azimuth = camera.azimuth;
-  s.camera.elevation = camera.elevation;
-  // Markers about 3 pixels across at the look-at distance.
-  s.marker_radius =
-      1.5 * 2.0 * std::tan(camera.fovy * M_PI / 360.0) * camera.distance / camera.height;
+  s.apply(camera);
   s.rgba.resize(static_cast<std::size_t>(camera.width) * camera.height * 4);
   s.backdrop = config.static_rgba[3] >= 1.0f && config.moving_rgba[3] >= 1.0f;
   s.top = config.background_top;
@@ -281,6 +305,14 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
 }
 
 SceneRenderer::~SceneRenderer() = default;
+
+void SceneRenderer::set_camera(const RenderCamera& camera) {
+  if (camera.width != camera_.width || camera.height != camera_.height)
+    throw std::invalid_argument("SceneRenderer::set_camera: the frame size is fixed");
+  std::lock_guard<std::mutex> lock(gl_mutex());
+  camera_ = camera;
+  impl_->apply(camera);
+}
 
 void SceneRenderer::render(const Pose& pose, RgbImage& out,
                            const std::vector<Eigen::Vector3f>& markers) {

@@ -29,6 +29,8 @@ class SceneRenderer {
   void render(const Pose& moving_pose, RgbImage& out,
               const std::vector<Eigen::Vector3f>& markers = {});
 
+  /// Renders the next frames from `camera` (same frame size): per-panel and following cameras.
+  void set_camera(const RenderCamera& camera);
   const RenderCamera& camera() const { return camera_; }
 
  private:

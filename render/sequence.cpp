@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
@@ -16,6 +17,7 @@
 
 #include "models/error.h"
 #include "planner/configuration.h"
+#include "render/framing.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 
@@ -156,6 +158,20 @@ std::optional<std::filesystem::path> find_ffmpeg() {
   return std::nullopt;
 }
 
+std::vector<RenderCamera> sequence_cameras(const PreparedProblem& p,
+                                           const std::vector<PathSample>& samples,
+                                           const std::vector<std::size_t>& frames,
+                                           const RenderConfig& config, const SequenceConfig& seq) {
+  if (config.camera == CameraMode::fixed)
+    return std::vector<RenderCamera>(frames.size(), path_camera(p, samples, config));
+  const CameraFit fit(config);
+  std::vector<Pose> poses;
+  for (std::size_t i : frames) poses.push_back(samples[i].pose);
+  const int window = static_cast<int>(std::lround(seq.follow_seconds * seq.fps));
+  return follow_cameras(fit, fit.bounds(p.normalized.static_part.vertices),
+                        p.normalized.moving_part, poses, window);
+}
+
 SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
                                const RenderConfig& config, const SequenceConfig& seq,
                                const std::atomic<bool>* interrupt) {
@@ -167,6 +183,8 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   // ffmpeg reads the rate as written (%.6g): 1e-20 failed to parse after every frame was rendered.
   if (!(seq.fps >= 0.01 && seq.fps <= 240))
     throw InputError("render: --fps must be in [0.01, 240]");
+  if (!(seq.follow_seconds >= 0 && seq.follow_seconds <= 60))
+    throw InputError("render: --follow-window must be in [0, 60] seconds");
   SequenceResult result;
   std::optional<std::filesystem::path> ffmpeg;
   if (!seq.video.empty()) {
@@ -184,8 +202,9 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   std::vector<std::size_t> picks;
   for (std::size_t i = 0; i < samples.size(); i += seq.every) picks.push_back(i);
   if (picks.back() != samples.size() - 1) picks.push_back(samples.size() - 1);
-  const RenderCamera camera = path_camera(p, samples, config);
-  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, camera, config);
+  const std::vector<RenderCamera> cameras = sequence_cameras(p, samples, picks, config, seq);
+  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, cameras.front(),
+                         config);
   std::unique_ptr<VideoPipe> video;
   if (ffmpeg)
     video = std::make_unique<VideoPipe>(*ffmpeg, seq.video, config.width, config.height, seq.fps);
@@ -245,6 +264,7 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
       }
       const auto tr = clock_type::now();
       RgbImage frame;
+      renderer.set_camera(cameras[k]);
       renderer.render(s.pose, frame, markers);
       result.render_seconds += since(tr);
       if (config.labels) {

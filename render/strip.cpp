@@ -1,4 +1,4 @@
-// Path sampling, the camera, panel choice and the frame strip.
+// Path sampling, the fixed camera, panel choice, the panels' cameras and the frame strip.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -6,6 +6,7 @@
 
 #include "models/error.h"
 #include "planner/configuration.h"
+#include "render/framing.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 
@@ -146,7 +147,7 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
     kinds.push_back(PanelKind::spread);
   }
   std::vector<StripPanel> out;
-  for (std::size_t k = 0; k < chosen.size(); ++k) out.push_back({samples[chosen[k]], kinds[k], ""});
+  for (std::size_t k = 0; k < chosen.size(); ++k) out.push_back({samples[chosen[k]], kinds[k], "", {}});
   std::stable_sort(out.begin(), out.end(), [](const StripPanel& a, const StripPanel& b) {
     return a.sample.fraction < b.sample.fraction;
   });
@@ -165,6 +166,23 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
   return out;
 }
 
+std::vector<RenderCamera> panel_cameras(const PreparedProblem& p,
+                                        const std::vector<PathSample>& samples,
+                                        const std::vector<StripPanel>& panels,
+                                        const RenderConfig& config) {
+  if (config.camera == CameraMode::fixed)
+    return std::vector<RenderCamera>(panels.size(), path_camera(p, samples, config));
+  const CameraFit fit(config);
+  const ViewBounds fixed_part = fit.bounds(p.normalized.static_part.vertices);
+  std::vector<RenderCamera> out;
+  for (const StripPanel& panel : panels) {
+    ViewBounds parts = fixed_part;
+    parts.merge(fit.bounds(p.normalized.moving_part.vertices, panel.sample.pose.isometry()));
+    out.push_back(fit.camera(parts));
+  }
+  return out;
+}
+
 StripResult render_strip(const PreparedProblem& p, const Path& path, const RenderConfig& config,
                          const std::filesystem::path& file) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -173,8 +191,10 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
   const double gap = config.tight_gap > 0 ? config.tight_gap : 3.0 * p.oracle->config().delta;
   StripResult result;
   result.panels = choose_panels(samples, config.panels, gap, p.normalized.normalization.scale);
-  result.camera = path_camera(p, samples, config);
-  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, result.camera, config);
+  const auto cameras = panel_cameras(p, samples, result.panels, config);
+  for (std::size_t k = 0; k < cameras.size(); ++k) result.panels[k].camera = cameras[k];
+  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, cameras.front(),
+                         config);
 
   const int n = static_cast<int>(result.panels.size());
   const int columns = config.columns > 0 ? std::min(config.columns, n) : n;
@@ -191,6 +211,7 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
       p.oracle->contacts(pose_to_config(panel.sample.pose), contacts);
       for (const Contact& c : contacts) markers.push_back(c.point);
     }
+    renderer.set_camera(panel.camera);
     renderer.render(panel.sample.pose, frame, markers);
     if (config.labels) {
       const auto size = text_size(panel.label, scale);

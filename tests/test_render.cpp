@@ -14,54 +14,6 @@
 namespace cmg {
 namespace {
 
-// Hue (degrees), saturation and value of a pixel.
-std::array<double, 3> hsv(const std::uint8_t* p) {
-  const double r = p[0] / 255.0, g = p[1] / 255.0, b = p[2] / 255.0;
-  const double mx = std::max({r, g, b}), mn = std::min({r, g, b}), d = mx - mn;
-  double h = 0;
-  if (d > 0) {
-    if (mx == r)
-      h = 60 * std::fmod((g - b) / d + 6, 6);
-    else if (mx == g)
-      h = 60 * ((b - r) / d + 2);
-    else
-      h = 60 * ((r - g) / d + 4);
-  }
-  return {h, mx > 0 ? d / mx : 0, mx};
-}
-
-// Pixels whose hue is near `rgba`'s and that are clearly saturated.
-bool has_colour(const std::uint8_t* p, const std::array<float, 4>& rgba) {
-  const std::uint8_t ref[3] = {static_cast<std::uint8_t>(rgba[0] * 255),
-                               static_cast<std::uint8_t>(rgba[1] * 255),
-                               static_cast<std::uint8_t>(rgba[2] * 255)};
-  const auto a = hsv(p), b = hsv(ref);
-  const double dh = std::min(std::abs(a[0] - b[0]), 360 - std::abs(a[0] - b[0]));
-  return dh < 15 && a[1] > 0.5 * b[1] && a[2] > 0.15;
-}
-
-struct Blob {
-  std::size_t count = 0;
-  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
-  Eigen::AlignedBox2d box;  ///< pixel edges of the pixels found
-};
-
-// Pixels of `rgba` inside the panel whose top-left corner is (x0, 0), in panel coordinates.
-Blob find_colour(const RgbImage& img, int x0, int y0, int w, int h,
-                 const std::array<float, 4>& rgba) {
-  Blob b;
-  for (int y = y0; y < y0 + h; ++y)
-    for (int x = x0; x < x0 + w; ++x)
-      if (has_colour(img.at(x, y), rgba)) {
-        ++b.count;
-        b.centroid += Eigen::Vector2d(x - x0 + 0.5, y - y0 + 0.5);
-        b.box.extend(Eigen::Vector2d(x - x0, y - y0));
-        b.box.extend(Eigen::Vector2d(x - x0 + 1, y - y0 + 1));
-      }
-  if (b.count) b.centroid /= static_cast<double>(b.count);
-  return b;
-}
-
 RenderConfig small_config() {
   RenderConfig c;
   c.width = 400;  // 2:1, so a wrong horizontal field of view shows
@@ -99,8 +51,8 @@ TEST(RenderStrip, HasTheRequestedSizeAndPanelsAndNoBlankPanel) {
   EXPECT_GE(tight, 1);  // the peg is in the hole for the first ~30% of the path
 
   for (int k = 0; k < 5; ++k) {
-    const Blob moving = find_colour(png, k * 400, 0, 400, 200, c.moving_rgba);
-    const Blob fixed = find_colour(png, k * 400, 0, 400, 200, c.static_rgba);
+    const test::Blob moving = test::find_colour(png, k * 400, 0, 400, 200, c.moving_rgba);
+    const test::Blob fixed = test::find_colour(png, k * 400, 0, 400, 200, c.static_rgba);
     EXPECT_GT(moving.count, 100u) << "panel " << k;
     EXPECT_GT(fixed.count, 300u) << "panel " << k;
     int label = 0;  // white text on the dark box in the top-left corner
@@ -119,53 +71,70 @@ TEST(RenderStrip, HasTheRequestedSizeAndPanelsAndNoBlankPanel) {
   EXPECT_EQ(g.panels.size(), 4u);
 }
 
+// Each panel's camera (per panel by default, one for all with CameraMode::fixed) is what MuJoCo
+// draws with.
 TEST(RenderStrip, MovingPartAppearsWherePoseProjects) {
-  RenderConfig c = small_config();
-  c.width = 560;  // more pixels a unit: a tighter test
-  c.height = 280;
-  const auto& p = test::render_problem();
-  const StripResult r = render_strip(p, test::render_path(), c, "");
-  double r_moving = 0;
-  for (const auto& v : p.normalized.moving_part.vertices) r_moving = std::max(r_moving, v.norm());
-  const double block_top = p.normalized.static_part.bounds().max().z();
-  // Plausible camera mistakes: each must move some panel's projection out of tolerance.
-  std::vector<RenderCamera> wrong(4, r.camera);
-  wrong[0].azimuth += 30;
-  wrong[1].elevation = -wrong[1].elevation;
-  wrong[2].fovy = 45;  // MuJoCo's default instead of the configured one
-  wrong[3].distance *= 1.15;
-  std::vector<double> worst_wrong(wrong.size(), 0.0);
-  for (int k = 0; k < 5; ++k) {
-    const Eigen::Vector3d centre = r.panels[k].sample.pose.position;
-    const Eigen::Vector2d expected = r.camera.project(centre);
-    const double projected_radius =
-        (r.camera.project(centre + r_moving * r.camera.up()) - expected).norm();
-    const Blob blob = find_colour(r.image, k * c.width, 0, c.width, c.height, c.moving_rgba);
-    ASSERT_GT(blob.count, 50u) << "panel " << k;
-    const double error = (blob.centroid - expected).norm();
-    // Out of the hole the part is whole in view: only perspective moves the centroid. In the
-    // hole the block hides its lower part, but what shows is still within its outline.
-    const bool free = centre.z() - r_moving > block_top;
-    const double tolerance = free ? 0.06 * projected_radius + 1.0 : projected_radius;
-    EXPECT_LT(error, tolerance) << "panel " << k << " centroid " << blob.centroid.transpose()
-                                << " expected " << expected.transpose();
-    // A wrong pose (the next panel's) or a wrong camera would not pass.
-    if (free) {
-      // The whole outline: the projected vertices' box within about a pixel of the pixels'.
-      Eigen::AlignedBox2d outline;
-      const Eigen::Isometry3d pose = r.panels[k].sample.pose.isometry();
-      for (const auto& v : p.normalized.moving_part.vertices)
-        outline.extend(r.camera.project(pose * v));
-      EXPECT_LT((outline.min() - blob.box.min()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
-      EXPECT_LT((outline.max() - blob.box.max()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
-      for (std::size_t i = 0; i < wrong.size(); ++i)
-        worst_wrong[i] =
-            std::max(worst_wrong[i], (blob.centroid - wrong[i].project(centre)).norm() / tolerance);
-      const Eigen::Vector3d other = r.panels[(k + 1) % 5].sample.pose.position;
-      EXPECT_GT((blob.centroid - r.camera.project(other)).norm(), tolerance) << "panel " << k;
+  for (const CameraMode mode : {CameraMode::follow, CameraMode::fixed}) {
+    SCOPED_TRACE(mode == CameraMode::follow ? "follow" : "fixed");
+    RenderConfig c = small_config();
+    c.width = 560;  // more pixels a unit: a tighter test
+    c.height = 280;
+    c.camera = mode;
+    const auto& p = test::render_problem();
+    const StripResult r = render_strip(p, test::render_path(), c, "");
+    double r_moving = 0;
+    for (const auto& v : p.normalized.moving_part.vertices) r_moving = std::max(r_moving, v.norm());
+    const double block_top = p.normalized.static_part.bounds().max().z();
+    std::vector<double> worst_wrong(4, 0.0);
+    for (int k = 0; k < 5; ++k) {
+      const RenderCamera& camera = r.panels[k].camera;
+      if (mode == CameraMode::fixed) {
+        EXPECT_EQ(camera.lookat, r.panels[0].camera.lookat);
+        EXPECT_EQ(camera.distance, r.panels[0].camera.distance);
+      }
+      // Plausible camera mistakes: each must move some panel's projection out of tolerance.
+      std::vector<RenderCamera> wrong(4, camera);
+      wrong[0].azimuth += 30;
+      wrong[1].elevation = -wrong[1].elevation;
+      wrong[2].fovy = 45;  // MuJoCo's default instead of the configured one
+      wrong[3].distance *= 1.15;
+      const Eigen::Vector3d centre = r.panels[k].sample.pose.position;
+      const Eigen::Vector2d expected = camera.project(centre);
+      const double projected_radius =
+          (camera.project(centre + r_moving * camera.up()) - expected).norm();
+      const test::Blob blob =
+          test::find_colour(r.image, k * c.width, 0, c.width, c.height, c.moving_rgba);
+      ASSERT_GT(blob.count, 50u) << "panel " << k;
+      const double error = (blob.centroid - expected).norm();
+      // Out of the hole the part is whole in view: only perspective moves the centroid, by a
+      // part of the projected radius that grows with the part's size over its depth (0.06 at
+      // the fixed camera's 0.07, 0.12 at the closest panel camera's 0.14). In the hole the block
+      // hides its lower part, but what shows is still within its outline.
+      const bool free = centre.z() - r_moving > block_top;
+      const double depth = (centre - camera.eye()).dot(camera.forward());
+      const double tolerance =
+          free ? 0.85 * r_moving / depth * projected_radius + 1.0 : projected_radius;
+      EXPECT_LT(error, tolerance) << "panel " << k << " centroid " << blob.centroid.transpose()
+                                  << " expected " << expected.transpose();
+      // A wrong pose (the next panel's) or a wrong camera would not pass.
+      if (free) {
+        // The whole outline: the projected vertices' box within about a pixel of the pixels'.
+        Eigen::AlignedBox2d outline;
+        const Eigen::Isometry3d pose = r.panels[k].sample.pose.isometry();
+        for (const auto& v : p.normalized.moving_part.vertices)
+          outline.extend(camera.project(pose * v));
+        EXPECT_LT((outline.min() - blob.box.min()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
+        EXPECT_LT((outline.max() - blob.box.max()).cwiseAbs().maxCoeff(), 1.5) << "panel " << k;
+        for (std::size_t i = 0; i < wrong.size(); ++i)
+          worst_wrong[i] = std::max(worst_wrong[i],
+                                    (blob.centroid - wrong[i].project(centre)).norm() / tolerance);
+        const Eigen::Vector3d other = r.panels[(k + 1) % 5].sample.pose.position;
+        EXPECT_GT((blob.centroid - camera.project(other)).norm(), tolerance) << "panel " << k;
+      }
     }
+    for (std::size_t i = 0; i < worst_wrong.size(); ++i)
+      EXPECT_GT(worst_wrong[i], 1.0) << "camera " << i;
   }
-  for (std::size_t i = 0; i < wrong.size(); ++i) EXPECT_GT(worst_wrong[i], 1.0) << "camera " << i;
 }
 
 TEST(RenderStrip, SameInputRendersTheSameImage) {
@@ -193,9 +162,9 @@ TEST(RenderFrame, LargerThanMujocoDefaultOffscreenSize) {
   renderer.render(p.normalized.start, img);
   ASSERT_EQ(img.width, 1600);
   ASSERT_EQ(img.height, 900);
-  EXPECT_GT(find_colour(img, 0, 0, 1600, 900, c.moving_rgba).count, 1000u);
+  EXPECT_GT(test::find_colour(img, 0, 0, 1600, 900, c.moving_rgba).count, 1000u);
   // Bottom-right quarter has the block (frames are not cut at 640x480).
-  EXPECT_GT(find_colour(img, 800, 450, 800, 450, c.static_rgba).count, 1000u);
+  EXPECT_GT(test::find_colour(img, 800, 450, 800, 450, c.static_rgba).count, 1000u);
 }
 
 TEST(RenderSequence, WritesEveryKthPoseAsNumberedPngs) {
