@@ -180,11 +180,14 @@ int run_render(RenderOptions& o) {
     const StripResult r = render_strip(p, path, c, o.strip);
     std::printf("strip     %s: %zu panels, %dx%d, %.2f s\n", o.strip.c_str(), r.panels.size(),
                 r.image.width, r.image.height, r.seconds);
+    auto& fills = record["strip"]["fill"] = nlohmann::json::array();
     for (const auto& panel : r.panels) {
       std::string label = panel.label;
       for (char& ch : label)
         if (ch == '\n') ch = ' ';
-      std::printf("  panel   %s\n", label.c_str());
+      std::printf("  panel   %s  fill %.2f (area %.2f)\n", label.c_str(), panel.fill.span,
+                  panel.fill.area);
+      fills.push_back({{"span", panel.fill.span}, {"area", panel.fill.area}});
     }
     record["strip"]["seconds"] = r.seconds;
     record["strip"]["size"] = {r.image.width, r.image.height};
@@ -201,6 +204,9 @@ int run_render(RenderOptions& o) {
           r.frames, o.sequence_dir.empty() ? "" : " in ", o.sequence_dir.c_str(),
           1e3 * r.render_seconds / r.frames, 1e3 * r.encode_seconds / r.frames, r.encode_threads,
           r.frames / r.wall_seconds);
+    if (r.frames)
+      std::printf("fill      least %.2f (area %.2f), mean %.2f (area %.2f) of the frame\n",
+                  r.least_fill.span, r.least_fill.area, r.mean_fill.span, r.mean_fill.area);
     if (r.video_written) std::printf("video     %s\n", o.video.c_str());
     auto& rs = record["sequence"];
     rs["frames"] = r.frames;
@@ -211,6 +217,10 @@ int run_render(RenderOptions& o) {
     rs["render_seconds"] = r.render_seconds;
     rs["encode_seconds"] = r.encode_seconds;
     rs["wall_seconds"] = r.wall_seconds;
+    rs["fill"] = {{"least_span", r.least_fill.span},
+                  {"least_area", r.least_fill.area},
+                  {"mean_span", r.mean_fill.span},
+                  {"mean_area", r.mean_fill.area}};
     if (r.interrupted) {
       const std::string where =
           o.sequence_dir.empty() ? "" : " (written to " + o.sequence_dir + ")";

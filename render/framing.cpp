@@ -14,11 +14,18 @@ void ViewBounds::merge(const ViewBounds& o) {
   box.extend(o.box);
 }
 
-CameraFit::CameraFit(const RenderConfig& config)
+CameraFit::CameraFit(const RenderConfig& config, int top_pixels, int bottom_pixels)
     : view_(frame_camera(Eigen::Vector3d::Zero(), 1.0, config)), distance_(config.distance) {
-  const double half_v = config.fovy * M_PI / 360.0;
-  ty_ = std::tan(half_v) / config.margin;
-  tx_ = ty_ * config.width / config.height;
+  const double tan_v = std::tan(config.fovy * M_PI / 360.0);
+  right_ = left_ = tan_v * config.width / config.height / config.margin;
+  // The usable rows in normalized device units (+1 = top), shrunk about their middle.
+  const int keep_out = std::clamp(top_pixels + bottom_pixels, 0, config.height / 2);
+  const int top = std::min(std::max(0, top_pixels), keep_out);
+  const double high = 1.0 - 2.0 * top / config.height;
+  const double low = -1.0 + 2.0 * (keep_out - top) / config.height;
+  const double middle = 0.5 * (high + low), half = 0.5 * (high - low) / config.margin;
+  up_ = tan_v * (middle + half);
+  down_ = tan_v * (half - middle);
 }
 
 ViewBounds CameraFit::bounds(const std::vector<Eigen::Vector3d>& vertices,
@@ -28,10 +35,10 @@ ViewBounds CameraFit::bounds(const std::vector<Eigen::Vector3d>& vertices,
   for (const Eigen::Vector3d& v : vertices) {
     const Eigen::Vector3d p = pose * v;
     const double x = p.dot(right), y = p.dot(up), z = p.dot(forward);
-    b.x_low = std::max(b.x_low, x - z * tx_);
-    b.x_high = std::min(b.x_high, x + z * tx_);
-    b.y_low = std::max(b.y_low, y - z * ty_);
-    b.y_high = std::min(b.y_high, y + z * ty_);
+    b.x_low = std::max(b.x_low, x - z * right_);
+    b.x_high = std::min(b.x_high, x + z * left_);
+    b.y_low = std::max(b.y_low, y - z * up_);
+    b.y_high = std::min(b.y_high, y + z * down_);
     b.nearest = std::min(b.nearest, z);
     b.box.extend(p);
   }
@@ -40,13 +47,16 @@ ViewBounds CameraFit::bounds(const std::vector<Eigen::Vector3d>& vertices,
 
 Eigen::Vector3d CameraFit::eye(const ViewBounds& s) const {
   if (s.empty()) return view_.eye();
-  // The feasible interval of ex at depth ez is [x_low + ez tx, x_high - ez tx]: the closest eye
-  // is where the narrower of the two intervals closes, at its midpoint (the other is centred).
-  double ez = std::min((s.x_high - s.x_low) / (2 * tx_), (s.y_high - s.y_low) / (2 * ty_));
+  // The feasible interval of ex at depth ez is [x_low + ez right, x_high - ez left]: the
+  // closest eye is where the first of the two intervals closes; each coordinate is its
+  // interval's midpoint (the other set is centred in its direction).
+  double ez = std::min((s.x_high - s.x_low) / (right_ + left_),
+                       (s.y_high - s.y_low) / (up_ + down_));
   // Keep the eye out of the parts (a set seen end-on could bring it up to its nearest point).
   const double near_gap = 0.05 * 0.5 * s.box.diagonal().norm() + 1e-6;
   ez = std::min(ez, s.nearest - near_gap);
-  const double ex = 0.5 * (s.x_low + s.x_high), ey = 0.5 * (s.y_low + s.y_high);
+  const double ex = 0.5 * (s.x_low + ez * right_ + s.x_high - ez * left_);
+  const double ey = 0.5 * (s.y_low + ez * up_ + s.y_high - ez * down_);
   return ex * view_.right() + ey * view_.up() + ez * view_.forward();
 }
 
@@ -65,6 +75,27 @@ RenderCamera CameraFit::camera(const Eigen::Vector3d& eye, const ViewBounds& s) 
           cam.radius, (s.box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)) - cam.lookat)
                           .norm());
   return cam;
+}
+
+FrameFill parts_fill(const RenderCamera& camera, const Mesh& static_part, const Mesh& moving_part,
+                     const Pose& pose) {
+  Eigen::AlignedBox2d box;
+  const Eigen::Vector3d eye = camera.eye(), forward = camera.forward();
+  auto add = [&](const Eigen::Vector3d& p) {
+    if ((p - eye).dot(forward) > 0) box.extend(camera.project(p));
+  };
+  for (const auto& v : static_part.vertices) add(v);
+  const Eigen::Isometry3d moved = pose.isometry();
+  for (const auto& v : moving_part.vertices) add(moved * v);
+  const Eigen::AlignedBox2d frame(Eigen::Vector2d::Zero(),
+                                  Eigen::Vector2d(camera.width, camera.height));
+  box = box.intersection(frame);
+  FrameFill fill;
+  if (box.isEmpty()) return fill;
+  const Eigen::Vector2d size = box.sizes().cwiseQuotient(frame.sizes());
+  fill.span = size.maxCoeff();
+  fill.area = size.prod();
+  return fill;
 }
 
 std::vector<RenderCamera> follow_cameras(const CameraFit& fit, const ViewBounds& fixed_part,

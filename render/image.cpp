@@ -204,4 +204,8 @@ void draw_text(RgbImage& image, int x, int y, std::string_view text, Rgb colour,
   }
 }
 
+int label_scale(int height) {
+  return std::max(1, static_cast<int>(std::lround(height / 240.0)));
+}
+
 }  // namespace cmg

@@ -44,5 +44,7 @@ void fill_rect(RgbImage& image, int x, int y, int w, int h, Rgb colour, double a
 void draw_text(RgbImage& image, int x, int y, std::string_view text, Rgb colour, int scale = 1);
 /// Size in pixels that draw_text covers: {width, height}.
 std::array<int, 2> text_size(std::string_view text, int scale = 1);
+/// The text scale of labels and captions on frames `height` pixels high (1 up to 360 rows).
+int label_scale(int height);
 
 }  // namespace cmg

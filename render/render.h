@@ -11,6 +11,7 @@
 
 #include "models/path.h"
 #include "planner/problem_setup.h"
+#include "render/framing.h"
 #include "render/image.h"
 #include "render/render_config.h"
 
@@ -43,6 +44,7 @@ struct StripPanel {
   PanelKind kind = PanelKind::spread;
   std::string label;
   RenderCamera camera;  ///< what the panel was rendered from (render_strip)
+  FrameFill fill;       ///< how much of the panel the parts take (render_strip)
 };
 
 /// Picks `panels` samples in path order: the start, the goal, up to half of the rest at the
@@ -95,6 +97,8 @@ struct SequenceResult {
   /// rest and the video were not.
   bool interrupted = false;
   std::size_t planned_frames = 0;  ///< frames the whole sequence has
+  FrameFill least_fill;  ///< the smallest span and area the parts take over the frames written
+  FrameFill mean_fill;   ///< their means
 };
 
 /// The camera of each frame (the poses of the densified path a sequence shows): with

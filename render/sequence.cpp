@@ -17,7 +17,6 @@
 
 #include "models/error.h"
 #include "planner/configuration.h"
-#include "render/framing.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 
@@ -164,7 +163,8 @@ std::vector<RenderCamera> sequence_cameras(const PreparedProblem& p,
                                            const RenderConfig& config, const SequenceConfig& seq) {
   if (config.camera == CameraMode::fixed)
     return std::vector<RenderCamera>(frames.size(), path_camera(p, samples, config));
-  const CameraFit fit(config);
+  // The parts stay above the s= caption at the bottom.
+  const CameraFit fit(config, 0, config.labels ? 10 * label_scale(config.height) : 0);
   std::vector<Pose> poses;
   for (std::size_t i : frames) poses.push_back(samples[i].pose);
   const int window = static_cast<int>(std::lround(seq.follow_seconds * seq.fps));
@@ -246,7 +246,7 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
     });
 
   // Render on this thread (the one GL context).
-  const int scale = std::max(1, static_cast<int>(std::lround(config.height / 240.0)));
+  const int scale = label_scale(config.height);
   std::vector<Contact> contacts;
   result.planned_frames = picks.size();
   std::size_t rendered = 0;
@@ -272,6 +272,12 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
         std::snprintf(label, sizeof label, "s=%.2f", s.fraction);
         draw_text(frame, 4 * scale, config.height - 10 * scale, label, {40, 44, 52}, scale);
       }
+      const FrameFill fill =
+          parts_fill(cameras[k], p.normalized.static_part, p.normalized.moving_part, s.pose);
+      result.least_fill.span = k ? std::min(result.least_fill.span, fill.span) : fill.span;
+      result.least_fill.area = k ? std::min(result.least_fill.area, fill.area) : fill.area;
+      result.mean_fill.span += fill.span;
+      result.mean_fill.area += fill.area;
       if (video) video->write(frame);
       if (!seq.dir.empty()) queue.push(k, std::move(frame));
       rendered = k + 1;
@@ -286,6 +292,10 @@ SequenceResult render_sequence(const PreparedProblem& p, const Path& path,
   if (error) std::rethrow_exception(error);
   result.encode_seconds = encode_ns.load() * 1e-9;
   result.frames = rendered;
+  if (rendered) {
+    result.mean_fill.span /= rendered;
+    result.mean_fill.area /= rendered;
+  }
   result.files.resize(seq.dir.empty() ? 0 : rendered);
   if (!seq.dir.empty()) remove_stale_frames(seq.dir, seq.prefix, rendered);
   if (video && result.interrupted) {

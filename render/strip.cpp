@@ -6,7 +6,6 @@
 
 #include "models/error.h"
 #include "planner/configuration.h"
-#include "render/framing.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 
@@ -147,7 +146,12 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
     kinds.push_back(PanelKind::spread);
   }
   std::vector<StripPanel> out;
-  for (std::size_t k = 0; k < chosen.size(); ++k) out.push_back({samples[chosen[k]], kinds[k], "", {}});
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    StripPanel panel;
+    panel.sample = samples[chosen[k]];
+    panel.kind = kinds[k];
+    out.push_back(panel);
+  }
   std::stable_sort(out.begin(), out.end(), [](const StripPanel& a, const StripPanel& b) {
     return a.sample.fraction < b.sample.fraction;
   });
@@ -172,7 +176,9 @@ std::vector<RenderCamera> panel_cameras(const PreparedProblem& p,
                                         const RenderConfig& config) {
   if (config.camera == CameraMode::fixed)
     return std::vector<RenderCamera>(panels.size(), path_camera(p, samples, config));
-  const CameraFit fit(config);
+  // The parts stay below the labels' box (two lines, drawn at the top left).
+  const int scale = label_scale(config.height);
+  const CameraFit fit(config, config.labels ? text_size("0\n0", scale)[1] + 6 * scale : 0);
   const ViewBounds fixed_part = fit.bounds(p.normalized.static_part.vertices);
   std::vector<RenderCamera> out;
   for (const StripPanel& panel : panels) {
@@ -192,7 +198,11 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
   StripResult result;
   result.panels = choose_panels(samples, config.panels, gap, p.normalized.normalization.scale);
   const auto cameras = panel_cameras(p, samples, result.panels, config);
-  for (std::size_t k = 0; k < cameras.size(); ++k) result.panels[k].camera = cameras[k];
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    result.panels[k].camera = cameras[k];
+    result.panels[k].fill = parts_fill(cameras[k], p.normalized.static_part,
+                                       p.normalized.moving_part, result.panels[k].sample.pose);
+  }
   SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, cameras.front(),
                          config);
 
@@ -203,7 +213,7 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
   result.image = RgbImage(columns * w, rows * h, {255, 255, 255});
   RgbImage frame;
   std::vector<Contact> contacts;
-  const int scale = std::max(1, static_cast<int>(std::lround(h / 240.0)));
+  const int scale = label_scale(h);
   for (int k = 0; k < n; ++k) {
     const StripPanel& panel = result.panels[k];
     std::vector<Eigen::Vector3f> markers;
