@@ -72,11 +72,46 @@ TEST(RenderCli, StripAndSequenceFromAPathFile) {
   EXPECT_TRUE(std::filesystem::exists(dir / "frames2" / "frame_00000.png"));
 }
 
+// --camera fixed renders today's single camera; the default frames each panel on the parts and
+// says how much of the panel they fill.
+TEST(RenderCli, CameraFollowsThePartsUnlessFixed) {
+  const auto dir = test::scratch_dir("render_cli_camera");
+  const auto path = test::write_render_path(dir).string();
+  const std::string common = " --panels 3 --size 240x160 --no-shadows --msaa 0" + kSmall;
+  const auto [code, out] = cmg_render(path + " --strip " + (dir / "follow.png").string() + common);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("fill 0.8"), std::string::npos) << out;  // 1/1.08 less the labels
+  const auto [fcode, fout] = cmg_render(path + " --strip " + (dir / "fixed.png").string() +
+                                        " --camera fixed --framing path" + common);
+  ASSERT_EQ(fcode, 0) << fout;
+  EXPECT_NE(read_png(dir / "follow.png").pixels, read_png(dir / "fixed.png").pixels);
+  const auto follow = nlohmann::json::parse(read_file(dir / "follow.png.json"));
+  const auto fixed = nlohmann::json::parse(read_file(dir / "fixed.png.json"));
+  EXPECT_EQ(follow["view"]["camera"], "follow");
+  EXPECT_EQ(fixed["view"]["camera"], "fixed");
+  EXPECT_EQ(fixed["view"]["framing"], "path");
+  ASSERT_EQ(follow["strip"]["fill"].size(), 3u);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_GT(follow["strip"]["fill"][k]["span"].get<double>(),
+              fixed["strip"]["fill"][k]["span"].get<double>())
+        << k;
+
+  const auto [scode, sout] =
+      cmg_render(path + " --sequence " + (dir / "frames").string() +
+                 " --step 0.05 --follow-window 0.5 --size 120x90 --no-shadows --msaa 0" + kSmall);
+  ASSERT_EQ(scode, 0) << sout;
+  EXPECT_NE(sout.find("fill      least"), std::string::npos) << sout;
+  const auto frames = nlohmann::json::parse(read_file(dir / "frames.json"));
+  EXPECT_EQ(frames["sequence"]["follow_seconds"], 0.5);
+  EXPECT_GT(frames["sequence"]["fill"]["least_span"].get<double>(), 0.5);
+}
+
 TEST(RenderCli, HelpShowsDefaults) {
   const auto [code, out] = cmg_render("--help");
   EXPECT_EQ(code, 0);
   for (const char* s :
-       {"--strip", "--panels", "--size", "640x480", "--every", "--video", "--azimuth"})
+       {"--strip", "--panels", "--size", "640x480", "--every", "--video", "--azimuth", "--camera",
+        "follow", "--follow-window"})
     EXPECT_NE(out.find(s), std::string::npos) << s;
 }
 
@@ -101,6 +136,14 @@ TEST(RenderCli, BadInputsExitWithCodeTwo) {
   expect_error(path + strip + " --step 0.1" + kSmall, "--step sets the image sequence");
   expect_error(path + " --sequence " + (dir / "q").string() + " --panels 3" + kSmall,
                "--panels sets the strip");
+  expect_error(path + strip + " --camera moving" + kSmall, "--camera must be");
+  expect_error(path + strip + " --framing assembly" + kSmall, "add --camera fixed");
+  expect_error(path + strip + " --follow-window 2" + kSmall, "--follow-window sets the image");
+  expect_error(path + " --sequence " + (dir / "q").string() + " --camera fixed --follow-window 2" +
+                   kSmall,
+               "--follow-window sets the following camera");
+  expect_error(path + " --sequence " + (dir / "q").string() + " --follow-window -1" + kSmall,
+               "--follow-window must be");
 
   write_file_atomic(dir / "bad.path", "0 0 0.81 0 0 0\n");
   expect_error((dir / "bad.path").string() + strip + kSmall, "bad.path");
