@@ -113,10 +113,13 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
       g = std::min(g, std::abs(samples[i].fraction - samples[c].fraction));
     return g;
   };
+  auto is_tight = [&](std::size_t i) {
+    return samples[i].contacts > 0 || samples[i].clearance < tight_gap;
+  };
   // Tight poses, best first.
   std::vector<std::size_t> tight;
   for (std::size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].contacts > 0 || samples[i].clearance < tight_gap) tight.push_back(i);
+    if (is_tight(i)) tight.push_back(i);
   std::stable_sort(tight.begin(), tight.end(), [&](std::size_t a, std::size_t b) {
     if (samples[a].contacts != samples[b].contacts)
       return samples[a].contacts > samples[b].contacts;
@@ -133,15 +136,25 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
     kinds.push_back(PanelKind::tight);
     ++taken;
   }
-  // Fill the largest gaps along the path.
+  // Fill the largest gaps along the path, with the free moves between the passages: the free
+  // pose nearest the gap's middle if one is in its middle half, else the pose at the middle.
   while (static_cast<int>(chosen.size()) < panels) {
-    std::size_t best = 0;
-    double best_gap = -1;
+    std::size_t middle = 0;
+    double half_gap = -1;
     for (std::size_t i = 0; i < samples.size(); ++i)
-      if (const double g = gap_to_chosen(i); g > best_gap) {
-        best_gap = g;
+      if (const double g = gap_to_chosen(i); g > half_gap) {
+        half_gap = g;
+        middle = i;
+      }
+    std::size_t best = middle;
+    double best_offset = 0.5 * half_gap;  // within the gap's middle half
+    for (std::size_t i = 0; i < samples.size() && is_tight(middle); ++i) {
+      const double offset = std::abs(samples[i].fraction - samples[middle].fraction);
+      if (!is_tight(i) && offset <= best_offset) {
+        best_offset = offset;
         best = i;
       }
+    }
     chosen.push_back(best);
     kinds.push_back(PanelKind::spread);
   }

@@ -137,6 +137,33 @@ TEST(RenderStrip, MovingPartAppearsWherePoseProjects) {
   }
 }
 
+// Panel choice on made-up samples: the tightest pose of two passages, and the free moves
+// between them where the middle of a gap falls on a (less) tight stretch.
+TEST(RenderStrip, PanelsShowThePassagesAndTheFreeMovesBetween) {
+  std::vector<PathSample> samples(101);
+  for (int i = 0; i <= 100; ++i) {
+    PathSample& s = samples[i];
+    s.fraction = i / 100.0;
+    s.source_index = i;
+    s.clearance = 0.5;
+    if (i >= 15 && i <= 38) s.contacts = i == 20 ? 10 : 5;  // passage 1, tightest at 0.20
+    if (i >= 45 && i <= 62) s.contacts = i == 52 ? 8 : 4;   // passage 2, tightest at 0.52
+    if (i >= 70 && i <= 79) s.clearance = 0.001;            // a narrow stretch, no contact
+  }
+  const auto panels = choose_panels(samples, 6, 0.01, 1.0);
+  ASSERT_EQ(panels.size(), 6u);
+  std::vector<int> at;
+  for (const auto& p : panels) at.push_back(static_cast<int>(std::lround(p.sample.source_index)));
+  // start, tight 0.20, spread (the middle of 0.20-0.52 is 0.36, in passage 1: the nearest free
+  // pose 0.39), tight 0.52, spread (the middle of 0.52-1 is 0.76, narrow: the nearest free pose
+  // 0.80), goal. The middles alone would be two more tight poses.
+  EXPECT_EQ(at, (std::vector<int>{0, 20, 39, 52, 80, 100}));
+  const std::vector<PanelKind> kinds = {PanelKind::start, PanelKind::tight, PanelKind::spread,
+                                        PanelKind::tight, PanelKind::spread, PanelKind::goal};
+  for (std::size_t k = 0; k < 6; ++k) EXPECT_EQ(panels[k].kind, kinds[k]) << k;
+  EXPECT_NE(panels[1].label.find("10 contacts"), std::string::npos) << panels[1].label;
+}
+
 TEST(RenderStrip, SameInputRendersTheSameImage) {
   RenderConfig c = small_config();
   c.panels = 3;
