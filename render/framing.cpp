@@ -50,8 +50,8 @@ Eigen::Vector3d CameraFit::eye(const ViewBounds& s) const {
   // The feasible interval of ex at depth ez is [x_low + ez right, x_high - ez left]: the
   // closest eye is where the first of the two intervals closes; each coordinate is its
   // interval's midpoint (the other set is centred in its direction).
-  double ez = std::min((s.x_high - s.x_low) / (right_ + left_),
-                       (s.y_high - s.y_low) / (up_ + down_));
+  double ez =
+      std::min((s.x_high - s.x_low) / (right_ + left_), (s.y_high - s.y_low) / (up_ + down_));
   // Keep the eye out of the parts (a set seen end-on could bring it up to its nearest point).
   const double near_gap = 0.05 * 0.5 * s.box.diagonal().norm() + 1e-6;
   ez = std::min(ez, s.nearest - near_gap);
@@ -63,7 +63,8 @@ Eigen::Vector3d CameraFit::eye(const ViewBounds& s) const {
 RenderCamera CameraFit::camera(const Eigen::Vector3d& eye, const ViewBounds& s) const {
   RenderCamera cam = view_;
   const Eigen::Vector3d forward = view_.forward();
-  const Eigen::Vector3d centre = s.empty() ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(s.box.center());
+  const Eigen::Vector3d centre =
+      s.empty() ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(s.box.center());
   Eigen::Vector3d from = eye;
   if (distance_ > 0) from += ((centre - eye).dot(forward) - distance_) * forward;
   cam.distance = std::max(1e-6, (centre - from).dot(forward));
@@ -72,8 +73,8 @@ RenderCamera CameraFit::camera(const Eigen::Vector3d& eye, const ViewBounds& s) 
   if (!s.empty())
     for (int i = 0; i < 8; ++i)
       cam.radius = std::max(
-          cam.radius, (s.box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)) - cam.lookat)
-                          .norm());
+          cam.radius,
+          (s.box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)) - cam.lookat).norm());
   return cam;
 }
 

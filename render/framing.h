@@ -22,11 +22,11 @@ namespace cmg {
 /// x_low + ez right <= ex <= x_high - ez left (and the same for y).
 struct ViewBounds {
   static constexpr double kInf = std::numeric_limits<double>::infinity();
-  double x_low = -kInf;   ///< max of x - z right
-  double x_high = kInf;   ///< min of x + z left
-  double y_low = -kInf;   ///< max of y - z up
-  double y_high = kInf;   ///< min of y + z down
-  double nearest = kInf;  ///< min of z
+  double x_low = -kInf;     ///< max of x - z right
+  double x_high = kInf;     ///< min of x + z left
+  double y_low = -kInf;     ///< max of y - z up
+  double y_high = kInf;     ///< min of y + z down
+  double nearest = kInf;    ///< min of z
   Eigen::AlignedBox3d box;  ///< the points' box in world coordinates (look-at depth, lights)
 
   bool empty() const { return box.isEmpty(); }
@@ -59,7 +59,7 @@ class CameraFit {
 /// How much of a frame the parts take: the box of their projected vertices (the box of the
 /// pixels MuJoCo draws for them, tests/test_render_framing.cpp), clipped to the frame.
 struct FrameFill {
-  double span = 0;  ///< the box's larger side over the frame's (width over width, height over height)
+  double span = 0;  ///< the box's larger side over the frame's (in width or in height)
   double area = 0;  ///< the box's area over the frame's
 };
 

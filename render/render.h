@@ -55,7 +55,7 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
                                       double tight_gap, double input_scale);
 
 struct StripResult {
-  RgbImage image;  ///< columns*width x rows*height
+  RgbImage image;                  ///< columns*width x rows*height
   std::vector<StripPanel> panels;  ///< each with its camera
   double seconds = 0;
 };

@@ -158,7 +158,7 @@ TEST(RenderStrip, PanelsShowThePassagesAndTheFreeMovesBetween) {
   // pose 0.39), tight 0.52, spread (the middle of 0.52-1 is 0.76, narrow: the nearest free pose
   // 0.80), goal. The middles alone would be two more tight poses.
   EXPECT_EQ(at, (std::vector<int>{0, 20, 39, 52, 80, 100}));
-  const std::vector<PanelKind> kinds = {PanelKind::start, PanelKind::tight, PanelKind::spread,
+  const std::vector<PanelKind> kinds = {PanelKind::start, PanelKind::tight,  PanelKind::spread,
                                         PanelKind::tight, PanelKind::spread, PanelKind::goal};
   for (std::size_t k = 0; k < 6; ++k) EXPECT_EQ(panels[k].kind, kinds[k]) << k;
   EXPECT_NE(panels[1].label.find("10 contacts"), std::string::npos) << panels[1].label;

@@ -109,9 +109,8 @@ TEST(RenderCli, CameraFollowsThePartsUnlessFixed) {
 TEST(RenderCli, HelpShowsDefaults) {
   const auto [code, out] = cmg_render("--help");
   EXPECT_EQ(code, 0);
-  for (const char* s :
-       {"--strip", "--panels", "--size", "640x480", "--every", "--video", "--azimuth", "--camera",
-        "follow", "--follow-window"})
+  for (const char* s : {"--strip", "--panels", "--size", "640x480", "--every", "--video",
+                        "--azimuth", "--camera", "follow", "--follow-window"})
     EXPECT_NE(out.find(s), std::string::npos) << s;
 }
 
@@ -139,9 +138,9 @@ TEST(RenderCli, BadInputsExitWithCodeTwo) {
   expect_error(path + strip + " --camera moving" + kSmall, "--camera must be");
   expect_error(path + strip + " --framing assembly" + kSmall, "add --camera fixed");
   expect_error(path + strip + " --follow-window 2" + kSmall, "--follow-window sets the image");
-  expect_error(path + " --sequence " + (dir / "q").string() + " --camera fixed --follow-window 2" +
-                   kSmall,
-               "--follow-window sets the following camera");
+  expect_error(
+      path + " --sequence " + (dir / "q").string() + " --camera fixed --follow-window 2" + kSmall,
+      "--follow-window sets the following camera");
   expect_error(path + " --sequence " + (dir / "q").string() + " --follow-window -1" + kSmall,
                "--follow-window must be");
 

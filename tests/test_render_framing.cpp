@@ -125,13 +125,14 @@ TEST(RenderFraming, StripPanelsAreFilledByThePartsWhereTheFixedCameraLeavesThemS
   const int band = text_size("0\n0", label_scale(240))[1] + 6 * label_scale(240);
   double top_without = 240;
   for (int k = 0; k < 5; ++k) {
-    const Eigen::AlignedBox2d with = projected_parts(labelled.panels[k].camera, labelled.panels[k].sample.pose);
+    const Eigen::AlignedBox2d with =
+        projected_parts(labelled.panels[k].camera, labelled.panels[k].sample.pose);
     EXPECT_GE(with.min().y(), band - 0.5) << "panel " << k;
     EXPECT_LE(with.max().y(), 240.5) << "panel " << k;
     EXPECT_GT(labelled.panels[k].fill.span, 0.8) << "panel " << k;
-    top_without = std::min(
-        top_without,
-        projected_parts(follow.panels[k].camera, follow.panels[k].sample.pose).min().y());
+    top_without =
+        std::min(top_without,
+                 projected_parts(follow.panels[k].camera, follow.panels[k].sample.pose).min().y());
   }
   EXPECT_LT(top_without, band - 4);
 }
@@ -176,8 +177,10 @@ TEST(RenderFraming, SequenceFramesStayFilledAndTheFollowingCameraMovesSmoothly) 
   ASSERT_EQ(follow.frames, fixed.frames);
   double least_follow = 1, least_fixed = 1;
   for (std::size_t k = 0; k < follow.frames; ++k) {
-    const double a = span(test::parts_box(read_png(follow.files[k]), 0, 0, 160, 120, kGreen), 160, 120);
-    const double b = span(test::parts_box(read_png(fixed.files[k]), 0, 0, 160, 120, kGreen), 160, 120);
+    const double a =
+        span(test::parts_box(read_png(follow.files[k]), 0, 0, 160, 120, kGreen), 160, 120);
+    const double b =
+        span(test::parts_box(read_png(fixed.files[k]), 0, 0, 160, 120, kGreen), 160, 120);
     least_follow = std::min(least_follow, a);
     least_fixed = std::min(least_fixed, b);
   }
