@@ -1,8 +1,8 @@
 #pragma once
 // Pictures of a motion: a frame strip (start, tight passages, free moves, goal side by side in
 // one PNG) and image sequences / MP4 videos. Paths are in the input's units and frame (as read
-// from a .path file); everything is rendered in the problem's normalized frame with one camera
-// for every frame of a call.
+// from a .path file); everything is rendered in the problem's normalized frame, by default with
+// cameras framed on the parts (render/framing.h), all looking the same way.
 #include <atomic>
 #include <filesystem>
 #include <optional>
@@ -11,6 +11,7 @@
 
 #include "models/path.h"
 #include "planner/problem_setup.h"
+#include "render/framing.h"
 #include "render/image.h"
 #include "render/render_config.h"
 
@@ -31,7 +32,8 @@ struct PathSample {
 std::vector<PathSample> sample_path(const PreparedProblem& problem, const Path& path,
                                     double max_step, double max_rotation, bool evaluate);
 
-/// The camera every frame of `samples` is rendered with (RenderConfig::framing).
+/// The fixed camera (CameraMode::fixed) every frame of `samples` is rendered with
+/// (RenderConfig::framing).
 RenderCamera path_camera(const PreparedProblem& problem, const std::vector<PathSample>& samples,
                          const RenderConfig& config);
 
@@ -41,6 +43,8 @@ struct StripPanel {
   PathSample sample;
   PanelKind kind = PanelKind::spread;
   std::string label;
+  RenderCamera camera;  ///< what the panel was rendered from (render_strip)
+  FrameFill fill;       ///< how much of the panel the parts take (render_strip)
 };
 
 /// Picks `panels` samples in path order: the start, the goal, up to half of the rest at the
@@ -51,11 +55,17 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
                                       double tight_gap, double input_scale);
 
 struct StripResult {
-  RgbImage image;  ///< columns*width x rows*height
-  std::vector<StripPanel> panels;
-  RenderCamera camera;
+  RgbImage image;                  ///< columns*width x rows*height
+  std::vector<StripPanel> panels;  ///< each with its camera
   double seconds = 0;
 };
+
+/// The camera of each panel: with CameraMode::follow framed on the static part and the moving
+/// part at the panel's pose (same view direction for all), else path_camera.
+std::vector<RenderCamera> panel_cameras(const PreparedProblem& problem,
+                                        const std::vector<PathSample>& samples,
+                                        const std::vector<StripPanel>& panels,
+                                        const RenderConfig& config);
 
 /// Renders the strip and, when `file` is not empty, writes it as PNG (atomically).
 StripResult render_strip(const PreparedProblem& problem, const Path& path,
@@ -68,6 +78,9 @@ struct SequenceConfig {
   double step = 0.01;           ///< densify step, normalized units (0 = the file's poses)
   double max_rotation = 0.02;   ///< densify rotation step, radians
   double fps = 30;
+  /// Following camera (CameraMode::follow): frames the parts over this many seconds of video
+  /// (at `fps`) either side of each frame.
+  double follow_seconds = 1.0;
   std::string prefix = "frame_";
 };
 
@@ -84,7 +97,18 @@ struct SequenceResult {
   /// rest and the video were not.
   bool interrupted = false;
   std::size_t planned_frames = 0;  ///< frames the whole sequence has
+  FrameFill least_fill;  ///< the smallest span and area the parts take over the frames written
+  FrameFill mean_fill;   ///< their means
 };
+
+/// The camera of each frame (the poses of the densified path a sequence shows): with
+/// CameraMode::follow a camera following the parts (follow_cameras over
+/// round(follow_seconds * fps) frames either side), else path_camera for every frame.
+std::vector<RenderCamera> sequence_cameras(const PreparedProblem& problem,
+                                           const std::vector<PathSample>& samples,
+                                           const std::vector<std::size_t>& frames,
+                                           const RenderConfig& config,
+                                           const SequenceConfig& sequence);
 
 /// Renders every k-th pose; PNGs are encoded and written by parallel threads while the single
 /// GL context renders the next frames; frames go to ffmpeg's stdin for the video. `interrupt`

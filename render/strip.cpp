@@ -1,4 +1,4 @@
-// Path sampling, the camera, panel choice and the frame strip.
+// Path sampling, the fixed camera, panel choice, the panels' cameras and the frame strip.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -113,10 +113,13 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
       g = std::min(g, std::abs(samples[i].fraction - samples[c].fraction));
     return g;
   };
+  auto is_tight = [&](std::size_t i) {
+    return samples[i].contacts > 0 || samples[i].clearance < tight_gap;
+  };
   // Tight poses, best first.
   std::vector<std::size_t> tight;
   for (std::size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].contacts > 0 || samples[i].clearance < tight_gap) tight.push_back(i);
+    if (is_tight(i)) tight.push_back(i);
   std::stable_sort(tight.begin(), tight.end(), [&](std::size_t a, std::size_t b) {
     if (samples[a].contacts != samples[b].contacts)
       return samples[a].contacts > samples[b].contacts;
@@ -133,20 +136,35 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
     kinds.push_back(PanelKind::tight);
     ++taken;
   }
-  // Fill the largest gaps along the path.
+  // Fill the largest gaps along the path, with the free moves between the passages: the free
+  // pose nearest the gap's middle if one is in its middle half, else the pose at the middle.
   while (static_cast<int>(chosen.size()) < panels) {
-    std::size_t best = 0;
-    double best_gap = -1;
+    std::size_t middle = 0;
+    double half_gap = -1;
     for (std::size_t i = 0; i < samples.size(); ++i)
-      if (const double g = gap_to_chosen(i); g > best_gap) {
-        best_gap = g;
+      if (const double g = gap_to_chosen(i); g > half_gap) {
+        half_gap = g;
+        middle = i;
+      }
+    std::size_t best = middle;
+    double best_offset = 0.5 * half_gap;  // within the gap's middle half
+    for (std::size_t i = 0; i < samples.size() && is_tight(middle); ++i) {
+      const double offset = std::abs(samples[i].fraction - samples[middle].fraction);
+      if (!is_tight(i) && offset <= best_offset) {
+        best_offset = offset;
         best = i;
       }
+    }
     chosen.push_back(best);
     kinds.push_back(PanelKind::spread);
   }
   std::vector<StripPanel> out;
-  for (std::size_t k = 0; k < chosen.size(); ++k) out.push_back({samples[chosen[k]], kinds[k], ""});
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    StripPanel panel;
+    panel.sample = samples[chosen[k]];
+    panel.kind = kinds[k];
+    out.push_back(panel);
+  }
   std::stable_sort(out.begin(), out.end(), [](const StripPanel& a, const StripPanel& b) {
     return a.sample.fraction < b.sample.fraction;
   });
@@ -165,6 +183,25 @@ std::vector<StripPanel> choose_panels(const std::vector<PathSample>& samples, in
   return out;
 }
 
+std::vector<RenderCamera> panel_cameras(const PreparedProblem& p,
+                                        const std::vector<PathSample>& samples,
+                                        const std::vector<StripPanel>& panels,
+                                        const RenderConfig& config) {
+  if (config.camera == CameraMode::fixed)
+    return std::vector<RenderCamera>(panels.size(), path_camera(p, samples, config));
+  // The parts stay below the labels' box (two lines, drawn at the top left).
+  const int scale = label_scale(config.height);
+  const CameraFit fit(config, config.labels ? text_size("0\n0", scale)[1] + 6 * scale : 0);
+  const ViewBounds fixed_part = fit.bounds(p.normalized.static_part.vertices);
+  std::vector<RenderCamera> out;
+  for (const StripPanel& panel : panels) {
+    ViewBounds parts = fixed_part;
+    parts.merge(fit.bounds(p.normalized.moving_part.vertices, panel.sample.pose.isometry()));
+    out.push_back(fit.camera(parts));
+  }
+  return out;
+}
+
 StripResult render_strip(const PreparedProblem& p, const Path& path, const RenderConfig& config,
                          const std::filesystem::path& file) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -173,8 +210,14 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
   const double gap = config.tight_gap > 0 ? config.tight_gap : 3.0 * p.oracle->config().delta;
   StripResult result;
   result.panels = choose_panels(samples, config.panels, gap, p.normalized.normalization.scale);
-  result.camera = path_camera(p, samples, config);
-  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, result.camera, config);
+  const auto cameras = panel_cameras(p, samples, result.panels, config);
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    result.panels[k].camera = cameras[k];
+    result.panels[k].fill = parts_fill(cameras[k], p.normalized.static_part,
+                                       p.normalized.moving_part, result.panels[k].sample.pose);
+  }
+  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, cameras.front(),
+                         config);
 
   const int n = static_cast<int>(result.panels.size());
   const int columns = config.columns > 0 ? std::min(config.columns, n) : n;
@@ -183,7 +226,7 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
   result.image = RgbImage(columns * w, rows * h, {255, 255, 255});
   RgbImage frame;
   std::vector<Contact> contacts;
-  const int scale = std::max(1, static_cast<int>(std::lround(h / 240.0)));
+  const int scale = label_scale(h);
   for (int k = 0; k < n; ++k) {
     const StripPanel& panel = result.panels[k];
     std::vector<Eigen::Vector3f> markers;
@@ -191,6 +234,7 @@ StripResult render_strip(const PreparedProblem& p, const Path& path, const Rende
       p.oracle->contacts(pose_to_config(panel.sample.pose), contacts);
       for (const Contact& c : contacts) markers.push_back(c.point);
     }
+    renderer.set_camera(panel.camera);
     renderer.render(panel.sample.pose, frame, markers);
     if (config.labels) {
       const auto size = text_size(panel.label, scale);
