@@ -16,6 +16,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/path.h"
+#include "planner/path_certifier.h"
 #include "planner/path_tools.h"
 #include "planner/planner_json.h"
 #include "planner/problem_setup.h"
@@ -70,6 +71,19 @@ int run_plan(PlanOptions& o) {
   const Config start = pose_to_config(p.normalized.start);
   const Config goal = pose_to_config(p.normalized.goal);
   if (auto_ws) pc.workspace = auto_workspace(start, goal);
+  // Strict mode: the oracle works around the surface G = margin + delta, so valid means
+  // G > margin, and the FCL certificate on the raw meshes decides success.
+  const double delta = p.oracle->config().delta;
+  double margin = 0.0;
+  std::unique_ptr<PathCertifier> certifier;
+  if (o.strict) {
+    margin = strict_margin(o, p.static_sdf->spacing(), p.moving_sdf ? p.moving_sdf->spacing() : 0.0);
+    p.oracle->set_offset(margin + delta);
+    certifier =
+        std::make_unique<PathCertifier>(p.normalized.static_part, p.normalized.moving_part);
+  }
+  const double offset = p.oracle->config().offset;
+  double kept_margin = margin;  // the margin of the search whose path is kept
 
   json report;
   report["format"] = "cmg-path-1";
@@ -96,11 +110,23 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["exact_retries"] = o.exact_retries;
   report["parameters"]["exact_accept"] = o.exact_accept;
   report["parameters"]["workspace_rule"] = auto_ws ? "auto" : "given";
+  report["parameters"]["strict"] = o.strict;
+  report["parameters"]["margin"] = o.margin;
+  report["parameters"]["certify_resolution"] = o.certify.resolution;
   report["normalization"] = normalization_json(norm);
-  report["start_clearance"] =
-      p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
-  report["goal_clearance"] =
-      p.oracle->combined_clearance(p.normalized.goal.isometry()) / norm.scale;
+  // The grids' clearance (without strict mode's offset), in input units.
+  auto raw_clearance = [&](const Pose& pose) {
+    const double f = p.oracle->combined_clearance(pose.isometry());
+    return (o.strict ? f + offset : f) / norm.scale;
+  };
+  report["start_clearance"] = raw_clearance(p.normalized.start);
+  report["goal_clearance"] = raw_clearance(p.normalized.goal);
+  if (o.strict)
+    report["strict"] = {{"margin_normalized", margin},
+                        {"margin_input_units", margin / norm.scale},
+                        {"margin_rule", o.margin == "auto" ? "auto" : "given"},
+                        {"delta_normalized", delta},
+                        {"offset_normalized", offset}};
   write_file_atomic(
       out_dir / "config.json",
       json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
@@ -143,7 +169,7 @@ int run_plan(PlanOptions& o) {
     if (!o.quiet)
       std::fprintf(stderr, "%splan: post-processing the path (shortcut, exact repair, checks)...\n",
                    tty ? "\n" : "");
-    return postprocess(p, sv, o, r.path, seed, interrupt.flag());
+    return postprocess(p, sv, o, r.path, seed, interrupt.flag(), certifier.get());
   };
 
   PlanResult result = search(pc);
@@ -151,10 +177,16 @@ int run_plan(PlanOptions& o) {
     // The planner speaks normalized units; the user's file is in input units.
     const bool at_start = result.status == PlanStatus::kInvalidStart;
     const double f = report[at_start ? "start_clearance" : "goal_clearance"].get<double>();
-    char units[160];
-    std::snprintf(units, sizeof units, " (in input units: penetration %.6g, delta %.6g)", -f,
-                  p.oracle->config().delta / norm.scale);
-    result.message += units;
+    char units[240];
+    if (o.strict)
+      std::snprintf(units, sizeof units,
+                    "%s is not free under strict mode's rule: grid clearance %.6g, margin %.6g "
+                    "(input units)",
+                    at_start ? "start" : "goal", f, margin / norm.scale);
+    else
+      std::snprintf(units, sizeof units, " (in input units: penetration %.6g, delta %.6g)", -f,
+                    p.oracle->config().delta / norm.scale);
+    result.message = o.strict ? std::string(units) : result.message + units;
   }
   // Refine + search and post-processing over every attempt; the kept path's post-processing is
   // not planning time, the others' is (it decided to search again).
@@ -165,16 +197,24 @@ int run_plan(PlanOptions& o) {
   if (result.status == PlanStatus::kExactSolution) best = process(result, pc.seed);
   post_all += best.seconds;
   attempts.push_back(attempt_json(pc.seed, result, best));
+  if (o.strict) attempts.back()["margin_normalized"] = margin;
   // A path the exact check puts beyond delta is replaced by a new search's, if one is within it
   // (or shallower), in the time left.
-  for (int a = 1;
-       a <= o.exact_retries && best.revalidated && !best.exact_within && !interrupt.interrupted();
-       ++a) {
+  for (int a = 1; a <= o.exact_retries && best.retry_worth() && !interrupt.interrupted(); ++a) {
     PlannerConfig retry = pc;
     retry.seed = pc.seed + static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL;
     retry.time_limit = pc.time_limit - (refine_s + search_s + post_all);
     if (!(retry.time_limit > 0)) break;
-    if (!o.quiet)
+    if (o.strict) {
+      margin *= kMarginGrowth;
+      p.oracle->set_offset(margin + delta);
+      if (!o.quiet)
+        std::fprintf(stderr,
+                     "strict: FCL found a contact on the path; searching again with seed %llu and "
+                     "margin %.4g input units (retry %d of %d, %.1f s left)\n",
+                     static_cast<unsigned long long>(retry.seed), margin / norm.scale, a,
+                     o.exact_retries, retry.time_limit);
+    } else if (!o.quiet)
       std::fprintf(stderr,
                    "exact check: max penetration %.4g, beyond %.3g x delta (%.4g input units); "
                    "searching again with seed %llu (retry %d of %d, %.1f s left)\n",
@@ -190,7 +230,12 @@ int run_plan(PlanOptions& o) {
     if (r.status == PlanStatus::kExactSolution) pr = process(r, retry.seed);
     post_all += pr.seconds;
     attempts.push_back(attempt_json(retry.seed, r, pr));
-    if (pr.revalidated && (pr.exact_within || pr.exact_depth < best.exact_depth)) {
+    if (o.strict) attempts.back()["margin_normalized"] = margin;
+    const bool better = o.strict ? pr.certified
+                                 : pr.revalidated && (pr.exact_within ||
+                                                      pr.exact_depth < best.exact_depth);
+    if (better) {
+      kept_margin = margin;
       best = std::move(pr);
       result = std::move(r);
     }
@@ -202,7 +247,9 @@ int run_plan(PlanOptions& o) {
   // path that only the grid passes is written for inspection but is not solved (before session
   // 26 it was, with "BEYOND delta" in the report, and replay then failed it).
   const bool solved = best.solved();
-  const bool beyond_delta = best.revalidated && !best.exact_within && !best.interrupted;
+  const bool beyond_delta =
+      !o.strict && best.revalidated && !best.exact_within && !best.interrupted;
+  const bool uncertified = o.strict && best.retry_worth();
   const bool have_path = result.status == PlanStatus::kExactSolution;
   if (have_path) {
     if (!best.message.empty()) result.message = best.message;
@@ -216,6 +263,10 @@ int run_plan(PlanOptions& o) {
                     o.exact_accept * p.oracle->config().delta / norm.scale, attempts.size());
       result.message = why;
     }
+    if (uncertified)
+      result.message = "not solved: " + best.message + " after " +
+                       std::to_string(attempts.size()) +
+                       " search(es); it is written for inspection only";
     write_path(best.path, path_file);
   }
   if (best.interrupted) result.status = PlanStatus::kAbort;  // its path is written, unchecked
@@ -241,6 +292,11 @@ int run_plan(PlanOptions& o) {
   report["revalidation"] = best.reval_json;
   report["exact_check"] = best.exact_json;
   report["exact_repair"] = best.repair_json;
+  if (o.strict) {
+    report["strict"]["margin_normalized"] = kept_margin;
+    report["strict"]["margin_input_units"] = kept_margin / norm.scale;
+    report["strict_certificate"] = best.certificate_json;
+  }
   report["times"] = {{"load_s", load_s},
                      {"setup_s", setup_s},
                      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
@@ -284,6 +340,7 @@ int run_plan(PlanOptions& o) {
               : solved                                  ? "SOLVED"
               : beyond_delta && interrupt.interrupted() ? "INTERRUPTED, not solved (beyond delta)"
               : beyond_delta                            ? "not solved (beyond delta)"
+              : uncertified                             ? "not solved (FCL contact)"
               : result.status == PlanStatus::kAbort     ? "INTERRUPTED, not solved"
                                                         : "not solved",
               report["planning_time_s"].get<double>(),
@@ -299,6 +356,19 @@ int run_plan(PlanOptions& o) {
     std::printf("  path %s: %zu poses, max penetration %.4g (input units), re-validation %s\n",
                 path_file.string().c_str(), path_json["poses"].get<std::size_t>(),
                 best.max_penetration, best.revalidated ? "passed" : "FAILED");
+  if (!best.certificate_json.is_null()) {
+    const json& c = best.certificate_json;
+    std::printf(
+        "  strict: FCL %s: %zu poses, %zu motions (%zu continuous, %zu discrete at %.3g), "
+        "%llu + %llu checks in %.2f s, min distance %.4g (input units), margin %.4g\n",
+        c["certified"].get<bool>() ? "certified" : "FOUND A CONTACT", c["poses"].get<std::size_t>(),
+        c["motions"].get<std::size_t>(), c["continuous_motions"].get<std::size_t>(),
+        c["discrete_motions"].get<std::size_t>(), c["resolution_input_units"].get<double>(),
+        c["collision_checks"].get<unsigned long long>(),
+        c["distance_checks"].get<unsigned long long>(), c["seconds"].get<double>(),
+        c["min_distance_input_units"].is_null() ? 0.0 : c["min_distance_input_units"].get<double>(),
+        kept_margin / norm.scale);
+  }
   if (!exact_json.is_null())
     std::printf(
         "  exact point depth: max penetration %.4g (input units) over %zu deep poses, %s "

@@ -31,6 +31,7 @@ struct ReplayOptions {
   bool json_output = false;
   int sdf_resolution = 0;
   std::string narrowphase = "epa";
+  bool strict = false, no_strict = false;  ///< given: override the sidecar's parameters.strict
   sim::ReplayConfig config;
   ExactPathConfig exact;           ///< exact point depth at the path's deep poses
   std::vector<std::string> given;  ///< options given on the command line
@@ -88,6 +89,8 @@ void validate(const sim::ReplayConfig& c) {
         "--point-refine-steps must be in [0, 1000] (0: off)");
   check(c.point_refine_above >= 0 && c.point_refine_above <= 1,
         "--point-refine-above must be in [0, 1]");
+  check(c.certify.resolution >= 1e-6 && c.certify.resolution <= 0.1,
+        "--certify-resolution must be in [1e-6, 0.1] (normalized)");
 }
 
 int run_replay(ReplayOptions o) {
@@ -116,6 +119,15 @@ int run_replay(ReplayOptions o) {
     c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
   if (!is_goal_test(c.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
+  // A strict plan replays strictly unless --no-strict says otherwise.
+  if (o.strict && o.no_strict) throw InputError("--strict and --no-strict exclude each other");
+  c.strict = o.strict;
+  if (!o.strict && !o.no_strict && sidecar.contains("parameters") &&
+      sidecar["parameters"].is_object() && sidecar["parameters"].contains("strict")) {
+    const json& s = sidecar["parameters"]["strict"];
+    if (!s.is_boolean()) throw InputError("path sidecar: parameters.strict must be true or false");
+    c.strict = s.get<bool>();
+  }
   const InterruptScope interrupt;  // Ctrl-C: stop the checks, still write the report
   std::fprintf(stderr, "replay: checking %s (%zu path poses, densified) with SDF, MuJoCo and FCL\n",
                o.path_file.c_str(), path.poses.size());
@@ -152,6 +164,8 @@ int run_replay(ReplayOptions o) {
                         {"point_check_below", c.point_check_below},
                         {"point_refine_steps", c.point_refine_steps},
                         {"point_refine_above", c.point_refine_above},
+                        {"strict", c.strict},
+                        {"certify_resolution", c.certify.resolution},
                         {"decomposition", json(c.decomposition)}};
   for (const char* key : {"planner", "seed", "solved"})
     if (sidecar.contains(key)) j["sidecar"][key] = sidecar[key];
@@ -218,6 +232,13 @@ Runner register_replay(CLI::App& root) {
   sub->add_option("--point-refine-above", c.point_refine_above,
                   "fraction of delta: the exact point depth that gets the motions next to a pose "
                   "measured between poses")
+      ->capture_default_str();
+  sub->add_flag("--strict", o->strict,
+                "strict: also fail any pose or motion where FCL finds the parts touching "
+                "(planner/path_certifier.h; default: the sidecar's parameters.strict)");
+  sub->add_flag("--no-strict", o->no_strict, "not strict, even for a strict plan's path");
+  sub->add_option("--certify-resolution", c.certify.resolution,
+                  "strict: the certificate's discrete step where distances are tiny (normalized)")
       ->capture_default_str();
   sub->add_option("--bulge", c.decomposition.max_bulge,
                   "convex pieces may stick out this far beyond the surface (normalized), in "

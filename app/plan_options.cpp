@@ -1,6 +1,7 @@
 // `cmg plan`'s options: the command line and the checks of each value.
 #include "app/plan_options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -122,7 +123,30 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
     throw InputError("--exact-accept must be in (0, 1], got " + std::to_string(o.exact_accept));
   if (o.exact_retries < 0)
     throw InputError("--exact-retries must be >= 0, got " + std::to_string(o.exact_retries));
+  if (o.margin != "auto") strict_margin(o, 0.0, 0.0);  // a bad number fails before any work
+  if (!o.strict)
+    for (const char* name : {"--margin", "--certify-resolution"})
+      if (std::find(o.given.begin(), o.given.end(), name) != o.given.end())
+        throw InputError(std::string(name) + " applies to strict mode only: add --strict");
+  if (!(o.certify.resolution >= 1e-6 && o.certify.resolution <= 0.1))
+    throw InputError("--certify-resolution must be in [1e-6, 0.1] (normalized), got " +
+                     message_number(o.certify.resolution));
   return pc;
+}
+
+double strict_margin(const PlanOptions& o, double static_spacing, double moving_spacing) {
+  if (o.margin == "auto") return kAutoMarginCells * std::max(static_spacing, moving_spacing);
+  double m = 0.0;
+  std::size_t used = 0;
+  try {
+    m = std::stod(o.margin, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != o.margin.size() || !(m > 0 && m < 0.5))
+    throw InputError("--margin must be \"auto\" or a clearance in (0, 0.5) (normalized), got \"" +
+                     o.margin + "\"");
+  return m;
 }
 
 void add_plan_options(CLI::App& app, PlanOptions& o) {
@@ -330,6 +354,24 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "delta (else the shallowest, which is then not solved); 0 = off")
       ->capture_default_str()
       ->group("Exact check");
+  app.add_flag("--strict", o.strict,
+               "strict mode: no contact at all. Valid means grid clearance > --margin (delta is "
+               "the contact band around that offset surface), and a path is solved only when FCL "
+               "certifies it collision-free at every pose and along every motion (the exact "
+               "repair and exact check are off)")
+      ->group("Strict mode");
+  app.add_option("--margin", o.margin,
+                 "strict mode: clearance the planner keeps (normalized), \"auto\" = " +
+                     message_number(kAutoMarginCells) +
+                     " x the grid spacing; raised x1.5 on each --exact-retries search after a "
+                     "failed certificate")
+      ->capture_default_str()
+      ->group("Strict mode");
+  app.add_option("--certify-resolution", o.certify.resolution,
+                 "strict mode: the certificate's discrete step where distances are too small for "
+                 "its continuous bound: max travel of any point between FCL checks (normalized)")
+      ->capture_default_str()
+      ->group("Strict mode");
   add_setup_options(app, o.setup);
 }
 

@@ -7,6 +7,7 @@
 #include "app/options.h"
 #include "planner/exact_depth.h"
 #include "planner/exact_repair.h"
+#include "planner/path_certifier.h"
 #include "planner/rrt_planner.h"
 
 namespace cmg::app {
@@ -29,6 +30,11 @@ struct PlanOptions {
   /// sample set reads a little deeper (up to 0.67 % of delta on 08862, session 26), but at 0.99
   /// 08862 cmg seed 1 found no path in 11 searches: 1 (no margin) stays the default.
   double exact_accept = 1.0;
+  /// Strict mode (docs/planner.md "Strict mode"): valid means grid clearance > margin, and a
+  /// path is solved only when the FCL certificate (planner/path_certifier.h) passes it.
+  bool strict = false;
+  std::string margin = "auto";  ///< "auto" (strict_margin) or a clearance, normalized
+  CertifierConfig certify;      ///< the strict certificate's discrete step (threads: the setup's)
   std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
   bool quiet = false;
   bool verify = false;  ///< replay in MuJoCo + FCL cross-check after planning
@@ -46,6 +52,16 @@ void add_plan_options(CLI::App& app, PlanOptions& options);
 /// in `given` that the planner does not read (a cmg-only option with trrrt, say). With
 /// `--workspace auto` the workspace is left for auto_workspace (it needs start and goal).
 PlannerConfig resolve_planner(const PlanOptions& options);
+
+/// Strict mode's margin (normalized): the number given, or for "auto" kAutoMarginCells x the
+/// coarser grid spacing (static grid; the moving one too when the reverse direction is on).
+double strict_margin(const PlanOptions& options, double static_spacing, double moving_spacing);
+/// "auto" margin per grid spacing: the grid reads up to 0.3 h above the true distance near the
+/// surface (docs/oracle.md, "Grid error against exact depth"), the samples miss up to 0.1 h more.
+inline constexpr double kAutoMarginCells = 0.4;
+/// Each strict retry multiplies the margin by this (a failed certificate means the margin did
+/// not cover the grid's and samples' error somewhere on the path).
+inline constexpr double kMarginGrowth = 1.5;
 
 /// True when the planner is one of the OMPL baselines (and they are built).
 bool uses_ompl(const PlannerConfig& config);

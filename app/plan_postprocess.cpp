@@ -15,19 +15,22 @@ using nlohmann::json;
 
 Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const PlanOptions& o,
                       const std::vector<Config>& search_path, std::uint64_t seed,
-                      const std::atomic<bool>* stop) {
+                      const std::atomic<bool>* stop, const PathCertifier* certifier) {
   const Normalization& norm = p.normalized.normalization;
   const int threads =
       o.setup.config.sdf.threads;  // PlannerConfig::threads, as resolve_planner sets it
   const bool pose_goal = o.planner.goal_test != "disassembled";
   const auto t_post = std::chrono::steady_clock::now();
   Processed out;
+  out.strict = certifier != nullptr;
   std::vector<Config> path = search_path;
   const std::size_t raw = path.size();
   const int shortcuts = shortcut(path, sv, o.shortcut_attempts, seed ^ 0xabcdefULL, stop);
   path = densify_chart(path, sv, o.output_resolution);
   double deepest_interpolant = INFINITY;  // the repair's last edge scans (normalized)
-  if (o.repair.target > 0 && o.exact.area_samples > 0 && !stop_requested(stop)) {
+  // Strict mode: the exact repair and check measure penetration against delta; the certificate
+  // below replaces them.
+  if (!out.strict && o.repair.target > 0 && o.exact.area_samples > 0 && !stop_requested(stop)) {
     ExactRepairConfig rc = o.repair;
     rc.measure = o.exact;
     rc.max_edge = o.output_resolution;
@@ -61,14 +64,30 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
   };
   if (stop_requested(stop)) return interrupted("it was not re-validated or checked exactly");
   const Revalidation rv = revalidate(normalized, *p.oracle, o.validation_resolution);
-  out.max_penetration = std::max(0.0, -rv.min_clearance) / norm.scale;
+  // The grids' clearance: strict mode's oracle reads it minus its offset (valid: above margin).
+  const double min_clearance = rv.min_clearance + (out.strict ? p.oracle->config().offset : 0.0);
+  out.max_penetration = std::max(0.0, -min_clearance) / norm.scale;
   out.reval_json = {{"valid", rv.valid},
-                    {"min_clearance", rv.min_clearance / norm.scale},
-                    {"min_clearance_normalized", rv.min_clearance},
+                    {"min_clearance", min_clearance / norm.scale},
+                    {"min_clearance_normalized", min_clearance},
                     {"worst_pose", rv.worst_pose},
                     {"checks", rv.checks},
                     {"resolution_normalized", rv.resolution}};
-  if (o.exact.area_samples > 0) {
+  if (out.strict) {
+    CertifierConfig cc = o.certify;
+    cc.threads = threads;
+    const CertificationReport cr = certifier->certify(normalized, cc, stop);
+    if (cr.interrupted)
+      return interrupted(std::string("its FCL certificate did not finish (dense re-validation ") +
+                         (rv.valid ? "passed)" : "FAILED)"));
+    out.certified = cr.certified;
+    out.certificate_json = to_json(cr, norm.scale);
+    if (!cr.certified)
+      out.message = "the path failed the strict FCL certificate (" +
+                    std::to_string(cr.colliding_poses) + " colliding poses, " +
+                    std::to_string(cr.colliding_motions) + " colliding motions" +
+                    (cr.start_nested ? ", the parts nested at the start" : "") + ")";
+  } else if (o.exact.area_samples > 0) {
     const ExactPathCheck ec = exact_path_check(p, normalized, o.exact, threads, stop);
     if (ec.interrupted)
       return interrupted(std::string("its exact check did not finish (dense re-validation ") +
@@ -86,14 +105,14 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
     out.exact_json["interpolant_beyond_delta"] = between;
   }
   out.revalidated = rv.valid;
-  if (!rv.valid)
+  if (!rv.valid && out.message.empty())
     out.message = "the path failed dense re-validation (min clearance " +
-                  std::to_string(rv.min_clearance) + " normalized)";
+                  std::to_string(min_clearance) + " normalized)";
   return finish();
 }
 
 json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
-  return {{"seed", seed},
+  json j = {{"seed", seed},
           {"status", to_string(r.status)},
           {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
           {"postprocess_s", p.seconds},
@@ -103,6 +122,8 @@ json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
           {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
           {"exact_max_penetration_normalized",
            p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
+  if (p.strict) j["certified"] = p.certified;
+  return j;
 }
 
 std::string tree_text(const PlanResult& result, const Normalization& norm) {

@@ -18,13 +18,21 @@ struct Processed {
   bool revalidated = false;  ///< the dense re-validation (planner's grid) passed
   bool interrupted = false;  ///< stopped before its checks finished (`path` is written, unchecked)
   bool exact_within = true;  ///< the exact check is within delta (or off)
-  /// A success: valid on the grid and, unless the exact check is off, within delta by it.
-  bool solved() const { return revalidated && exact_within; }
+  bool strict = false;       ///< strict mode: the FCL certificate decides
+  bool certified = false;    ///< strict: FCL found no contact at any pose or along any motion
+  /// A success: valid on the grid and, unless the exact check is off, within delta by it; in
+  /// strict mode certified by FCL.
+  bool solved() const { return strict ? certified : revalidated && exact_within; }
+  /// A checked path that is not a success: another search may give one (--exact-retries).
+  bool retry_worth() const {
+    return strict ? !interrupted && !path.poses.empty() && !certified
+                  : revalidated && !exact_within;
+  }
   double exact_depth = 0.0;  ///< the exact check's deepest point, normalized
   double max_penetration = 0.0;
   double seconds = 0.0;  ///< post-processing and checks
   nlohmann::json path_json = nullptr, reval_json = nullptr, exact_json = nullptr,
-                 repair_json = nullptr;
+                 repair_json = nullptr, certificate_json = nullptr;
   Path path;  ///< input units and frame
   std::string message;
 };
@@ -32,10 +40,12 @@ struct Processed {
 /// Post-processes a search's path (normalized chart configurations, start to goal) and checks it.
 /// The last pose is set to the goal pose unless the goal test is "disassembled"; the checks run on
 /// the setup's threads. Once `stop` is set (Ctrl-C) the exact repair stops at its next pose and
-/// the checks do not run: the result is `interrupted`, not solved.
+/// the checks do not run: the result is `interrupted`, not solved. In strict mode
+/// (`certifier` given) the exact repair and the exact check are off and the certifier decides.
 Processed postprocess(const PreparedProblem& problem, const StateValidity& validity,
                       const PlanOptions& options, const std::vector<Config>& search_path,
-                      std::uint64_t seed, const std::atomic<bool>* stop = nullptr);
+                      std::uint64_t seed, const std::atomic<bool>* stop = nullptr,
+                      const PathCertifier* certifier = nullptr);
 
 /// The report's entry for one search (`attempts[i]`).
 nlohmann::json attempt_json(std::uint64_t seed, const PlanResult& result, const Processed& p);

@@ -5,7 +5,10 @@ list(REMOVE_ITEM CMG_PLANNER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ompl_baselines.
 add_library(cmg_planner STATIC ${CMG_PLANNER_SOURCES})
 # libccd: GJK for the disassembled goal test (planner/disassembly_test.cpp).
 find_package(ccd REQUIRED)
-target_link_libraries(cmg_planner PUBLIC cmg_models OpenMP::OpenMP_CXX PRIVATE ccd)
+# FCL: the strict certificate of a path on the raw meshes (planner/path_certifier.cpp). Not
+# pkg-config: fcl.pc injects -std=c++11.
+find_package(fcl 0.7 REQUIRED)
+target_link_libraries(cmg_planner PUBLIC cmg_models OpenMP::OpenMP_CXX PRIVATE ccd fcl)
 
 option(CMG_BUILD_OMPL "Build the OMPL baseline planners (cmg_ompl)" ON)
 if(CMG_BUILD_OMPL)

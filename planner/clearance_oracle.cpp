@@ -373,7 +373,8 @@ bool certify_side(const MotionSide& side, const SdfGrid& sdf,
 
 bool ClearanceOracle::certify_motion(const std::function<Eigen::Isometry3d(double)>& pose_at,
                                      double dt, double dtheta, double resolution) const {
-  const float delta = static_cast<float>(config_.delta);
+  // certify_side compares raw grid values against -delta: the offset moves that floor.
+  const float delta = static_cast<float>(config_.delta - config_.offset);
   const GridContext forward(*static_sdf_, static_coarse_, static_boxes_);
   if (!certify_side({moving_, forward, false}, *static_sdf_, pose_at, dt, dtheta, delta,
                     resolution))
@@ -404,17 +405,25 @@ ClearanceOracle::ClearanceOracle(std::shared_ptr<const SdfGrid> static_sdf,
   if (moving_samples.empty()) throw InputError("clearance oracle needs moving-part samples");
   if (!(config_.delta >= 0.0) || !std::isfinite(config_.delta))
     throw InputError("delta must be a finite number >= 0, got " + std::to_string(config_.delta));
+  set_offset(config_.offset);
+}
+
+void ClearanceOracle::set_offset(double offset) {
+  if (!std::isfinite(offset) || std::abs(offset) >= 1.0)
+    throw InputError("oracle offset must be a finite number in (-1, 1) (normalized), got " +
+                     std::to_string(offset));
+  config_.offset = offset;
 }
 
 double ClearanceOracle::clearance(const Eigen::Isometry3d& pose) const {
   const GridContext g(*static_sdf_, static_coarse_, static_boxes_);
-  return minimum(moving_, g, IndexPose(pose, *static_sdf_));
+  return minimum(moving_, g, IndexPose(pose, *static_sdf_)) - config_.offset;
 }
 
 double ClearanceOracle::reverse_clearance(const Eigen::Isometry3d& pose) const {
   if (!moving_sdf_ || reverse_.size() == 0) return std::numeric_limits<double>::infinity();
   const GridContext g(*moving_sdf_, moving_coarse_, moving_boxes_);
-  return minimum(reverse_, g, IndexPose(pose.inverse(), *moving_sdf_));
+  return minimum(reverse_, g, IndexPose(pose.inverse(), *moving_sdf_)) - config_.offset;
 }
 
 double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const {
@@ -424,7 +433,7 @@ double ClearanceOracle::combined_clearance(const Eigen::Isometry3d& pose) const 
 
 bool ClearanceOracle::is_above_forward(const Eigen::Isometry3d& pose, double threshold) const {
   return all_above(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
-                   IndexPose(pose, *static_sdf_), static_cast<float>(threshold));
+                   IndexPose(pose, *static_sdf_), static_cast<float>(threshold + config_.offset));
 }
 
 bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) const {
@@ -434,7 +443,8 @@ bool ClearanceOracle::is_above(const Eigen::Isometry3d& pose, double threshold) 
 bool ClearanceOracle::is_above_reverse(const Eigen::Isometry3d& pose, double threshold) const {
   if (!has_reverse()) return true;
   return all_above(reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
-                   IndexPose(pose.inverse(), *moving_sdf_), static_cast<float>(threshold));
+                   IndexPose(pose.inverse(), *moving_sdf_),
+                   static_cast<float>(threshold + config_.offset));
 }
 
 namespace {
@@ -493,13 +503,14 @@ std::size_t ClearanceOracle::samples_in_band(const Config& q, std::vector<Contac
   const Eigen::Matrix3f frame_f = frame.cast<float>();
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = moving_.points();
+  const float offset = static_cast<float>(config_.offset);
   for_each_in_band(moving_, GridContext(*static_sdf_, static_coarse_, static_boxes_),
-                   IndexPose(iso, *static_sdf_), iso, static_cast<float>(low),
-                   static_cast<float>(high), false,
+                   IndexPose(iso, *static_sdf_), iso, static_cast<float>(low + offset),
+                   static_cast<float>(high + offset), false,
                    [&](int p, float d, const Eigen::Vector3f& x, const Eigen::Vector3f& g) {
                      Contact c;
                      c.sample = p;
-                     c.distance = d;
+                     c.distance = d - offset;
                      c.point = frame_f * x;
                      c.normal = frame_f * g;
                      const Eigen::Vector3d n = frame * g.cast<double>();
@@ -523,16 +534,18 @@ std::size_t ClearanceOracle::append_reverse_in_band(const Config& q, std::vector
   const Eigen::Vector3d t = q.head<3>();
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = reverse_.points();
+  const float offset = static_cast<float>(config_.offset);
   for_each_in_band(
       reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
-      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low), static_cast<float>(high), true,
+      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low + offset),
+      static_cast<float>(high + offset), true,
       [&](int p, float d, const Eigen::Vector3f&, const Eigen::Vector3f& g) {
         const Eigen::Vector3d gd = g.cast<double>();
         const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world
         Contact c;
         c.sample = p;
         c.reverse = true;
-        c.distance = d;
+        c.distance = d - offset;
         c.point = x.cast<float>();
         c.row.head<3>() = -(r * gd);
         for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);

@@ -31,6 +31,13 @@ namespace cmg {
 struct OracleConfig {
   double delta = 0.005;  ///< allowance: valid iff F(q) > -delta; contacts: |d| < delta
   bool reverse = true;   ///< also check static samples in the moving part's SDF (if given)
+  /// The level set the oracle works around (normalized): every value it returns or compares is
+  /// the grids' G - offset, so F, contacts, certified motions and everything built on them see
+  /// the surface G = offset as "the" surface. 0 (default): the parts' surfaces. Strict mode sets
+  /// margin + delta, so that valid (F > -delta) means G > margin (docs/planner.md "Strict mode").
+  /// A constant shift changes no Lipschitz, skip or surface-box bound: thresholds move, the
+  /// grids' values and all bounds on them stay as they are.
+  double offset = 0.0;
 };
 
 /// One contact: a sample within delta of the other part's surface, with its constraint row
@@ -313,6 +320,9 @@ class ClearanceOracle {
                       double dtheta, double resolution) const;
 
   const OracleConfig& config() const { return config_; }
+  /// Moves the level set (OracleConfig::offset) between searches: strict mode raises its margin
+  /// when a path fails the FCL certificate. Not while other threads query.
+  void set_offset(double offset);
   const SdfGrid& static_sdf() const { return *static_sdf_; }
   const SampleHierarchy& moving_samples() const { return moving_; }
   const SampleHierarchy& reverse_samples() const { return reverse_; }

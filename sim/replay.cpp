@@ -175,6 +175,21 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
       r.warnings.push_back("dynamic: MuJoCo's contact buffer overflowed in " +
                            std::to_string(r.dynamic.contact_overflows) + " steps");
   }
+  if (r.strict) {
+    const CertificationReport& s = r.certificate;
+    if (s.colliding_poses > 0)
+      r.failures.push_back("strict: FCL finds the parts touching or intersecting at " +
+                           std::to_string(s.colliding_poses) + " path poses (first: line " +
+                           std::to_string(s.first_colliding_pose + 1) + ")");
+    if (s.colliding_motions > 0)
+      r.failures.push_back("strict: FCL finds a contact along " +
+                           std::to_string(s.colliding_motions) +
+                           " motions (first: from line " +
+                           std::to_string(s.first_colliding_motion + 1) + " to the next, at " +
+                           num(s.first_collision_t) + " of it)");
+    if (s.start_nested)
+      r.failures.push_back("strict: at the first pose one part lies inside the other");
+  }
   r.verdict = r.failures.empty() ? "pass" : "fail";
 }
 
@@ -481,6 +496,21 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     mark_interrupted(r, "in the point-depth review (" + std::to_string(r.point_review.examined) +
                             " poses measured)");
     return r;
+  }
+  if (c.strict) {
+    // The file's poses and the motions between them: the densified poses above lie on those.
+    std::vector<Pose> normalized;
+    for (const Pose& pose : path.poses)
+      normalized.push_back(p.normalized.normalization.to_normalized(pose));
+    const PathCertifier certifier(p.normalized.static_part, p.normalized.moving_part);
+    CertifierConfig cc = c.certify;
+    cc.threads = threads;
+    r.strict = true;
+    r.certificate = certifier.certify(normalized, cc, interrupt);
+    if (r.certificate.interrupted) {
+      mark_interrupted(r, "in the strict FCL certificate");
+      return r;
+    }
   }
   judge(r, p, c);
   return r;

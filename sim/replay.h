@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/path.h"
+#include "planner/path_certifier.h"
 #include "planner/problem_setup.h"
 #include "sim/convex_decomposition.h"
 #include "sim/mjcf.h"
@@ -55,6 +56,10 @@ struct ReplayConfig {
   /// The path's end must be the problem's goal pose ("pose") or pass Assemble-Them-All's test
   /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end).
   std::string goal_test = "pose";
+  /// Strict mode: also certify the path's poses and motions with FCL on the raw meshes
+  /// (planner/path_certifier.h, the same function `cmg plan --strict` calls); any contact fails.
+  bool strict = false;
+  CertifierConfig certify;  ///< threads: `threads`
 };
 
 /// One checked pose. sdf/fcl/mujoco are signed clearances (negative: penetration depth).
@@ -159,6 +164,8 @@ struct ReplayReport {
   DynamicResult dynamic;
   double kinematic_seconds = 0.0, decomposition_seconds = 0.0, model_seconds = 0.0;
   double sdf_seconds = 0.0, mujoco_seconds = 0.0, fcl_seconds = 0.0;  ///< CPU, all threads
+  bool strict = false;               ///< the certificate below ran and is part of the verdict
+  CertificationReport certificate;  ///< strict mode: the path file's poses and motions
   nlohmann::json problem;                                             ///< name, file
 };
 

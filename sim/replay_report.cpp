@@ -185,6 +185,7 @@ json to_json(const ReplayReport& r) {
     j["reached_goal"] = r.dynamic.reached_goal;
     j["dynamic"] = dynamic_json(r.dynamic, to_input);
   }
+  if (r.strict) j["strict_certificate"] = to_json(r.certificate, r.scale);
   return j;
 }
 
@@ -230,6 +231,18 @@ std::string summary(const ReplayReport& r) {
                                  : "missed the goal",
                   d.final_translation_error, d.max_tracking_translation, d.max_tracking_rotation,
                   d.max_penetration, d.max_contact_force, d.steps, d.seconds);
+    s += b;
+  }
+  if (r.strict) {
+    const CertificationReport& c = r.certificate;
+    std::snprintf(b, sizeof b,
+                  "  strict (FCL, raw meshes): %s; %zu poses, %zu motions (%zu continuous, %zu "
+                  "discrete at %.3g), %zu colliding poses, %zu colliding motions, min distance "
+                  "%.4g | %.4g, %.2f s\n",
+                  c.certified ? "certified" : "CONTACT", c.poses, c.motions, c.continuous_motions,
+                  c.discrete_motions, c.resolution, c.colliding_poses, c.colliding_motions,
+                  std::isfinite(c.min_distance) ? c.min_distance : 0.0,
+                  std::isfinite(c.min_distance) ? c.min_distance * k : 0.0, c.seconds);
     s += b;
   }
   const PointDepthReview& v = r.point_review;

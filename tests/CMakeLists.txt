@@ -11,7 +11,9 @@ if(NOT TARGET cmg_ompl)
   list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_ompl[^/]*$")
 endif()
 add_executable(cmg_tests ${CMG_TEST_SOURCES})
-target_link_libraries(cmg_tests PRIVATE cmg_planner GTest::gtest GTest::gtest_main)
+# FCL: the strict tests' own dense collision loop, independent of planner/path_certifier.cpp.
+find_package(fcl 0.7 REQUIRED)
+target_link_libraries(cmg_tests PRIVATE cmg_planner fcl GTest::gtest GTest::gtest_main)
 target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
   CMG_EXE="$<TARGET_FILE:cmg>")
