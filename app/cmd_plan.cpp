@@ -77,10 +77,10 @@ int run_plan(PlanOptions& o) {
   double margin = 0.0;
   std::unique_ptr<PathCertifier> certifier;
   if (o.strict) {
-    margin = strict_margin(o, p.static_sdf->spacing(), p.moving_sdf ? p.moving_sdf->spacing() : 0.0);
+    margin =
+        strict_margin(o, p.static_sdf->spacing(), p.moving_sdf ? p.moving_sdf->spacing() : 0.0);
     p.oracle->set_offset(margin + delta);
-    certifier =
-        std::make_unique<PathCertifier>(p.normalized.static_part, p.normalized.moving_part);
+    certifier = std::make_unique<PathCertifier>(p.normalized.static_part, p.normalized.moving_part);
   }
   const double offset = p.oracle->config().offset;
   double kept_margin = margin;  // the margin of the search whose path is kept
@@ -231,9 +231,9 @@ int run_plan(PlanOptions& o) {
     post_all += pr.seconds;
     attempts.push_back(attempt_json(retry.seed, r, pr));
     if (o.strict) attempts.back()["margin_normalized"] = margin;
-    const bool better = o.strict ? pr.certified
-                                 : pr.revalidated && (pr.exact_within ||
-                                                      pr.exact_depth < best.exact_depth);
+    const bool better =
+        o.strict ? pr.certified
+                 : pr.revalidated && (pr.exact_within || pr.exact_depth < best.exact_depth);
     if (better) {
       kept_margin = margin;
       best = std::move(pr);
@@ -264,8 +264,7 @@ int run_plan(PlanOptions& o) {
       result.message = why;
     }
     if (uncertified)
-      result.message = "not solved: " + best.message + " after " +
-                       std::to_string(attempts.size()) +
+      result.message = "not solved: " + best.message + " after " + std::to_string(attempts.size()) +
                        " search(es); it is written for inspection only";
     write_path(best.path, path_file);
   }

@@ -113,15 +113,15 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
 
 json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
   json j = {{"seed", seed},
-          {"status", to_string(r.status)},
-          {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
-          {"postprocess_s", p.seconds},
-          {"iterations", r.stats.iterations},
-          {"solved", p.solved()},
-          {"revalidated", p.revalidated},
-          {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
-          {"exact_max_penetration_normalized",
-           p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
+            {"status", to_string(r.status)},
+            {"search_s", r.stats.refine_seconds + r.stats.search_seconds},
+            {"postprocess_s", p.seconds},
+            {"iterations", r.stats.iterations},
+            {"solved", p.solved()},
+            {"revalidated", p.revalidated},
+            {"exact_within_delta", p.exact_json.is_null() ? json(nullptr) : json(p.exact_within)},
+            {"exact_max_penetration_normalized",
+             p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
   if (p.strict) j["certified"] = p.certified;
   return j;
 }

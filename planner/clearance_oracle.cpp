@@ -535,23 +535,23 @@ std::size_t ClearanceOracle::append_reverse_in_band(const Config& q, std::vector
   const auto derivs = rpy_rotation_derivatives(q[3], q[4], q[5]);
   const auto& points = reverse_.points();
   const float offset = static_cast<float>(config_.offset);
-  for_each_in_band(
-      reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
-      IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low + offset),
-      static_cast<float>(high + offset), true,
-      [&](int p, float d, const Eigen::Vector3f&, const Eigen::Vector3f& g) {
-        const Eigen::Vector3d gd = g.cast<double>();
-        const Eigen::Vector3d x = frame * points[p].cast<double>();  // in the rotated world
-        Contact c;
-        c.sample = p;
-        c.reverse = true;
-        c.distance = d - offset;
-        c.point = x.cast<float>();
-        c.row.head<3>() = -(r * gd);
-        for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);
-        c.normal = c.row.head<3>().cast<float>();
-        out.push_back(c);
-      });
+  for_each_in_band(reverse_, GridContext(*moving_sdf_, moving_coarse_, moving_boxes_),
+                   IndexPose(inv, *moving_sdf_), inv, static_cast<float>(low + offset),
+                   static_cast<float>(high + offset), true,
+                   [&](int p, float d, const Eigen::Vector3f&, const Eigen::Vector3f& g) {
+                     const Eigen::Vector3d gd = g.cast<double>();
+                     const Eigen::Vector3d x =
+                         frame * points[p].cast<double>();  // in the rotated world
+                     Contact c;
+                     c.sample = p;
+                     c.reverse = true;
+                     c.distance = d - offset;
+                     c.point = x.cast<float>();
+                     c.row.head<3>() = -(r * gd);
+                     for (int a = 0; a < 3; ++a) c.row[3 + a] = (derivs[a] * gd).dot(x - t);
+                     c.normal = c.row.head<3>().cast<float>();
+                     out.push_back(c);
+                   });
   return out.size() - first;
 }
 

@@ -129,7 +129,9 @@ PathCertifier::PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh)
 
 PathCertifier::~PathCertifier() = default;
 
-double PathCertifier::moving_radius() const { return impl_->radius; }
+double PathCertifier::moving_radius() const {
+  return impl_->radius;
+}
 
 bool PathCertifier::collides(const Eigen::Isometry3d& pose) const {
   fcl::CollisionRequestd request;
@@ -142,8 +144,8 @@ bool PathCertifier::collides(const Eigen::Isometry3d& pose) const {
 double PathCertifier::distance(const Eigen::Isometry3d& pose) const {
   fcl::DistanceRequestd request;  // exact
   fcl::DistanceResultd result;
-  fcl::distance(impl_->static_model.get(), fcl::Transform3d::Identity(),
-                impl_->moving_model.get(), fcl::Transform3d(pose.matrix()), request, result);
+  fcl::distance(impl_->static_model.get(), fcl::Transform3d::Identity(), impl_->moving_model.get(),
+                fcl::Transform3d(pose.matrix()), request, result);
   return std::max(0.0, result.min_distance);
 }
 
@@ -186,8 +188,8 @@ CertificationReport PathCertifier::certify(const std::vector<Pose>& poses,
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (int k = 0; k < motions; ++k) {
     if (stop_requested(stop) || hit[k] || hit[k + 1]) continue;
-    outcome[k] = impl_->motion(*this, poses[k], poses[k + 1], dist[k], dist[k + 1],
-                               config.resolution);
+    outcome[k] =
+        impl_->motion(*this, poses[k], poses[k + 1], dist[k], dist[k + 1], config.resolution);
   }
   r.interrupted = stop_requested(stop);
   for (int i = 0; i < n; ++i) {

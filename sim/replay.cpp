@@ -183,8 +183,7 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
                            std::to_string(s.first_colliding_pose + 1) + ")");
     if (s.colliding_motions > 0)
       r.failures.push_back("strict: FCL finds a contact along " +
-                           std::to_string(s.colliding_motions) +
-                           " motions (first: from line " +
+                           std::to_string(s.colliding_motions) + " motions (first: from line " +
                            std::to_string(s.first_colliding_motion + 1) + " to the next, at " +
                            num(s.first_collision_t) + " of it)");
     if (s.start_nested)

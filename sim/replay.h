@@ -164,9 +164,9 @@ struct ReplayReport {
   DynamicResult dynamic;
   double kinematic_seconds = 0.0, decomposition_seconds = 0.0, model_seconds = 0.0;
   double sdf_seconds = 0.0, mujoco_seconds = 0.0, fcl_seconds = 0.0;  ///< CPU, all threads
-  bool strict = false;               ///< the certificate below ran and is part of the verdict
+  bool strict = false;              ///< the certificate below ran and is part of the verdict
   CertificationReport certificate;  ///< strict mode: the path file's poses and motions
-  nlohmann::json problem;                                             ///< name, file
+  nlohmann::json problem;           ///< name, file
 };
 
 /// Replays `path` (poses of the moving mesh frame in input units, as in a .path file).

@@ -40,10 +40,12 @@ inline int run_cmg(const std::string& args, const std::filesystem::path& log) {
 inline StrictPlan plan_tight_peg(const std::filesystem::path& dir) {
   StrictPlan p;
   p.problem = dir / "tight_peg.json";
-  std::ofstream(p.problem) << nlohmann::json{
-      {"name", "tight_peg"},
-      {"puzzle",
-       {{"type", "peg_in_hole"}, {"parameters", {{"clearance", kTightPegClearance}}}}}}.dump();
+  std::ofstream(p.problem) << nlohmann::json{{"name", "tight_peg"},
+                                             {"puzzle",
+                                              {{"type", "peg_in_hole"},
+                                               {"parameters",
+                                                {{"clearance", kTightPegClearance}}}}}}
+                                  .dump();
   const auto log = dir / "plan.log";
   p.exit_code = run_cmg("plan " + p.problem.string() + " --strict --seed 1 --threads 2 --out " +
                             dir.string() + " --no-cache --time-limit 120",

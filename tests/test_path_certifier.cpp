@@ -110,7 +110,8 @@ TEST(PathCertifier, TinyClearanceFallsBackToDiscreteChecksAtTheResolution) {
   cc.resolution = 1e-3;
   // Sliding along the face at gap 1e-5: the bound cannot settle 0.2 of travel, so the motion is
   // bisected down to the resolution and accepted on boolean checks there.
-  const CertificationReport r = c.certifier.certify({at(0.60001, -0.1, 0), at(0.60001, 0.1, 0)}, cc);
+  const CertificationReport r =
+      c.certifier.certify({at(0.60001, -0.1, 0), at(0.60001, 0.1, 0)}, cc);
   EXPECT_TRUE(r.certified);
   EXPECT_EQ(r.discrete_motions, 1u);
   EXPECT_GE(r.collision_checks, 2u + 0.2 / cc.resolution - 1);

@@ -48,8 +48,8 @@ int dense_collisions(const NormalizedProblem& n, const std::vector<Pose>& poses,
     hits += collides(poses[k]);
     if (k + 1 == poses.size()) break;
     const Pose &a = poses[k], &b = poses[k + 1];
-    const double travel = (b.position - a.position).norm() +
-                          radius * a.orientation.angularDistance(b.orientation);
+    const double travel =
+        (b.position - a.position).norm() + radius * a.orientation.angularDistance(b.orientation);
     const int steps = static_cast<int>(std::ceil(travel / step));
     for (int s = 1; s < steps; ++s) hits += collides(interpolate(a, b, double(s) / steps));
   }
@@ -87,6 +87,54 @@ TEST(StrictPlan, TightPegPathHasNoContactAtAnyPoseOrAlongAnyMotion) {
   std::vector<Pose> pushed = poses;
   pushed[1].position.x() += 3 * test::kTightPegClearance * n.normalization.scale;
   EXPECT_GT(dense_collisions(n, pushed, 2.5e-4), 0);
+}
+
+// A coarse grid, sparse samples and a margin far below the grid's error: the planner's paths
+// touch the rod on the meshes, the certificate finds it, each retry raises the margin by
+// kMarginGrowth, and a path that never certified is written but not solved (exit 1).
+TEST(StrictPlan, ContactFoundByTheCertificateIsNotSolvedAndRaisesTheMargin) {
+  const auto dir = test::scratch_dir("strict_plan_coarse");
+  const auto log = dir / "plan.log";
+  const std::string scene = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  ASSERT_EQ(test::run_cmg("plan " + scene +
+                              " --strict --margin 0.00001 --sdf-resolution 48 --samples 300 "
+                              "--feature-samples false --exact-retries 1 --seed 1 --threads 2 "
+                              "--time-limit 120 --no-cache --out " +
+                              dir.string(),
+                          log),
+            1)
+      << test::read_text(log);
+  const auto report =
+      nlohmann::json::parse(test::read_text(sidecar_file(dir / "ring_on_rod.path")));
+  EXPECT_FALSE(report["solved"].get<bool>());
+  EXPECT_NE(report["message"].get<std::string>().find("strict FCL certificate"), std::string::npos);
+  const auto& attempts = report["attempts"];
+  ASSERT_EQ(attempts.size(), 2u);
+  for (const auto& a : attempts) EXPECT_FALSE(a["certified"].get<bool>());
+  EXPECT_DOUBLE_EQ(attempts[0]["margin_normalized"].get<double>(), 1e-5);
+  EXPECT_DOUBLE_EQ(attempts[1]["margin_normalized"].get<double>(), 1.5e-5);
+  const auto& cert = report["strict_certificate"];
+  EXPECT_FALSE(cert["certified"].get<bool>());
+  EXPECT_GT(cert["colliding_poses"].get<int>() + cert["colliding_motions"].get<int>(), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "ring_on_rod.path"));  // for inspection
+}
+
+TEST(StrictPlan, OptionsAreListedAndBadValuesRefused) {
+  const auto dir = test::scratch_dir("strict_plan_options");
+  const auto log = dir / "cli.log";
+  const std::string scene = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
+  ASSERT_EQ(test::run_cmg("plan --help", log), 0);
+  const std::string help = test::read_text(log);
+  for (const char* name : {"--strict", "--margin", "--certify-resolution"})
+    EXPECT_NE(help.find(name), std::string::npos) << name;
+  ASSERT_EQ(test::run_cmg("replay --help", log), 0);
+  EXPECT_NE(test::read_text(log).find("--no-strict"), std::string::npos);
+  const std::string out = " --out " + dir.string() + " --no-cache --quiet";
+  for (const std::string bad : {"--margin 0.001", "--strict --margin abc", "--strict --margin 0",
+                                "--strict --margin 0.7", "--strict --certify-resolution 0"}) {
+    EXPECT_EQ(test::run_cmg("plan " + scene + " " + bad + out, log), 2) << bad;
+    EXPECT_NE(test::read_text(log).find("--"), std::string::npos) << bad;
+  }
 }
 
 }  // namespace
