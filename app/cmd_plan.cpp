@@ -312,6 +312,8 @@ int run_plan(PlanOptions& o) {
     rc.cache_dir = setup.cache_dir;
     rc.threads = setup.sdf.threads;
     rc.goal_test = pc.goal_test;
+    rc.strict = o.strict;  // a strict plan is proved strictly
+    rc.certify = o.certify;
     const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");
     write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
