@@ -351,7 +351,9 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--exact-retries", o.exact_retries,
                  "when the exact check puts the path beyond delta, search again with derived "
                  "seeds up to this many times in the time left, and keep the first path within "
-                 "delta (else the shallowest, which is then not solved); 0 = off")
+                 "delta (else the shallowest, which is then not solved); with --strict: when the "
+                 "FCL certificate finds a contact (margin x1.5 per search, the first certified "
+                 "path kept); 0 = off")
       ->capture_default_str()
       ->group("Exact check");
   app.add_flag("--strict", o.strict,

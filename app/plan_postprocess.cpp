@@ -105,7 +105,12 @@ Processed postprocess(const PreparedProblem& p, const StateValidity& sv, const P
     out.exact_json["interpolant_beyond_delta"] = between;
   }
   out.revalidated = rv.valid;
-  if (!rv.valid && out.message.empty())
+  if (!rv.valid && out.certified)
+    out.message =
+        "certified by FCL; the dense re-validation read the grids' clearance below the "
+        "margin between poses (min " +
+        std::to_string(min_clearance) + " normalized)";
+  else if (!rv.valid && out.message.empty())
     out.message = "the path failed dense re-validation (min clearance " +
                   std::to_string(min_clearance) + " normalized)";
   return finish();
