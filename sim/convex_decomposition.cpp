@@ -209,6 +209,7 @@ std::vector<int> grow_patch(Context& cx, int seed, int id, std::vector<int>& ver
       if (patch_is_clear(cx, p)) {
         good = p.tris.size();
         step *= 2;
+        if (exhausted) break;  // full (max_patch_triangles) or nothing left to add
       } else if (p.tris.size() - good == 1) {
         const int culprit = p.tris.back();
         rebuild(good);

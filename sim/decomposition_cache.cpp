@@ -27,7 +27,7 @@ struct Hasher {
 };
 
 // Bump when the decomposition method changes, so old cache files are not reused.
-constexpr std::uint32_t kMethodVersion = 3;
+constexpr std::uint32_t kMethodVersion = 4;
 
 std::uint64_t cache_key(const Mesh& mesh, const DecompositionConfig& c) {
   Hasher h;
