@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <numeric>
 
+#include "sim/mujoco_scene.h"
+
 namespace cmg::sim {
 namespace {
 
@@ -79,7 +81,20 @@ int add_bodies(std::string& xml, const std::vector<ConvexPiece>& pieces, int per
   return static_cast<int>(gs.size());
 }
 
+std::string size_element(int nconmax, int njmax) {
+  return "<size nconmax=\"" + std::to_string(nconmax) + "\" njmax=\"" + std::to_string(njmax) +
+         "\"/>";
+}
+
 }  // namespace
+
+std::string resize_mjcf(const std::string& xml, int nconmax, int njmax) {
+  // After the opening tag: the comment before it holds the problem's name.
+  const std::size_t at = xml.find("<size nconmax=", xml.find("<mujoco "));
+  const std::size_t end = at == std::string::npos ? at : xml.find("/>", at);
+  if (end == std::string::npos) throw SimError("resize_mjcf: the model has no <size> element");
+  return xml.substr(0, at) + size_element(nconmax, njmax) + xml.substr(end + 2);
+}
 
 MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
                     const std::vector<ConvexPiece>& moving_pieces, const Pose& start,
@@ -91,8 +106,8 @@ MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
   // inactive, so size the contact buffer by the piece counts (the default 100 overflows). Only
   // active contacts (dist < 0) get constraint rows; njmax stays moderate because mjData's stack
   // grows with its square (njmax 4000 made a 600 MB mjData).
-  s.nconmax = std::clamp(4 * (s.static_geoms + s.moving_geoms), 500, 200000);
-  s.njmax = 1000;
+  s.nconmax = c.nconmax > 0 ? c.nconmax : std::clamp(4 * (s.static_geoms + s.moving_geoms), 500, 200000);
+  s.njmax = c.njmax > 0 ? c.njmax : 1000;
   const double inertia = 0.4 * c.mass * moving_radius * moving_radius;
 
   std::string& x = s.xml;
@@ -103,8 +118,7 @@ MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
   x += "  <compiler inertiafromgeom=\"false\"/>\n";
   x += "  <option timestep=\"" + fmt("%.9g", c.timestep) + "\" gravity=\"0 0 " +
        fmt("%.9g", c.gravity == 0 ? 0.0 : -c.gravity) + "\"/>\n";
-  x += "  <size nconmax=\"" + std::to_string(s.nconmax) + "\" njmax=\"" + std::to_string(s.njmax) +
-       "\"/>\n";
+  x += "  " + size_element(s.nconmax, s.njmax) + "\n";
   // margin = gap: contacts within the margin are reported but exert force only when dist < 0.
   const std::string contact = "margin=\"" + fmt("%.9g", c.margin) + "\" gap=\"" +
                               fmt("%.9g", c.margin) + "\" condim=\"3\" friction=\"" +

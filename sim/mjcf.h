@@ -22,6 +22,9 @@ struct MjcfConfig {
   double mass = 1.0;                 ///< moving part mass; inertia of a solid sphere of its radius
   int pieces_per_body = 16;          ///< pieces grouped into bodies so broadphase prunes far groups
   bool mocap = true;                 ///< add the target body and weld (dynamic replay)
+  /// MuJoCo's contact buffer and constraint rows (<size nconmax njmax>); 0: sized from the
+  /// piece counts. Only a starting size: replay grows either when a pose needs more.
+  int nconmax = 0, njmax = 0;
 };
 
 struct MjcfScene {
@@ -36,5 +39,9 @@ struct MjcfScene {
 MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
                     const std::vector<ConvexPiece>& moving_pieces, const Pose& start,
                     double moving_radius, const MjcfConfig& config, const std::string& comment);
+
+/// The same model with another contact buffer and constraint row count (the <size> element that
+/// make_mjcf wrote is replaced). Throws SimError when `xml` has none.
+std::string resize_mjcf(const std::string& xml, int nconmax, int njmax);
 
 }  // namespace cmg::sim

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <mutex>
 #include <vector>
@@ -236,12 +237,25 @@ mjfCollision builtin_mesh_mesh() {
 namespace {
 std::mutex table_mutex;
 bool table_chosen = false;
+std::atomic<mjfCollision> chosen{nullptr};
+thread_local long found_contacts = 0;
+
+// The chosen narrowphase, counting what it finds (narrowphase_contacts).
+int counting_mesh_mesh(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2,
+                       mjtNum margin) {
+  const int n = chosen.load(std::memory_order_relaxed)(m, d, con, g1, g2, margin);
+  found_contacts += n;
+  return n;
+}
 
 void set_table(Narrowphase n) {
   const mjfCollision builtin = builtin_mesh_mesh();
-  mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH] = n == Narrowphase::kEpa ? mesh_mesh_epa : builtin;
+  chosen = n == Narrowphase::kEpa ? mesh_mesh_epa : builtin;
+  mjCOLLISIONFUNC[mjGEOM_MESH][mjGEOM_MESH] = counting_mesh_mesh;
 }
 }  // namespace
+
+long narrowphase_contacts() { return found_contacts; }
 
 void set_mesh_narrowphase(Narrowphase n) {
   std::lock_guard<std::mutex> lock(table_mutex);

@@ -63,6 +63,9 @@ MujocoModel::~MujocoModel() {
   if (model_) mj_deleteModel(model_);
 }
 
+int MujocoModel::nconmax() const { return model_->nconmax; }
+int MujocoModel::njmax() const { return model_->njmax; }
+
 ContactSummary summarize_contacts(const MujocoModel& model, const mjData* d) {
   ContactSummary s;
   const int split = model.first_moving_geom();
@@ -101,8 +104,11 @@ ContactSummary MujocoKinematic::check(const Pose& pose) {
   q[6] = pose.orientation.z();
   data_->warning[mjWARN_CONTACTFULL].number = 0;
   mj_kinematics(m, data_);
+  const long before = narrowphase_contacts();
   mj_collision(m, data_);
-  return summarize_contacts(model_, data_);
+  ContactSummary s = summarize_contacts(model_, data_);
+  s.found = narrowphase_contacts() - before;
+  return s;
 }
 
 }  // namespace cmg::sim

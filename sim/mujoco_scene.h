@@ -39,6 +39,8 @@ class MujocoModel {
   int target_mocap() const { return target_mocap_; }            ///< -1 without a target
   int first_moving_geom() const { return first_moving_geom_; }  ///< geoms >= this are moving
   double load_seconds() const { return load_seconds_; }
+  int nconmax() const;  ///< contact buffer of each mjData made from it
+  int njmax() const;    ///< constraint rows of each mjData made from it
 
  private:
   mjModel_* model_ = nullptr;
@@ -52,7 +54,15 @@ struct ContactSummary {
   int contacts = 0;         ///< contacts within the margin
   int penetrating = 0;      ///< contacts with dist < 0
   bool overflow = false;    ///< the contact buffer was full (the count is a lower bound)
+  /// Contacts the mesh-mesh narrowphase found, also those a full buffer dropped: the buffer
+  /// size that holds them all.
+  long found = 0;
 };
+
+/// Running count of the contacts the mesh-mesh narrowphase found on the calling thread (every
+/// geom pair of our models is mesh-mesh): its difference over an mj_collision is what the
+/// contact buffer needed, also when it overflowed (MuJoCo 2.2 tests every pair, full or not).
+long narrowphase_contacts();
 
 /// One thread's mjData for kinematic checks: set the pose, mj_kinematics, mj_collision.
 class MujocoKinematic {

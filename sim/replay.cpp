@@ -308,6 +308,58 @@ bool review_point_depths(ReplayReport& r, const PreparedProblem& p, const Replay
   return done;
 }
 
+void set_mujoco(PoseCheck& pc, const ContactSummary& cs, double margin) {
+  pc.contacts = cs.contacts;
+  pc.mujoco = cs.contacts ? cs.min_dist : margin;
+}
+
+// MuJoCo again at the poses whose contacts overflowed the buffer, each round with a model whose
+// buffer holds what the narrowphase found there (+25%, at least twice the last), until none
+// overflows: a buffer size never decides a verdict. Returns false when the interrupt stopped it.
+bool recheck_overflowed(ReplayReport& r, std::vector<int> todo, std::vector<long>& found,
+                        const ReplayConfig& c, int threads, const std::atomic<bool>* interrupt) {
+  while (!todo.empty()) {
+    if (stop_requested(interrupt)) return false;
+    long need = 0;
+    for (const int i : todo) need = std::max(need, found[i]);
+    const long size = std::max(need + need / 4 + 1, 2L * r.scene.nconmax);
+    if (size > kMaxContactBuffer)
+      throw SimError("MuJoCo: " + std::to_string(need) + " contacts at " + where(r.poses[todo[0]]) +
+                     " need a contact buffer beyond " + std::to_string(kMaxContactBuffer) +
+                     " (528 bytes each per thread)");
+    r.scene.nconmax = static_cast<int>(size);
+    const MujocoModel model(resize_mjcf(r.scene.xml, r.scene.nconmax, r.scene.njmax));
+    ++r.capacity.rebuilds;
+    r.capacity.rechecked_poses += static_cast<int>(todo.size());
+    const int n = static_cast<int>(todo.size());
+    std::vector<char> again(n, 0);
+    std::exception_ptr error;
+#pragma omp parallel num_threads(std::min(threads, n))
+    {
+      try {
+        MujocoKinematic kin(model);
+#pragma omp for schedule(dynamic, 1)
+        for (int k = 0; k < n; ++k) {
+          PoseCheck& pc = r.poses[todo[k]];
+          const ContactSummary cs = kin.check(pc.pose);
+          set_mujoco(pc, cs, c.mjcf.margin);
+          found[todo[k]] = cs.found;
+          again[k] = cs.overflow;
+        }
+      } catch (...) {
+#pragma omp critical
+        error = std::current_exception();
+      }
+    }
+    if (error) std::rethrow_exception(error);
+    std::vector<int> next;
+    for (int k = 0; k < n; ++k)
+      if (again[k]) next.push_back(todo[k]);
+    todo = std::move(next);
+  }
+  return true;
+}
+
 }  // namespace
 
 std::vector<PoseCheck> poses_to_check(const PreparedProblem& p, const Path& path,
@@ -389,9 +441,10 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
   const int threads = c.threads > 0 ? c.threads : omp_get_max_threads();
   std::exception_ptr error;
   double t_sdf = 0, t_mj = 0, t_fcl = 0;
-  int overflows = 0;
-  std::vector<char> checked(r.poses.size(), 0);
-#pragma omp parallel num_threads(threads) reduction(+ : t_sdf, t_mj, t_fcl, overflows)
+  std::vector<char> checked(r.poses.size(), 0), overflowed(r.poses.size(), 0);
+  std::vector<long> found(r.poses.size(), 0);
+  r.capacity.initial_nconmax = model.nconmax();
+#pragma omp parallel num_threads(threads) reduction(+ : t_sdf, t_mj, t_fcl)
   {
     try {
       MujocoKinematic kin(model);
@@ -406,9 +459,9 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
         t = thread_cpu();
         const ContactSummary cs = kin.check(pc.pose);
         t_mj += thread_cpu() - t;
-        pc.contacts = cs.contacts;
-        pc.mujoco = cs.contacts ? cs.min_dist : c.mjcf.margin;
-        overflows += cs.overflow;
+        set_mujoco(pc, cs, c.mjcf.margin);
+        found[i] = cs.found;
+        overflowed[i] = cs.overflow;
         t = thread_cpu();
         const FclResult fr = fcl.check(iso);
         t_fcl += thread_cpu() - t;
@@ -422,11 +475,19 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     }
   }
   if (error) std::rethrow_exception(error);
+  std::vector<int> overflow_poses;
+  for (int i = 0; i < n; ++i)
+    if (overflowed[i] && checked[i]) overflow_poses.push_back(i);
+  const bool rechecked = recheck_overflowed(r, overflow_poses, found, c, threads, interrupt);
+  for (int i = 0; i < n; ++i)
+    if (checked[i]) r.capacity.most_contacts = std::max(r.capacity.most_contacts, found[i]);
   r.kinematic_seconds = seconds_since(t0);
   r.sdf_seconds = t_sdf;
   r.mujoco_seconds = t_mj;
   r.fcl_seconds = t_fcl;
   // (A flag set after the last pose is seen by the next stage instead.)
+  if (!rechecked)  // those poses' MuJoCo values are incomplete: not checked
+    for (const int i : overflow_poses) checked[i] = 0;
   if (stop_requested(interrupt) && std::find(checked.begin(), checked.end(), 0) != checked.end()) {
     std::vector<PoseCheck> done;
     for (std::size_t i = 0; i < r.poses.size(); ++i)
@@ -439,9 +500,6 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     r.scene.xml.clear();
     return r;
   }
-  if (overflows)
-    r.failures.push_back("MuJoCo's contact buffer overflowed at " + std::to_string(overflows) +
-                         " poses: contact counts and depths there are incomplete");
 
   std::vector<char> flagged(r.poses.size(), 0);
   const double near = c.near, tol = c.tolerance;

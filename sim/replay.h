@@ -131,12 +131,34 @@ struct DynamicResult {
   double max_contact_force = 0.0;  ///< largest normal force of one contact (N, mass 1)
   long steps = 0;
   double sim_time = 0.0, seconds = 0.0;
-  int contact_overflows = 0;
+  int contact_overflows = 0;  ///< steps whose contact buffer or constraint rows overflowed (0)
+  /// Steps redone with a larger model (contact buffer or constraint rows grown to what the
+  /// step needed) and the final sizes.
+  int capacity_rebuilds = 0;
+  int nconmax = 0, njmax = 0;
+  int most_contacts = 0;         ///< largest contact count of one step
+  int most_constraint_rows = 0;  ///< largest constraint row count of one step
   bool interrupted = false;  ///< stopped by the interrupt flag at sim_time (the rest not run)
   /// MuJoCo found the state unstable (bad qpos / qvel / qacc) and reset it, at sim_time: the run
   /// stops there (the reset put the clock back to 0, so it never ended).
   bool diverged = false;
 };
+
+/// MuJoCo's contact buffer in the kinematic checks: poses whose contacts overflowed the first
+/// model's buffer are checked again with a model that holds them all.
+struct ContactCapacity {
+  int initial_nconmax = 0;  ///< the first model's buffer (MjcfScene::nconmax is the last one)
+  int rebuilds = 0;         ///< larger models made
+  int rechecked_poses = 0;  ///< poses checked again (counted once per model)
+  long most_contacts = 0;   ///< largest contact count of one pose
+};
+
+/// Largest MuJoCo contact buffer a replay makes (mjContact is 528 bytes in 2.2.2: 5.3 GB per
+/// mjData); a pose with more contacts stops the replay with a SimError instead of a verdict.
+inline constexpr long kMaxContactBuffer = 10'000'000;
+/// Largest mjData the dynamic run makes when its constraint rows grow (MuJoCo 2.2.2 allocates
+/// about 52 njmax^2 bytes: its dense constraint matrices and a stack sized with them).
+inline constexpr double kMaxDynamicDataBytes = 2.0 * 1024 * 1024 * 1024;
 
 struct ReplayReport {
   /// "pass" or "fail"; "interrupted" when the interrupt flag stopped the checks (no verdict:
@@ -154,7 +176,8 @@ struct ReplayReport {
   PointDepthReview point_review;
   int disagreements = 0;  ///< poses where some pair of checkers disagrees
   PartFidelity static_fidelity, moving_fidelity;
-  MjcfScene scene;          ///< xml cleared after use; counts kept
+  MjcfScene scene;          ///< xml cleared after use; counts kept (nconmax: the last model's)
+  ContactCapacity capacity;
   std::string narrowphase;  ///< MuJoCo mesh-mesh collision used ("epa" or "mpr")
   DynamicResult dynamic;
   double kinematic_seconds = 0.0, decomposition_seconds = 0.0, model_seconds = 0.0;

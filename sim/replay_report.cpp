@@ -60,6 +60,11 @@ json dynamic_json(const DynamicResult& d, double to_input) {
           {"seconds", d.seconds},
           {"steps_per_second", d.seconds > 0 ? d.steps / d.seconds : 0.0},
           {"contact_overflows", d.contact_overflows},
+          {"capacity_rebuilds", d.capacity_rebuilds},
+          {"nconmax", d.nconmax},
+          {"njmax", d.njmax},
+          {"most_contacts", d.most_contacts},
+          {"most_constraint_rows", d.most_constraint_rows},
           {"interrupted", d.interrupted},
           {"diverged", d.diverged}};
 }
@@ -172,7 +177,11 @@ json to_json(const ReplayReport& r) {
               {"static_bodies", r.scene.static_bodies},
               {"moving_bodies", r.scene.moving_bodies},
               {"nconmax", r.scene.nconmax},
-              {"njmax", r.scene.njmax}}},
+              {"njmax", r.scene.njmax},
+              {"initial_nconmax", r.capacity.initial_nconmax},
+              {"contact_buffer_rebuilds", r.capacity.rebuilds},
+              {"rechecked_poses", r.capacity.rechecked_poses},
+              {"most_contacts", r.capacity.most_contacts}}},
             {"timing",
              {{"decomposition_seconds", r.decomposition_seconds},
               {"model_seconds", r.model_seconds},
@@ -219,6 +228,14 @@ std::string summary(const ReplayReport& r) {
                 r.static_fidelity.pieces, r.static_fidelity.max_bulge, r.moving_fidelity.pieces,
                 r.moving_fidelity.max_bulge, r.kinematic_seconds);
   s += b;
+  if (r.capacity.rebuilds > 0) {
+    std::snprintf(b, sizeof b,
+                  "  MuJoCo: up to %ld contacts at one pose, more than the first contact buffer "
+                  "(%d): %d poses checked again with a buffer of %d\n",
+                  r.capacity.most_contacts, r.capacity.initial_nconmax, r.capacity.rechecked_poses,
+                  r.scene.nconmax);
+    s += b;
+  }
   if (r.dynamic.ran) {
     const auto& d = r.dynamic;
     std::snprintf(b, sizeof b,
