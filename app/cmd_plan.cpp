@@ -15,6 +15,7 @@
 #include "app/plan_postprocess.h"
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/memory_usage.h"
 #include "models/path.h"
 #include "planner/path_tools.h"
 #include "planner/planner_json.h"
@@ -120,11 +121,16 @@ int run_plan(PlanOptions& o) {
                     static_cast<unsigned long long>(s.lazy_repaired),
                     static_cast<unsigned long long>(s.lazy_failures),
                     static_cast<unsigned long long>(s.dead_nodes));
+    constexpr double mb = 1024.0 * 1024.0;
     std::fprintf(stderr,
-                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f%s%s",
+                 "%s[%7.1fs] iter %llu  nodes %llu  boxes %zu (level %d)  closest to goal %.4f  "
+                 "mem %.0f MB (peak %.0f; tree %.0f, boxes %.0f)%s%s",
                  tty ? "\r" : "", pr.elapsed, static_cast<unsigned long long>(s.iterations),
                  static_cast<unsigned long long>(s.nodes), s.boxes, s.refine_level,
-                 s.best_goal_distance, lazy, tty ? "   " : "\n");
+                 s.best_goal_distance, static_cast<double>(resident_bytes()) / mb,
+                 static_cast<double>(peak_resident_bytes()) / mb,
+                 static_cast<double>(s.tree_bytes) / mb, static_cast<double>(s.box_bytes) / mb,
+                 lazy, tty ? "   " : "\n");
     std::fflush(stderr);
   };
   std::unique_ptr<DisassemblyTest> disassembly;
@@ -249,6 +255,7 @@ int run_plan(PlanOptions& o) {
                      {"postprocess_s", post_s},
                      {"total_s", since(t0)}};
   report["counts"] = to_json(result.stats);
+  report["memory"] = memory_json(result.stats);
   // Proof and pictures of a solved path (when those libraries are built).
   int verify_code = kOk;
   if (solved && o.verify) {

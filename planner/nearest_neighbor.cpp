@@ -99,6 +99,14 @@ void NearestNeighbors::rebuild(const std::vector<Config>& points) {
   nodes_.clear();
 }
 
+std::size_t NearestNeighbors::memory_bytes() const {
+  std::size_t b = points_.capacity() * sizeof(Config) + order_.capacity() * sizeof(int) +
+                  nodes_.capacity() * sizeof(Node);
+  for (int a = 0; a < 6; ++a)
+    b += fcoords_[a].capacity() * sizeof(float) + coords_[a].capacity() * sizeof(double);
+  return b;
+}
+
 void NearestNeighbors::build_tree() {
   indexed_ = points_.size();
   scanned_ = 0.0;

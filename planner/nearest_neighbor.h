@@ -43,6 +43,8 @@ class NearestNeighbors {
   }
   std::size_t size() const { return points_.size(); }
   std::size_t indexed() const { return indexed_; }  ///< points in the k-d tree (rest: tail)
+  /// Bytes its arrays hold (allocated capacity).
+  std::size_t memory_bytes() const;
 
   static constexpr int kLeafSize = 16;
   static constexpr std::size_t kMinTail = 1024;      ///< tail scanned linearly before merging

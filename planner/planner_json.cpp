@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "models/memory_usage.h"
+
 namespace cmg {
 
 nlohmann::json to_json(const ExtendConfig& c) {
@@ -52,6 +54,20 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"goal_test", c.goal_test}};
 }
 
+nlohmann::json memory_json(const PlanStats& s) {
+  auto per_million = [](std::size_t bytes, std::size_t count) {
+    return count ? nlohmann::json(1e6 * static_cast<double>(bytes) / static_cast<double>(count))
+                 : nlohmann::json(nullptr);
+  };
+  const std::size_t peak = peak_resident_bytes();
+  return {{"peak_resident_bytes", peak},
+          {"peak_resident_mb", static_cast<double>(peak) / (1024.0 * 1024.0)},
+          {"tree_bytes", s.tree_bytes},
+          {"box_bytes", s.box_bytes},
+          {"bytes_per_million_nodes", per_million(s.tree_bytes, s.nodes)},
+          {"bytes_per_million_boxes", per_million(s.box_bytes, s.boxes)}};
+}
+
 nlohmann::json to_json(const PlanStats& s) {
   nlohmann::json levels = nlohmann::json::array();
   for (const auto& l : s.levels)
@@ -71,6 +87,8 @@ nlohmann::json to_json(const PlanStats& s) {
           {"repair_nodes", s.repair_nodes},
           {"dead_nodes", s.dead_nodes},
           {"boxes", s.boxes},
+          {"tree_bytes", s.tree_bytes},
+          {"box_bytes", s.box_bytes},
           {"refine_level", s.refine_level},
           {"refine_seconds", s.refine_seconds},
           {"refine_work", s.refine_work},

@@ -258,6 +258,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<char> certified{1}, dead{0};
   Config far_away = Config::Zero();
   far_away[0] = 1e6;
+  auto count_storage = [&] {
+    st.nodes = nodes.size();
+    st.boxes = sampler.size();
+    st.refine_level = sampler.level();
+    st.tree_bytes = nodes.capacity() * sizeof(Config) + parent.capacity() * sizeof(int) +
+                    frames.capacity() * sizeof(Eigen::Matrix3d) +
+                    edge_frame.capacity() * sizeof(int) + certified.capacity() + dead.capacity() +
+                    nn.memory_bytes();
+    st.box_bytes = sampler.memory_bytes();
+  };
   auto rebuild_nn = [&] {
     if (st.dead_nodes == 0) return nn.rebuild(nodes);
     std::vector<Config> masked = nodes;
@@ -465,9 +475,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
           (!config.lazy_edges || certify_lazy_path(p)))
         solved_node = p;
     }
-    st.nodes = nodes.size();
-    st.boxes = sampler.size();
-    st.refine_level = sampler.level();
+    count_storage();
     if (solved_node >= 0) {
       result.status = PlanStatus::kExactSolution;
       result.message = to_pose ? "goal reached" : "disassembled";
@@ -479,9 +487,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       progress({now, &st});
     }
   }
-  st.nodes = nodes.size();
-  st.boxes = sampler.size();
-  st.refine_level = sampler.level();
+  count_storage();
   st.levels = sampler.levels();
   st.search_seconds = elapsed() - st.refine_seconds;
 

@@ -88,6 +88,8 @@ struct PlanStats {
   std::uint64_t repair_nodes = 0;    ///< nodes those repairs inserted
   std::uint64_t dead_nodes = 0;      ///< nodes cut off by those failures
   std::size_t boxes = 0;
+  /// Bytes the tree (nodes, parents, edge frames, flags, neighbour index) and the boxes hold.
+  std::size_t tree_bytes = 0, box_bytes = 0;
   int refine_level = 0;
   double refine_seconds = 0.0;
   std::uint64_t refine_work = 0;  ///< oracle work of all Refine calls (oracle_work units)

@@ -50,7 +50,7 @@ class SubdivisionSampler {
   const std::vector<SubdivisionLevelStats>& levels() const { return levels_; }
   /// Box centre i (compact storage: 6 floats per box, one common size per level).
   Config center(std::size_t i) const;
-  std::size_t memory_bytes() const { return centers_.size() * sizeof(float); }
+  std::size_t memory_bytes() const { return centers_.capacity() * sizeof(float); }
 
  private:
   std::vector<float> centers_;

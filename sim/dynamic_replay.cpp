@@ -6,18 +6,69 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 
 #include "models/stop_flag.h"
+#include "sim/mjcf.h"
 #include "sim/mujoco_scene.h"
 #include "sim/replay.h"
 
 namespace cmg::sim {
 namespace {
 
-struct DataPtr {
-  mjData* d;
-  ~DataPtr() { mj_deleteData(d); }
+// One model at one capacity (contact buffer, constraint rows) and its data.
+struct Sim {
+  std::unique_ptr<MujocoModel> model;
+  mjData* d = nullptr;
+  explicit Sim(const std::string& xml) : model(std::make_unique<MujocoModel>(xml)) {
+    d = mj_makeData(model->get());
+    if (!d) throw SimError("MuJoCo: mj_makeData failed");
+  }
+  ~Sim() {
+    if (d) mj_deleteData(d);
+  }
+  Sim(const Sim&) = delete;
+  Sim& operator=(const Sim&) = delete;
 };
+
+// What a step starts from; restored into a larger model when the step overflowed.
+struct StepState {
+  double time = 0.0;
+  std::vector<mjtNum> qpos, qvel, warmstart, mocap_pos, mocap_quat;
+  void save(const mjModel* m, const mjData* d) {
+    time = d->time;
+    qpos.assign(d->qpos, d->qpos + m->nq);
+    qvel.assign(d->qvel, d->qvel + m->nv);
+    warmstart.assign(d->qacc_warmstart, d->qacc_warmstart + m->nv);
+    mocap_pos.assign(d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
+    mocap_quat.assign(d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
+  }
+  void restore(mjData* d) const {
+    d->time = time;
+    std::copy(qpos.begin(), qpos.end(), d->qpos);
+    std::copy(qvel.begin(), qvel.end(), d->qvel);
+    std::copy(warmstart.begin(), warmstart.end(), d->qacc_warmstart);
+    std::copy(mocap_pos.begin(), mocap_pos.end(), d->mocap_pos);
+    std::copy(mocap_quat.begin(), mocap_quat.end(), d->mocap_quat);
+  }
+};
+
+// Constraint rows the step's contacts need (pyramidal cones: 2 (condim - 1), condim 1: 1) plus
+// the equality rows: what njmax must hold for none to be dropped.
+int rows_needed(const mjModel* m, const mjData* d) {
+  int rows = 0;
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& c = d->contact[i];
+    if (c.exclude != 0) continue;
+    rows += c.dim == 1 ? 1 : m->opt.cone == mjCONE_PYRAMIDAL ? 2 * (c.dim - 1) : c.dim;
+  }
+  return rows + 6 * m->neq;
+}
+
+// MuJoCo 2.2.2's mjData for njmax rows (its dense constraint matrices and the stack sized with
+// them), measured: 52.2 njmax^2 bytes.
+double data_bytes(double njmax) { return 52.2 * njmax * njmax; }
 
 }  // namespace
 
@@ -39,13 +90,13 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   const auto t0 = std::chrono::steady_clock::now();
   DynamicResult r;
   r.ran = true;
-  const MujocoModel model(xml);
-  const mjModel* m = model.get();
-  if (model.target_mocap() < 0) throw SimError("dynamic replay needs the model's target body");
-  DataPtr data{mj_makeData(m)};
-  mjData* d = data.d;
-  const int body = model.moving_body();
-  const int mocap = model.target_mocap();
+  auto sim = std::make_unique<Sim>(xml);
+  const mjModel* m = sim->model->get();
+  mjData* d = sim->d;
+  if (sim->model->target_mocap() < 0)
+    throw SimError("dynamic replay needs the model's target body");
+  const int body = sim->model->moving_body();
+  const int mocap = sim->model->target_mocap();
   const int qadr = m->jnt_qposadr[m->body_jntadr[body]];
   const double dt = m->opt.timestep;
 
@@ -92,9 +143,51 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
                                                              (now - t[seg]) / (t[seg + 1] - t[seg]))
                                                : poses.back().pose;
     set_target(target);
-    d->warning[mjWARN_CONTACTFULL].number = 0;
     const double before = d->time;
-    mj_step(m, d);
+    // A step whose contacts overflow the buffer or the constraint rows is redone from its start
+    // in a model with room for them: a capacity never drops a contact's force.
+    StepState state;
+    state.save(m, d);
+    for (;;) {
+      d->warning[mjWARN_CONTACTFULL].number = 0;
+      d->warning[mjWARN_CNSTRFULL].number = 0;
+      const long found_before = narrowphase_contacts();
+      mj_step(m, d);
+      const long found = narrowphase_contacts() - found_before;
+      const bool contacts_full = d->warning[mjWARN_CONTACTFULL].number > 0;
+      const bool rows_full = !contacts_full && d->warning[mjWARN_CNSTRFULL].number > 0;
+      if (!contacts_full && !rows_full) break;
+      int nconmax = m->nconmax, njmax = m->njmax;
+      if (contacts_full)
+        nconmax = static_cast<int>(std::min<long>(
+            kMaxContactBuffer, std::max(found + found / 4 + 1, 2L * m->nconmax)));
+      if (rows_full) {
+        const int rows = rows_needed(m, d);
+        njmax = std::max(rows + rows / 4 + 1, m->njmax + m->njmax / 2);
+      }
+      if (contacts_full && nconmax <= m->nconmax)
+        throw SimError("dynamic replay: " + std::to_string(found) +
+                       " contacts need a contact buffer beyond " +
+                       std::to_string(kMaxContactBuffer));
+      if (data_bytes(njmax) > kMaxDynamicDataBytes) {
+        char why[400];
+        std::snprintf(why, sizeof why,
+                      "dynamic replay: %d active contacts at t = %.4g s need %d constraint rows, "
+                      "an mjData of %.1f GB in MuJoCo 2.2 (about 52 bytes x rows^2), more than "
+                      "the %.1f GB it may use: replay without --dynamic",
+                      d->ncon, before, rows_needed(m, d), data_bytes(njmax) / 1e9,
+                      kMaxDynamicDataBytes / 1e9);
+        throw SimError(why);
+      }
+      auto larger = std::make_unique<Sim>(resize_mjcf(xml, nconmax, njmax));
+      sim = std::move(larger);
+      m = sim->model->get();
+      d = sim->d;
+      state.restore(d);
+      ++r.capacity_rebuilds;
+    }
+    r.most_contacts = std::max(r.most_contacts, d->ncon);
+    r.most_constraint_rows = std::max(r.most_constraint_rows, d->nefc);
     ++r.steps;
     if (d->warning[mjWARN_BADQACC].number > 0 || d->warning[mjWARN_BADQVEL].number > 0 ||
         d->warning[mjWARN_BADQPOS].number > 0 || !(d->time > before)) {
@@ -102,7 +195,7 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
       r.sim_time = before;
       break;
     }
-    const ContactSummary cs = summarize_contacts(model, d);
+    const ContactSummary cs = summarize_contacts(*sim->model, d);
     r.contact_overflows += cs.overflow;
     if (cs.contacts) {
       // The body pose after mj_step is the one its contacts were found at (before integration).
@@ -140,6 +233,8 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
   r.reached_goal = !r.stuck && !r.diverged && r.final_translation_error <= c.goal_tolerance &&
                    r.final_rotation_error <= c.goal_rotation_tolerance;
   if (!r.diverged) r.sim_time = d->time;
+  r.nconmax = m->nconmax;
+  r.njmax = m->njmax;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
+#include <memory>
 
 #include "models/problem.h"
 #include "sim/replay.h"
@@ -52,30 +54,31 @@ Mesh tiled_top_box(const Vector3d& lo, const Vector3d& hi, int n) {
   return m;
 }
 
-constexpr int kTiles = 16;
 constexpr double kGap = 0.001;  // input units between the faces
 
-// A tall static box and a flat moving box on it, tiled faces against each other kGap apart.
-Problem face_on_face_problem() {
+// A tall static box and a flat moving box on it, tiled faces against each other `gap` apart.
+Problem face_on_face_problem(int tiles, double gap) {
   Problem p;
   p.name = std::string("face_on_face");
   p.units = std::string("m");
-  p.static_mesh = tiled_top_box({-0.15, -0.15, -1.3}, {0.15, 0.15, 0.0}, kTiles);
+  p.static_mesh = tiled_top_box({-0.15, -0.15, -1.3}, {0.15, 0.15, 0.0}, tiles);
   // Tiled face down: the same box turned over about x (its mesh frame has the face at z = 0).
   const Eigen::Isometry3d flip(Eigen::AngleAxisd(M_PI, Vector3d::UnitX()));
-  p.moving_mesh = tiled_top_box({-0.15, -0.15, -0.1}, {0.15, 0.15, 0.0}, kTiles).transformed(flip);
-  p.start.position = {0, 0, kGap};
+  p.moving_mesh = tiled_top_box({-0.15, -0.15, -0.1}, {0.15, 0.15, 0.0}, tiles).transformed(flip);
+  p.start.position = {0, 0, gap};
   p.goal.position = {0.05, 0, 0.6};
   return p;
 }
 
-const PreparedProblem& prepared() {
-  static const auto p = [] {
+const PreparedProblem& prepared(int tiles = 16, double gap = kGap) {
+  static std::map<std::pair<int, double>, std::unique_ptr<PreparedProblem>> cache;
+  auto& p = cache[{tiles, gap}];
+  if (!p) {
     SetupConfig s;
     s.sdf.resolution = 64;
     s.samples = 6000;
-    return std::make_unique<PreparedProblem>(prepare_problem(face_on_face_problem(), s));
-  }();
+    p = std::make_unique<PreparedProblem>(prepare_problem(face_on_face_problem(tiles, gap), s));
+  }
   return *p;
 }
 
@@ -88,15 +91,15 @@ sim::ReplayConfig config() {
 }
 
 // Slides along the faces, then lifts off to the goal.
-Path slide_and_lift() {
-  const Problem& p = prepared().problem;
+Path slide_and_lift(const PreparedProblem& pp) {
+  const Problem& p = pp.problem;
   Pose slid = p.start;
   slid.position.x() = p.goal.position.x();
   return Path{{p.start, slid, p.goal}};
 }
 
 TEST(SimCapacity, TiledBoxesAreClosed) {
-  const Problem p = face_on_face_problem();
+  const Problem p = face_on_face_problem(16, kGap);
   EXPECT_NEAR(p.static_mesh.volume(), 0.3 * 0.3 * 1.3, 1e-9);
   EXPECT_NEAR(p.moving_mesh.volume(), 0.3 * 0.3 * 0.1, 1e-9);
 }
@@ -116,7 +119,7 @@ sim::ContactSummary reference_contacts(const PreparedProblem& p, const sim::Repl
 
 TEST(SimCapacity, FaceOnFaceContactsDoNotOverflowTheVerdict) {
   const auto& p = prepared();
-  const sim::ReplayReport r = sim::replay_path(p, slide_and_lift(), config());
+  const sim::ReplayReport r = sim::replay_path(p, slide_and_lift(p), config());
   EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
   for (const auto& f : r.failures) EXPECT_EQ(f.find("overflow"), std::string::npos) << f;
   ASSERT_FALSE(r.poses.empty());
@@ -141,6 +144,50 @@ TEST(SimCapacity, FaceOnFaceContactsDoNotOverflowTheVerdict) {
   EXPECT_EQ(j["mujoco"]["nconmax"], r.scene.nconmax);
   EXPECT_EQ(j["mujoco"]["most_contacts"], most);
   std::printf("%s", sim::summary(r).c_str());
+}
+
+// The faces 0.0002 apart and gravity (100 units/s^2) pulling the part down onto them: every tile pair pushes back
+// in the dynamic run. Started with room for 20 contacts and 50 constraint rows, the run grows both
+// and ends exactly as a run with room for all of them from the start. (Faces pressed into each
+// other instead would stop FCL: its EPA asserts on coplanar overlapping pieces.)
+TEST(SimCapacity, DynamicRunGrowsItsBuffersToTheContacts) {
+  const auto& p = prepared(8, 0.0002);
+  sim::ReplayConfig small = config();
+  small.dynamic = true;
+  small.point_depth.area_samples = 0;
+  small.mjcf.nconmax = 20;
+  small.mjcf.njmax = 50;
+  small.mjcf.gravity = 100;
+  const sim::ReplayReport r = sim::replay_path(p, slide_and_lift(p), small);
+  EXPECT_EQ(r.verdict, "pass") << sim::summary(r);
+  const sim::DynamicResult& d = r.dynamic;
+  ASSERT_TRUE(d.ran);
+  EXPECT_EQ(d.contact_overflows, 0);
+  EXPECT_GE(d.capacity_rebuilds, 2);
+  EXPECT_GT(d.most_constraint_rows, 50);
+  EXPECT_GT(d.most_contacts, 20);
+  EXPECT_GE(d.njmax, d.most_constraint_rows);
+  EXPECT_GE(d.nconmax, d.most_contacts);
+  EXPECT_GT(r.capacity.rebuilds, 0);  // the kinematic model grew too
+
+  sim::ReplayConfig big = small;
+  big.mjcf.nconmax = 4 * d.nconmax;
+  big.mjcf.njmax = d.njmax;
+  const sim::ReplayReport b = sim::replay_path(p, slide_and_lift(p), big);
+  EXPECT_EQ(b.dynamic.capacity_rebuilds, 0);
+  EXPECT_EQ(b.dynamic.steps, d.steps);
+  EXPECT_EQ(b.dynamic.max_penetration, d.max_penetration);
+  EXPECT_EQ(b.dynamic.max_contact_force, d.max_contact_force);
+  EXPECT_EQ(b.dynamic.final_pose.position, d.final_pose.position);
+  EXPECT_EQ(b.dynamic.most_constraint_rows, d.most_constraint_rows);
+  EXPECT_EQ(b.capacity.rebuilds, 0);
+  for (std::size_t i = 0; i < r.poses.size(); ++i) {
+    EXPECT_EQ(b.poses[i].contacts, r.poses[i].contacts) << i;
+    EXPECT_EQ(b.poses[i].mujoco, r.poses[i].mujoco) << i;
+  }
+  std::printf("%s", sim::summary(r).c_str());
+  std::printf("dynamic: %d rebuilds, nconmax %d, njmax %d, most contacts %d, most rows %d\n",
+              d.capacity_rebuilds, d.nconmax, d.njmax, d.most_contacts, d.most_constraint_rows);
 }
 
 }  // namespace

@@ -1,0 +1,12 @@
+#pragma once
+// The process's resident memory (Linux), for reports and progress lines.
+#include <cstddef>
+
+namespace cmg {
+
+/// Resident set size now (bytes; 0 if /proc is unreadable).
+std::size_t resident_bytes();
+/// Largest resident set size so far (bytes): getrusage's ru_maxrss.
+std::size_t peak_resident_bytes();
+
+}  // namespace cmg
