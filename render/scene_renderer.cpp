@@ -178,7 +178,18 @@ struct SceneRenderer::Impl {
   bool scene_made = false, context_made = false;
   std::vector<unsigned char> rgba;
   double marker_radius = 0.01;
-  int max_markers = 2000;
+  int max_markers = 2000;  ///< grown by render() to a frame's marker count
+  bool shadows = true;
+
+  // The scene with room for the model's geoms and max_markers contact markers.
+  void make_scene() {
+    if (scene_made) mjv_freeScene(&scene);
+    mjv_defaultScene(&scene);
+    mjv_makeScene(model, &scene, 16 + max_markers);
+    scene_made = true;
+    scene.flags[mjRND_SHADOW] = shadows ? 1 : 0;
+    scene.flags[mjRND_SKYBOX] = backdrop ? 0 : 1;
+  }
 
   bool backdrop = true;  // background composited here (skybox only for transparent parts)
   std::array<float, 3> top{}, bottom{};
@@ -255,8 +266,6 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
   mjv_defaultCamera(&s.camera);
   mjv_defaultOption(&s.option);
   mjr_defaultContext(&s.context);
-  mjv_makeScene(s.model, &s.scene, 16 + s.max_markers);
-  s.scene_made = true;
   mjr_makeContext(s.model, &s.context, mjFONTSCALE_50);
   s.context_made = true;
   mjr_setBuffer(mjFB_OFFSCREEN, &s.context);
@@ -264,7 +273,7 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
       s.context.offHeight < config.height)
     throw std::runtime_error("MuJoCo off-screen buffer unavailable at " +
                              std::to_string(config.width) + "x" + std::to_string(config.height));
-  s.scene.flags[mjRND_SHADOW] = config.shadows ? 1 : 0;
+  s.shadows = config.shadows;
   s.camera.type = mjCAMERA_FREE;
   for (int i = 0; i < 3; ++i) s.camera.lookat[i] = camera.lookat[i];
   s.camera.distance = camera.distance;
@@ -277,7 +286,7 @@ SceneRenderer::SceneRenderer(const Mesh& static_part, const Mesh& moving_part,
   s.backdrop = config.static_rgba[3] >= 1.0f && config.moving_rgba[3] >= 1.0f;
   s.top = config.background_top;
   s.bottom = config.background_bottom;
-  s.scene.flags[mjRND_SKYBOX] = s.backdrop ? 0 : 1;
+  s.make_scene();  // with the flags chosen above
 }
 
 SceneRenderer::~SceneRenderer() = default;
@@ -294,6 +303,11 @@ void SceneRenderer::render(const Pose& pose, RgbImage& out,
   s.data->mocap_quat[2] = q.y();
   s.data->mocap_quat[3] = q.z();
   mj_kinematics(s.model, s.data);
+  // Room for every marker: the scene is made again, larger, when a frame has more contacts.
+  if (markers.size() > static_cast<std::size_t>(s.max_markers)) {
+    s.max_markers = static_cast<int>(markers.size() + markers.size() / 4);
+    s.make_scene();
+  }
   mjv_updateScene(s.model, s.data, &s.option, nullptr, &s.camera, mjCAT_ALL, &s.scene);
   const float red[4] = {0.85f, 0.05f, 0.05f, 1.0f};
   for (std::size_t i = 0; i < markers.size() && s.scene.ngeom < s.scene.maxgeom; ++i) {

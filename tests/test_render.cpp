@@ -198,6 +198,36 @@ TEST(RenderFrame, LargerThanMujocoDefaultOffscreenSize) {
   EXPECT_GT(find_colour(img, 800, 450, 800, 450, c.static_rgba).count, 1000u);
 }
 
+// A frame with more contact markers than the scene first holds (2000) draws all of them: with
+// 3000 markers on one point and one more elsewhere, the image around that one is the image of
+// two markers, one on each point.
+TEST(RenderFrame, DrawsEveryContactMarker) {
+  RenderConfig c;
+  c.width = 320;
+  c.height = 240;
+  c.msaa = 0;
+  const auto& p = test::render_problem();
+  const RenderCamera camera = frame_camera({0, 0, 0}, 1.0, c);
+  SceneRenderer renderer(p.normalized.static_part, p.normalized.moving_part, camera, c);
+  const Eigen::Vector3f a(0.0f, 0.0f, 0.95f), last(0.5f, 0.0f, 0.9f);
+  std::vector<Eigen::Vector3f> many(3000, a);
+  many.push_back(last);
+  RgbImage crowded, plain, none;
+  renderer.render(p.normalized.start, crowded, many);
+  renderer.render(p.normalized.start, plain, {a, last});
+  renderer.render(p.normalized.start, none, {a});
+  const Eigen::Vector2d at = camera.project(last.cast<double>());
+  int shows = 0, differs = 0;
+  for (int y = static_cast<int>(at.y()) - 6; y <= static_cast<int>(at.y()) + 6; ++y)
+    for (int x = static_cast<int>(at.x()) - 6; x <= static_cast<int>(at.x()) + 6; ++x)
+      for (int k = 0; k < 3; ++k) {
+        shows += plain.at(x, y)[k] != none.at(x, y)[k];
+        differs += crowded.at(x, y)[k] != plain.at(x, y)[k];
+      }
+  EXPECT_GT(shows, 0) << "the marker is not in view";
+  EXPECT_EQ(differs, 0);
+}
+
 TEST(RenderSequence, WritesEveryKthPoseAsNumberedPngs) {
   const auto dir = test::scratch_dir("render_sequence");
   RenderConfig c;
