@@ -10,6 +10,7 @@
 
 #include "app/commands.h"
 #include "app/interrupt.h"
+#include "app/oom_report.h"
 #include "app/options.h"
 #include "app/plan_options.h"
 #include "app/plan_postprocess.h"
@@ -49,6 +50,7 @@ int run_plan(PlanOptions& o) {
     return std::chrono::duration<double>(clock::now() - t).count();
   };
   PlannerConfig pc = resolve_planner(o);
+  pc.memory_limit = address_space_limit();  // the bench's cap: stop the search before it
   const bool auto_ws = o.workspace == "auto";
   [[maybe_unused]] const bool use_ompl = uses_ompl(pc);
   const SetupConfig setup = resolve(o.setup);
@@ -64,6 +66,19 @@ int run_plan(PlanOptions& o) {
   const std::filesystem::path path_file = std::filesystem::absolute(out_dir / (stem + ".path"));
   const std::filesystem::path report_file = sidecar_file(path_file);
 
+  std::filesystem::create_directories(out_dir);
+  set_oom_report(report_file,
+                 json{{"format", "cmg-path-1"},
+                      {"planner", pc.planner},
+                      {"seed", pc.seed},
+                      {"problem_file", std::filesystem::absolute(o.problem_file).string()},
+                      {"solved", false},
+                      {"status", to_string(PlanStatus::kCrash)},
+                      {"status_code", static_cast<int>(PlanStatus::kCrash)},
+                      {"message", "out of memory while preparing the problem (SDF grids, samples)"},
+                      {"memory", {{"out_of_memory", true}, {"limit_bytes", pc.memory_limit}}}}
+                         .dump(2) +
+                     "\n");
   const auto t_setup = clock::now();
   PreparedProblem p = prepare_problem(std::move(problem), setup);
   const double setup_s = since(t_setup);
@@ -106,6 +121,16 @@ int run_plan(PlanOptions& o) {
       out_dir / "config.json",
       json{{"setup", report["setup"]}, {"parameters", report["parameters"]}}.dump(2) + "\n");
 
+  // Out of memory from here on leaves this report (the full one replaces it), naming the cause.
+  {
+    json oom = report;
+    oom["solved"] = false;
+    oom["status"] = to_string(PlanStatus::kCrash);
+    oom["status_code"] = static_cast<int>(PlanStatus::kCrash);
+    oom["message"] = "out of memory";
+    oom["memory"] = {{"out_of_memory", true}, {"limit_bytes", pc.memory_limit}};
+    set_oom_report(report_file, oom.dump(2) + "\n");
+  }
   // Until the report is written: Ctrl-C stops the search, the retries and the replay cleanly.
   const InterruptScope interrupt;
   const bool tty = isatty(STDERR_FILENO);
@@ -256,6 +281,7 @@ int run_plan(PlanOptions& o) {
                      {"total_s", since(t0)}};
   report["counts"] = to_json(result.stats);
   report["memory"] = memory_json(result.stats);
+  report["memory"]["limit_bytes"] = pc.memory_limit;
   // Proof and pictures of a solved path (when those libraries are built).
   int verify_code = kOk;
   if (solved && o.verify) {

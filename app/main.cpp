@@ -9,6 +9,7 @@
 #include <new>
 
 #include "app/commands.h"
+#include "app/oom_report.h"
 #include "app/options.h"
 #include "models/error.h"
 
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
         "error: out of memory (lower --samples, --exact-samples, --point-samples or "
         "--sdf-resolution, or raise the memory limit)\n";
     [[maybe_unused]] const auto written = write(STDERR_FILENO, message, sizeof message - 1);
+    cmg::app::write_oom_report();  // `cmg plan`: the report names the cause
     std::_Exit(cmg::app::kFailed);
   });
   CLI::App app{"cmg: CMG-RRT planning of tight two-part assemblies, with verified paths"};

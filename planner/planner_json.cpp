@@ -50,6 +50,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"lazy_edges", c.lazy_edges},
           {"lazy_repair_depth", c.lazy_repair_depth},
           {"max_boxes", c.max_boxes},
+          {"memory_limit", c.memory_limit},
           {"path_resolution", c.path_resolution},
           {"goal_test", c.goal_test}};
 }
@@ -60,7 +61,9 @@ nlohmann::json memory_json(const PlanStats& s) {
                  : nlohmann::json(nullptr);
   };
   const std::size_t peak = peak_resident_bytes();
-  return {{"peak_resident_bytes", peak},
+  return {{"limit_reached", s.memory_limit_reached},
+          {"peak_resident_bytes", peak},
+          {"address_space_bytes", address_space_bytes()},
           {"peak_resident_mb", static_cast<double>(peak) / (1024.0 * 1024.0)},
           {"tree_bytes", s.tree_bytes},
           {"box_bytes", s.box_bytes},

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "models/error.h"
+#include "models/memory_usage.h"
 #include "models/path.h"
 #include "models/stop_flag.h"
 #include "planner/edge_repair.h"
@@ -231,7 +232,20 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   const std::function<bool()> refine_stop = [&] {
     return stop_requested(interrupt) || elapsed() >= config.time_limit;
   };
+  // Whether `growth` more bytes (plus the next doubling of the tree's arrays and a reserve for
+  // post-processing and the report: a tenth of the limit, at least 64 MB) would pass the limit.
+  auto memory_short = [&](std::size_t growth) {
+    if (config.memory_limit == 0) return false;
+    const std::size_t reserve = std::max<std::size_t>(config.memory_limit / 10, 64u << 20);
+    return address_space_bytes() + st.tree_bytes + growth + reserve > config.memory_limit;
+  };
+  bool memory_stop = false;
   auto do_refine = [&] {
+    // A refine holds the old and the new boxes (up to two children each) at once.
+    if (memory_short(2 * st.box_bytes)) {
+      memory_stop = true;
+      return;
+    }
     const auto r0 = clock::now();
     if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads, refine_stop);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
@@ -387,6 +401,14 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     if (use_boxes && static_cast<double>(st.refine_work) * config.refine_factor <
                          static_cast<double>(st.expand_work))
       do_refine();
+    if (memory_stop || memory_short(0)) {
+      result.status = PlanStatus::kTimeout;
+      result.message = "memory limit reached (address space " +
+                       std::to_string(address_space_bytes() >> 20) + " MB of the " +
+                       std::to_string(config.memory_limit >> 20) + " MB limit)";
+      st.memory_limit_reached = true;
+      break;
+    }
     if (next_rotation && config.planner != "rrt" && st.iterations >= next_rotation) {
       // Re-express everything in a uniformly random frame; the SDF stays as built.
       next_rotation += config.rotation_interval;

@@ -70,6 +70,10 @@ struct PlannerConfig {
   /// that fails; 0 = cut at once.
   int lazy_repair_depth = 3;
   std::size_t max_boxes = 20'000'000;  ///< stop refining beyond this many boxes
+  /// Address space (bytes) the search may grow into; 0: no limit. `cmg plan` sets the process's
+  /// RLIMIT_AS (the bench's memory cap): the search stops ("memory limit reached") while the
+  /// next growth of its tree and boxes and a reserve for the report still fit.
+  std::size_t memory_limit = 0;
   double path_resolution = 0.01;       ///< max sample travel between returned configurations
   bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
   /// "pose": reach the goal pose (a straight certified edge to it, as the paper); "disassembled":
@@ -90,6 +94,7 @@ struct PlanStats {
   std::size_t boxes = 0;
   /// Bytes the tree (nodes, parents, edge frames, flags, neighbour index) and the boxes hold.
   std::size_t tree_bytes = 0, box_bytes = 0;
+  bool memory_limit_reached = false;  ///< the search stopped at PlannerConfig::memory_limit
   int refine_level = 0;
   double refine_seconds = 0.0;
   std::uint64_t refine_work = 0;  ///< oracle work of all Refine calls (oracle_work units)

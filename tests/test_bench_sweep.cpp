@@ -8,8 +8,10 @@
 #include <fcntl.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -502,6 +504,14 @@ TEST(BenchSweep, AnUnreadableResultIsNamedAndCountsAsMissing) {
   EXPECT_TRUE(load_sweeps({dir / "out"}).results.empty());
 }
 
+// The plan report (*.path.json) of a sweep's only run, if it wrote one.
+std::optional<json> only_plan_report(const fs::path& sweep) {
+  for (const auto& run : fs::directory_iterator(sweep / "runs"))
+    for (const auto& e : fs::directory_iterator(run.path()))
+      if (e.path().string().ends_with(".path.json")) return json::parse(read_file(e.path()));
+  return std::nullopt;
+}
+
 TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
   // A 400^3 grid needs 256 MB on its own; the cap leaves room for the program's libraries only.
   const auto dir = test::scratch_dir("bench_memory");
@@ -514,6 +524,42 @@ TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
   ASSERT_EQ(d.results.size(), 1u);
   EXPECT_EQ(d.results[0].outcome, "memory") << d.results[0].message;
   EXPECT_FALSE(d.results[0].solved);
+  // The plan's report is there too, naming the cause (written by the out-of-memory handler).
+  const auto report = only_plan_report(dir / "out");
+  ASSERT_TRUE(report.has_value());
+  EXPECT_TRUE((*report)["memory"]["out_of_memory"].get<bool>());
+  EXPECT_NE(d.results[0].message.find("out of memory"), std::string::npos) << d.results[0].message;
+}
+
+// At a cap just above what the program needs to start, the search stops before the cap with
+// its report written ("memory limit reached") and the run is recorded as out of memory.
+TEST(BenchSweep, AtTheMemoryCapTheSearchStopsAndTheReportSaysSo) {
+  const auto dir = test::scratch_dir("bench_memory_cap");
+  json spec = tiny_spec({"ring_on_rod"}, {"cmg"}, 1);
+  ASSERT_EQ(run("bench run " + write_spec(dir, spec).string() + " --out " + (dir / "free").string()),
+            0);
+  const SweepData free_run = load_sweeps({dir / "free"});
+  ASSERT_EQ(free_run.results.size(), 1u);
+  const auto free_report = only_plan_report(dir / "free");
+  ASSERT_TRUE(free_report.has_value());
+  // The address space the free run ended with, plus 32 MB: the program starts, but the search's
+  // reserve (at least 64 MB) does not fit.
+  const double space_mb =
+      (*free_report)["memory"]["address_space_bytes"].get<double>() / (1024.0 * 1024.0);
+  spec["memory_limit_mb"] = std::max(200.0, std::ceil(space_mb) + 32);
+  ASSERT_EQ(run("bench run " + write_spec(dir, spec).string() + " --out " + (dir / "cap").string()),
+            0);
+  const SweepData d = load_sweeps({dir / "cap"});
+  ASSERT_EQ(d.results.size(), 1u);
+  EXPECT_EQ(d.results[0].outcome, "memory") << d.results[0].message;
+  EXPECT_NE(d.results[0].message.find("memory limit reached"), std::string::npos)
+      << d.results[0].message;
+  const auto report = only_plan_report(dir / "cap");
+  ASSERT_TRUE(report.has_value());
+  EXPECT_TRUE((*report)["memory"]["limit_reached"].get<bool>());
+  EXPECT_FALSE((*report)["solved"].get<bool>());
+  EXPECT_EQ((*report)["memory"]["limit_bytes"].get<double>(),
+            spec["memory_limit_mb"].get<double>() * 1024 * 1024);
 }
 
 }  // namespace

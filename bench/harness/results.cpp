@@ -207,7 +207,12 @@ RunResult make_result(const Run& run, const ProcessOutcome& p, const fs::path& r
   const auto report = plan_report(run_dir);
   if (report) fill_from_report(r, *report);
   const std::string err = tail(run_dir / "stderr.txt", 8192);
-  const bool out_of_memory = err.find("bad_alloc") != std::string::npos ||
+  // The plan's report says so (its search stopped at the cap, or the handler wrote it), or
+  // stderr does.
+  const json memory = report ? report->value("memory", json::object()) : json::object();
+  const bool out_of_memory = memory.value("limit_reached", false) ||
+                             memory.value("out_of_memory", false) ||
+                             err.find("bad_alloc") != std::string::npos ||
                              err.find("Cannot allocate memory") != std::string::npos ||
                              err.find("out of memory") != std::string::npos ||
                              err.find("failed to map segment") != std::string::npos;
@@ -240,6 +245,9 @@ RunResult make_result(const Run& run, const ProcessOutcome& p, const fs::path& r
     r.solved = false;
   } else if (p.exit_code == 1 && report && !out_of_memory) {
     r.outcome = "failed";
+  } else if (out_of_memory && report && report->contains("message")) {
+    crash("memory", "exit code " + std::to_string(p.exit_code) + ": " +
+                        report->value("message", std::string()));
   } else {
     crash(out_of_memory ? "memory" : "crashed", "exit code " + std::to_string(p.exit_code) +
                                                     (report ? "" : " without a report") +
