@@ -12,7 +12,7 @@ nlohmann::json to_json(const ExtendConfig& c);
 nlohmann::json to_json(const PlannerConfig& c);
 nlohmann::json to_json(const PlanStats& s);
 /// The "memory" object of a plan report: the process's peak resident memory and what the tree
-/// and the boxes hold, per million of each (docs/planner.md, "Memory").
+/// and the boxes hold, per million of each (docs/bench.md, "Memory, and runs at the cap").
 nlohmann::json memory_json(const PlanStats& stats);
 /// The "exact_check" object of the plan and replay reports; `scale` = normalized units per input
 /// unit (depths in input units, plus max_penetration_normalized).
