@@ -74,8 +74,8 @@ struct PlannerConfig {
   /// RLIMIT_AS (the bench's memory cap): the search stops ("memory limit reached") while the
   /// next growth of its tree and boxes and a reserve for the report still fit.
   std::size_t memory_limit = 0;
-  double path_resolution = 0.01;       ///< max sample travel between returned configurations
-  bool keep_tree = false;              ///< return the explored tree (PlanResult::tree)
+  double path_resolution = 0.01;  ///< max sample travel between returned configurations
+  bool keep_tree = false;         ///< return the explored tree (PlanResult::tree)
   /// "pose": reach the goal pose (a straight certified edge to it, as the paper); "disassembled":
   /// stop at the first node where Assemble-Them-All's test holds (planner/disassembly_test.h).
   std::string goal_test = "pose";

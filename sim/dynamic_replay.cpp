@@ -68,7 +68,9 @@ int rows_needed(const mjModel* m, const mjData* d) {
 
 // MuJoCo 2.2.2's mjData for njmax rows (its dense constraint matrices and the stack sized with
 // them), measured: 52.2 njmax^2 bytes.
-double data_bytes(double njmax) { return 52.2 * njmax * njmax; }
+double data_bytes(double njmax) {
+  return 52.2 * njmax * njmax;
+}
 
 }  // namespace
 
@@ -159,8 +161,8 @@ DynamicResult run_dynamic(const std::string& xml, std::vector<PoseCheck>& poses,
       if (!contacts_full && !rows_full) break;
       int nconmax = m->nconmax, njmax = m->njmax;
       if (contacts_full)
-        nconmax = static_cast<int>(std::min<long>(
-            kMaxContactBuffer, std::max(found + found / 4 + 1, 2L * m->nconmax)));
+        nconmax = static_cast<int>(
+            std::min<long>(kMaxContactBuffer, std::max(found + found / 4 + 1, 2L * m->nconmax)));
       if (rows_full) {
         const int rows = rows_needed(m, d);
         njmax = std::max(rows + rows / 4 + 1, m->njmax + m->njmax / 2);

@@ -106,7 +106,8 @@ MjcfScene make_mjcf(const std::vector<ConvexPiece>& static_pieces,
   // inactive, so size the contact buffer by the piece counts (the default 100 overflows). Only
   // active contacts (dist < 0) get constraint rows; njmax stays moderate because mjData's stack
   // grows with its square (njmax 4000 made a 600 MB mjData).
-  s.nconmax = c.nconmax > 0 ? c.nconmax : std::clamp(4 * (s.static_geoms + s.moving_geoms), 500, 200000);
+  s.nconmax =
+      c.nconmax > 0 ? c.nconmax : std::clamp(4 * (s.static_geoms + s.moving_geoms), 500, 200000);
   s.njmax = c.njmax > 0 ? c.njmax : 1000;
   const double inertia = 0.4 * c.mass * moving_radius * moving_radius;
 

@@ -255,7 +255,9 @@ void set_table(Narrowphase n) {
 }
 }  // namespace
 
-long narrowphase_contacts() { return found_contacts; }
+long narrowphase_contacts() {
+  return found_contacts;
+}
 
 void set_mesh_narrowphase(Narrowphase n) {
   std::lock_guard<std::mutex> lock(table_mutex);

@@ -63,8 +63,12 @@ MujocoModel::~MujocoModel() {
   if (model_) mj_deleteModel(model_);
 }
 
-int MujocoModel::nconmax() const { return model_->nconmax; }
-int MujocoModel::njmax() const { return model_->njmax; }
+int MujocoModel::nconmax() const {
+  return model_->nconmax;
+}
+int MujocoModel::njmax() const {
+  return model_->njmax;
+}
 
 ContactSummary summarize_contacts(const MujocoModel& model, const mjData* d) {
   ContactSummary s;

@@ -138,7 +138,7 @@ struct DynamicResult {
   int nconmax = 0, njmax = 0;
   int most_contacts = 0;         ///< largest contact count of one step
   int most_constraint_rows = 0;  ///< largest constraint row count of one step
-  bool interrupted = false;  ///< stopped by the interrupt flag at sim_time (the rest not run)
+  bool interrupted = false;      ///< stopped by the interrupt flag at sim_time (the rest not run)
   /// MuJoCo found the state unstable (bad qpos / qvel / qacc) and reset it, at sim_time: the run
   /// stops there (the reset put the clock back to 0, so it never ended).
   bool diverged = false;
@@ -176,7 +176,7 @@ struct ReplayReport {
   PointDepthReview point_review;
   int disagreements = 0;  ///< poses where some pair of checkers disagrees
   PartFidelity static_fidelity, moving_fidelity;
-  MjcfScene scene;          ///< xml cleared after use; counts kept (nconmax: the last model's)
+  MjcfScene scene;  ///< xml cleared after use; counts kept (nconmax: the last model's)
   ContactCapacity capacity;
   std::string narrowphase;  ///< MuJoCo mesh-mesh collision used ("epa" or "mpr")
   DynamicResult dynamic;

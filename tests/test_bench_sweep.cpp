@@ -536,8 +536,8 @@ TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
 TEST(BenchSweep, AtTheMemoryCapTheSearchStopsAndTheReportSaysSo) {
   const auto dir = test::scratch_dir("bench_memory_cap");
   json spec = tiny_spec({"ring_on_rod"}, {"cmg"}, 1);
-  ASSERT_EQ(run("bench run " + write_spec(dir, spec).string() + " --out " + (dir / "free").string()),
-            0);
+  ASSERT_EQ(
+      run("bench run " + write_spec(dir, spec).string() + " --out " + (dir / "free").string()), 0);
   const SweepData free_run = load_sweeps({dir / "free"});
   ASSERT_EQ(free_run.results.size(), 1u);
   const auto free_report = only_plan_report(dir / "free");

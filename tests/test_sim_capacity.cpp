@@ -146,10 +146,10 @@ TEST(SimCapacity, FaceOnFaceContactsDoNotOverflowTheVerdict) {
   std::printf("%s", sim::summary(r).c_str());
 }
 
-// The faces 0.0002 apart and gravity (100 units/s^2) pulling the part down onto them: every tile pair pushes back
-// in the dynamic run. Started with room for 20 contacts and 50 constraint rows, the run grows both
-// and ends exactly as a run with room for all of them from the start. (Faces pressed into each
-// other instead would stop FCL: its EPA asserts on coplanar overlapping pieces.)
+// The faces 0.0002 apart and gravity (100 units/s^2) pulling the part down onto them: every tile
+// pair pushes back in the dynamic run. Started with room for 20 contacts and 50 constraint rows,
+// the run grows both and ends exactly as a run with room for all of them from the start. (Faces
+// pressed into each other instead would stop FCL: its EPA asserts on coplanar overlapping pieces.)
 TEST(SimCapacity, DynamicRunGrowsItsBuffersToTheContacts) {
   const auto& p = prepared(8, 0.0002);
   sim::ReplayConfig small = config();
