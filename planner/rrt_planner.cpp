@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "models/error.h"
+#include "models/memory_usage.h"
 #include "models/path.h"
 #include "models/stop_flag.h"
 #include "planner/edge_repair.h"
@@ -236,7 +237,20 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   const std::function<bool()> refine_stop = [&] {
     return stop_requested(interrupt) || elapsed() >= config.time_limit;
   };
+  // Whether `growth` more bytes (plus the next doubling of the tree's arrays and a reserve for
+  // post-processing and the report: a tenth of the limit, at least 64 MB) would pass the limit.
+  auto memory_short = [&](std::size_t growth) {
+    if (config.memory_limit == 0) return false;
+    const std::size_t reserve = std::max<std::size_t>(config.memory_limit / 10, 64u << 20);
+    return address_space_bytes() + st.tree_bytes + growth + reserve > config.memory_limit;
+  };
+  bool memory_stop = false;
   auto do_refine = [&] {
+    // A refine holds the old and the new boxes (up to two children each) at once.
+    if (memory_short(2 * st.box_bytes)) {
+      memory_stop = true;
+      return;
+    }
     const auto r0 = clock::now();
     if (sampler.size() * 2 <= config.max_boxes) sampler.refine(box_clearance, threads, refine_stop);
     st.refine_seconds += std::chrono::duration<double>(clock::now() - r0).count();
@@ -263,6 +277,16 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<char> certified{1}, dead{0};
   Config far_away = Config::Zero();
   far_away[0] = 1e6;
+  auto count_storage = [&] {
+    st.nodes = nodes.size();
+    st.boxes = sampler.size();
+    st.refine_level = sampler.level();
+    st.tree_bytes = nodes.capacity() * sizeof(Config) + parent.capacity() * sizeof(int) +
+                    frames.capacity() * sizeof(Eigen::Matrix3d) +
+                    edge_frame.capacity() * sizeof(int) + certified.capacity() + dead.capacity() +
+                    nn.memory_bytes();
+    st.box_bytes = sampler.memory_bytes();
+  };
   auto rebuild_nn = [&] {
     if (st.dead_nodes == 0) return nn.rebuild(nodes);
     std::vector<Config> masked = nodes;
@@ -383,6 +407,14 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     if (use_boxes && static_cast<double>(st.refine_work) * config.refine_factor <
                          static_cast<double>(st.expand_work))
       do_refine();
+    if (memory_stop || memory_short(0)) {
+      result.status = PlanStatus::kTimeout;
+      result.message = "memory limit reached (address space " +
+                       std::to_string(address_space_bytes() >> 20) + " MB of the " +
+                       std::to_string(config.memory_limit >> 20) + " MB limit)";
+      st.memory_limit_reached = true;
+      break;
+    }
     if (next_rotation && config.planner != "rrt" && st.iterations >= next_rotation) {
       // Re-express everything in a uniformly random frame; the SDF stays as built.
       next_rotation += config.rotation_interval;
@@ -472,9 +504,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
           (!config.lazy_edges || certify_lazy_path(p)))
         solved_node = p;
     }
-    st.nodes = nodes.size();
-    st.boxes = sampler.size();
-    st.refine_level = sampler.level();
+    count_storage();
     st.explored_cells = coverage.cells();
     st.farthest_translation = coverage.farthest_translation();
     st.farthest_rotation = coverage.farthest_rotation();
@@ -489,9 +519,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       progress({now, &st});
     }
   }
-  st.nodes = nodes.size();
-  st.boxes = sampler.size();
-  st.refine_level = sampler.level();
+  count_storage();
   st.levels = sampler.levels();
   st.search_seconds = elapsed() - st.refine_seconds;
 
