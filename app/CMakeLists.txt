@@ -9,7 +9,9 @@ add_executable(cmg ${CMG_APP_SOURCES})
 target_link_libraries(cmg PRIVATE cmg_planner cmg_bench CLI11::CLI11)
 # `cmg bench run --preset` reads the shared benchmark instances from here by default.
 target_compile_definitions(cmg PRIVATE
-  CMG_DEFAULT_DATASET_DIR="${PROJECT_SOURCE_DIR}/../shared/datasets/rotational")
+  CMG_DEFAULT_DATASET_DIR="${PROJECT_SOURCE_DIR}/../shared/datasets/rotational"
+  # `cmg view` reads the page code and three.js from here when not beside the executable.
+  CMG_SOURCE_VIEWER_DIR="${PROJECT_SOURCE_DIR}/viewer")
 # The README promises the executable at build/cmg.
 set_target_properties(cmg PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # Subcommands of optional libraries register only when the library is built.

@@ -35,35 +35,6 @@ struct RenderOptions {
   CLI::App* app = nullptr;
 };
 
-// Settings the path was planned with, unless given on the command line.
-void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, SetupOptions& o) {
-  if (!sidecar.contains("setup") || !sidecar["setup"].is_object()) return;
-  const auto& s = sidecar["setup"];
-  auto take = [&](const char* option, const nlohmann::json& value, auto& field) {
-    if (app.count(option) == 0 && !value.is_null())
-      field = value.get<std::decay_t<decltype(field)>>();
-  };
-  const nlohmann::json none;
-  try {
-    const auto& sdf = s.value("sdf", nlohmann::json::object());
-    const auto& oracle = s.value("oracle", nlohmann::json::object());
-    take("--sdf-resolution", sdf.value("resolution", none), o.config.sdf.resolution);
-    take("--sdf-padding", sdf.value("padding", none), o.config.sdf.padding);
-    take("--sdf-band", sdf.value("band_voxels", none), o.config.sdf.band_voxels);
-    take("--delta", oracle.value("delta", none), o.config.oracle.delta);
-    take("--reverse", oracle.value("reverse", none), o.config.oracle.reverse);
-    take("--samples", s.value("samples", none), o.config.samples);
-    take("--sample-seed", s.value("sample_seed", none), o.config.sample_seed);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError("path sidecar: bad 'setup': " + std::string(e.what()));
-  }
-}
-
-std::filesystem::path problem_of(const RenderOptions& o, const nlohmann::json& sidecar) {
-  if (!o.problem_file.empty()) return o.problem_file;
-  return sidecar_problem_file(sidecar, o.path_file, "; or pass --problem");
-}
-
 // The resolved configuration of a run, written next to its output (docs/render.md).
 nlohmann::json render_json(const RenderOptions& o, const RenderConfig& c,
                            const std::filesystem::path& problem_file) {
@@ -138,12 +109,9 @@ int run_render(RenderOptions& o) {
   validate(c);
 
   const Path path = read_path(o.path_file);
-  nlohmann::json sidecar = nlohmann::json::object();
-  if (o.problem_file.empty() || std::filesystem::exists(sidecar_file(o.path_file)))
-    sidecar = read_sidecar(o.path_file);
+  const auto [sidecar, problem_file] = path_source(o.path_file, o.problem_file);
   apply_sidecar_setup(sidecar, *o.app, o.setup);
   const SetupConfig setup = resolve(o.setup);
-  const std::filesystem::path problem_file = problem_of(o, sidecar);
   PreparedProblem p = prepare_problem(load_problem(problem_file), setup);
   nlohmann::json record = render_json(o, c, problem_file);
   record["setup"] = to_json(setup);
@@ -156,11 +124,7 @@ int run_render(RenderOptions& o) {
   const std::filesystem::path record_file = beside(!o.sequence_dir.empty() ? o.sequence_dir
                                                    : !o.strip.empty()      ? o.strip
                                                                            : o.video);
-  const auto& planned = sidecar.value("normalization", nlohmann::json::object());
-  if (planned.contains("scale") && planned["scale"].is_number() &&
-      std::abs(planned["scale"].get<double>() / p.normalized.normalization.scale - 1) > 1e-6)
-    std::cerr << "warning: the path was written for a problem of another size (normalization "
-                 "scale differs); is --problem / problem_file the right one?\n";
+  warn_if_rescaled(sidecar, p.normalized.normalization);
 
   int code = kOk;
   if (!o.strip.empty()) {

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
 #ifdef CMG_HAVE_RENDER
   add(&cmg::app::register_render);
 #endif
+  add(&cmg::app::register_view);
   add(&cmg::app::register_bench);
   try {
     app.parse(argc, argv);

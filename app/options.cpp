@@ -1,12 +1,14 @@
 #include "app/options.h"
 
 #include <cctype>
+#include <cmath>
 #include <cerrno>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
 
 #include "models/error.h"
+#include "models/path.h"
 
 namespace cmg::app {
 
@@ -82,6 +84,48 @@ void add_setup_options(CLI::App& app, SetupOptions& o) {
       ->check(kBooleanWord)
       ->capture_default_str()
       ->group("Oracle");
+}
+
+void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, SetupOptions& o) {
+  if (!sidecar.contains("setup") || !sidecar["setup"].is_object()) return;
+  const auto& s = sidecar["setup"];
+  auto take = [&](const char* option, const nlohmann::json& value, auto& field) {
+    if (app.count(option) == 0 && !value.is_null())
+      field = value.get<std::decay_t<decltype(field)>>();
+  };
+  const nlohmann::json none;
+  try {
+    const auto& sdf = s.value("sdf", nlohmann::json::object());
+    const auto& oracle = s.value("oracle", nlohmann::json::object());
+    take("--sdf-resolution", sdf.value("resolution", none), o.config.sdf.resolution);
+    take("--sdf-padding", sdf.value("padding", none), o.config.sdf.padding);
+    take("--sdf-band", sdf.value("band_voxels", none), o.config.sdf.band_voxels);
+    take("--delta", oracle.value("delta", none), o.config.oracle.delta);
+    take("--reverse", oracle.value("reverse", none), o.config.oracle.reverse);
+    take("--samples", s.value("samples", none), o.config.samples);
+    take("--sample-seed", s.value("sample_seed", none), o.config.sample_seed);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError("path sidecar: bad 'setup': " + std::string(e.what()));
+  }
+}
+
+PathSource path_source(const std::string& path_file, const std::string& problem_file) {
+  PathSource s;
+  s.sidecar = nlohmann::json::object();
+  if (problem_file.empty() || std::filesystem::exists(sidecar_file(path_file)))
+    s.sidecar = read_sidecar(path_file);
+  s.problem_file = !problem_file.empty()
+                       ? std::filesystem::path(problem_file)
+                       : sidecar_problem_file(s.sidecar, path_file, "; or pass --problem");
+  return s;
+}
+
+void warn_if_rescaled(const nlohmann::json& sidecar, const Normalization& normalization) {
+  const auto& planned = sidecar.value("normalization", nlohmann::json::object());
+  if (planned.contains("scale") && planned["scale"].is_number() &&
+      std::abs(planned["scale"].get<double>() / normalization.scale - 1) > 1e-6)
+    std::cerr << "warning: the path was written for a problem of another size (normalization "
+                 "scale differs); is --problem / problem_file the right one?\n";
 }
 
 SetupConfig resolve(const SetupOptions& o) {

@@ -27,6 +27,19 @@ struct SetupOptions {
 
 /// Adds the SDF, sampling and oracle options to a subcommand.
 void add_setup_options(CLI::App& app, SetupOptions& options);
+/// The SDF, sampling and oracle settings of a path's sidecar ("setup", how the path was
+/// planned) into `options`, except those given on `app`'s command line (render, view).
+void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, SetupOptions& options);
+/// Where a path file's problem comes from: its sidecar (read when it exists, and required when
+/// `problem_file` is empty) and the problem file (`problem_file` if given, else the sidecar's).
+struct PathSource {
+  nlohmann::json sidecar;
+  std::filesystem::path problem_file;
+};
+PathSource path_source(const std::string& path_file, const std::string& problem_file);
+/// Warns on stderr when the sidecar's normalization scale is not the loaded problem's.
+void warn_if_rescaled(const nlohmann::json& sidecar, const Normalization& normalization);
+
 /// Resolves SetupOptions into a SetupConfig (cache folder default, validation).
 SetupConfig resolve(const SetupOptions& options);
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the project needs. Idempotent: re-running is cheap and safe.
-# Must run as root (or with sudo available); packages only, nothing downloaded outside apt.
+# Must run as root (or with sudo available); Debian packages from apt, and the viewer's two npm
+# packages (versions pinned by viewer/package-lock.json) from the npm registry.
 set -euo pipefail
 
 PACKAGES=(
@@ -10,7 +11,11 @@ PACKAGES=(
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libpng-dev libstb-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libbenchmark-dev libbullet-extras-dev ffmpeg parallel
+  chromium
 )
+# Node.js and npm for the viewer: Debian's, unless node and npm are already there (another build
+# of Node, e.g. nodesource's, bundles npm and conflicts with Debian's npm package).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then PACKAGES+=(nodejs npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -21,11 +26,27 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
-$SUDO apt-get update -q
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+# `cmg view` inlines three.js, and its browser test drives chromium with playwright-core: both
+# from npm, pinned by viewer/package-lock.json. `npm ci` runs only when an installed package's
+# version is not the lock file's.
+VIEWER="$(cd "$(dirname "$0")/../viewer" && pwd)"
+if ! node -e '
+  const lock = require(process.argv[1] + "/package-lock.json").packages;
+  for (const [where, p] of Object.entries(lock)) {
+    if (!where) continue;
+    try { if (require(process.argv[1] + "/" + where + "/package.json").version !== p.version) process.exit(1); }
+    catch (e) { process.exit(1); }
+  }' "$VIEWER"; then
+  echo "install-deps: npm ci in $VIEWER"
+  (cd "$VIEWER" && npm ci --no-audit --no-fund)
+else
+  echo "install-deps: viewer/node_modules matches viewer/package-lock.json"
+fi

@@ -10,8 +10,10 @@ endif()
 if(NOT TARGET cmg_ompl)
   list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_ompl[^/]*$")
 endif()
-add_executable(cmg_tests ${CMG_TEST_SOURCES})
+# The viewer's mesh reduction lives in app/ (no library of its own): compiled in for its test.
+add_executable(cmg_tests ${CMG_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/app/view_mesh.cpp)
 target_link_libraries(cmg_tests PRIVATE cmg_planner GTest::gtest GTest::gtest_main)
+target_include_directories(cmg_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
   CMG_EXE="$<TARGET_FILE:cmg>")
@@ -22,3 +24,16 @@ foreach(lib cmg_sim cmg_render cmg_ompl)
   endif()
 endforeach()
 gtest_discover_tests(cmg_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The viewer's page in headless Chromium (viewer/test/viewer_test.mjs, docs/viewer.md): skipped
+# (exit 77) without chromium or playwright-core, and without node.
+find_program(CMG_NODE_EXECUTABLE node)
+if(CMG_NODE_EXECUTABLE)
+  add_test(NAME viewer_browser
+           COMMAND ${CMG_NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/viewer/test/viewer_test.mjs
+                   $<TARGET_FILE:cmg> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-scratch/viewer_browser)
+  set_tests_properties(viewer_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+else()
+  add_test(NAME viewer_browser COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node is not installed")
+  set_tests_properties(viewer_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIP:")
+endif()
