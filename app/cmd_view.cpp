@@ -104,8 +104,9 @@ json replay_json(const std::filesystem::path& file, std::size_t path_poses, doub
     if (poses[i].is_object() && poses[i].value("source_index", json()).is_number())
       s[i] = poses[i]["source_index"].get<double>();
   if (s.empty() || s.front() < 0 || s.back() != static_cast<double>(path_poses - 1))
-    throw InputError(file.string() + ": its poses do not start and end at the path's (" +
-                     std::to_string(path_poses) + " poses): a report of another path?");
+    throw InputError(file.string() + ": its poses do not run from the path's first to its last (" +
+                     std::to_string(path_poses) +
+                     " poses): a report of another path, or of an interrupted replay?");
   for (std::size_t i = 0; i < s.size();) {  // fill the runs of inserted poses
     std::size_t j = i + 1;
     while (j < s.size() && s[j] < 0) ++j;

@@ -112,8 +112,11 @@ void apply_sidecar_setup(const nlohmann::json& sidecar, const CLI::App& app, Set
 PathSource path_source(const std::string& path_file, const std::string& problem_file) {
   PathSource s;
   s.sidecar = nlohmann::json::object();
-  if (problem_file.empty() || std::filesystem::exists(sidecar_file(path_file)))
-    s.sidecar = read_sidecar(path_file);
+  const bool has_sidecar = std::filesystem::exists(sidecar_file(path_file));
+  if (problem_file.empty() && !has_sidecar)
+    throw InputError("path sidecar not found: " + sidecar_file(path_file).string() +
+                     " (it names the problem; written by `cmg plan`); or pass --problem");
+  if (has_sidecar) s.sidecar = read_sidecar(path_file);
   s.problem_file = !problem_file.empty()
                        ? std::filesystem::path(problem_file)
                        : sidecar_problem_file(s.sidecar, path_file, "; or pass --problem");

@@ -27,7 +27,9 @@ Mesh cluster(const Mesh& mesh, int cells) {
   std::vector<Eigen::Vector3d> sum;
   std::vector<int> count;
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    const Eigen::Vector3d c = ((mesh.vertices[v] - box.min()) / side).array().floor();
+    // The box's far faces belong to the last cells.
+    const Eigen::Vector3d c =
+        ((mesh.vertices[v] - box.min()) / side).array().floor().min(cells - 1.0).max(0.0);
     const std::array<std::int64_t, 3> key{static_cast<std::int64_t>(c.x()),
                                           static_cast<std::int64_t>(c.y()),
                                           static_cast<std::int64_t>(c.z())};

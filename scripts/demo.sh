@@ -13,4 +13,6 @@ mkdir -p "$OUT"
 ./build/cmg inspect "$SCENE" --json > "$OUT/inspect.json.tmp" && mv "$OUT/inspect.json.tmp" "$OUT/inspect.json"
 # Plan with CMG-RRT, prove the path (MuJoCo replay + FCL cross-check), render a frame strip.
 ./build/cmg plan "$SCENE" --time-limit 300 --seed 1 --out "$OUT" --verify --render
-echo "demo: outputs in $OUT (path, report, replay report, strip PNG)"
+# The self-contained 3-D viewer page of each path (docs/viewer.md).
+for path in "$OUT"/*.path; do ./build/cmg view "$path"; done
+echo "demo: outputs in $OUT (path, report, replay report, strip PNG, viewer HTML)"

@@ -35,8 +35,10 @@ const std::string kSmall = " --sdf-resolution 64 --samples 2000 --no-cache";
 std::filesystem::path write_peg_path(const std::filesystem::path& dir, bool sidecar = true) {
   const Problem problem = load_problem(kScene);
   Path path;
-  path.poses = {problem.start, problem.start, problem.goal};
-  path.poses[1].position.z() = 1.9;
+  // Start (0.008 clear of the hole's bottom), lowered within delta of it, pulled out, goal.
+  path.poses = {problem.start, problem.start, problem.start, problem.goal};
+  path.poses[1].position.z() -= 0.007;
+  path.poses[2].position.z() = 1.9;
   const auto file = dir / "peg.path";
   write_path(path, file);
   if (sidecar)
@@ -75,10 +77,13 @@ TEST(ViewCli, PathPageIsSelfContained) {
   const auto data = page_data(page);
   ASSERT_TRUE(data.is_object());
   EXPECT_EQ(data["kind"], "path");
-  EXPECT_EQ(data["path"].size(), 3u);
-  EXPECT_EQ(data["contacts"]["first"].size(), 4u);
-  EXPECT_LE(data["contacts"]["first"][3].get<int>(), 3 * 8);
-  EXPECT_GT(data["contacts"]["found"].get<int>(), 0);  // the peg sits on the hole's bottom
+  EXPECT_EQ(data["path"].size(), 4u);
+  const auto& first = data["contacts"]["first"];
+  ASSERT_EQ(first.size(), 5u);
+  for (int i = 0; i < 4; ++i) EXPECT_LE(first[i + 1].get<int>() - first[i].get<int>(), 8);
+  EXPECT_EQ(first[1], first[0]);  // at the start the peg is 0.008 clear: beyond delta
+  EXPECT_EQ(first[2].get<int>() - first[1].get<int>(), 8);  // lowered: many samples in contact
+  EXPECT_GT(data["contacts"]["found"].get<int>(), 8);
   EXPECT_FALSE(data.contains("replay"));
   EXPECT_EQ(data["static"]["triangles_shown"], data["static"]["triangles_total"]);
   const auto config = nlohmann::json::parse(read_file(dir / "peg.path.html.json"));
