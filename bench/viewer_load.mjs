@@ -19,6 +19,9 @@ for (let i = 0; i < Number(runs); ++i) {
   await page.goto(url);
   await page.waitForFunction(() => window.cmgViewer && window.cmgViewer.ready, null, { polling: 10, timeout: 60000 });
   times.push((performance.now() - t0) / 1000);
+  const t = await page.evaluate(() => window.cmgViewer.timings);
+  console.log(`run ${i + 1}: ${times[i].toFixed(2)} s; in the page: script starts ${(t.module_start / 1e3).toFixed(2)} s, ` +
+    `data parsed ${(t.data_parsed / 1e3).toFixed(2)} s, first frame ${(t.first_frame / 1e3).toFixed(2)} s`);
   await page.close();
 }
 await browser.close();

@@ -2,7 +2,9 @@
 // replay report was found, the clearance plot. Data: the JSON of <script id="cmg-data">.
 import * as THREE from 'three';
 
+const timings = { module_start: performance.now() };
 const data = JSON.parse(document.getElementById('cmg-data').textContent);
+timings.data_parsed = performance.now();
 const $ = (id) => document.getElementById(id);
 
 function decode(base64, Type) {
@@ -339,6 +341,7 @@ function resize() {
 window.addEventListener('resize', resize);
 resize();
 update();
+timings.first_frame = performance.now();
 
 // For tests and scripting: set the timeline, project points, read the plot's cursor.
 window.cmgViewer = {
@@ -351,5 +354,6 @@ window.cmgViewer = {
   plotRange: () => [plotX(0), plotX(count - 1)],
   shownNodes: () => (treePoints ? treePoints.geometry.drawRange.count : 0),
   show(parts) { for (const [k, o] of Object.entries({ trace, contacts: contactCloud, tree: treePoints, edges: treeEdges, static: staticMesh })) if (k in parts && o) o.visible = parts[k]; draw(); },
+  timings,  // ms since navigation: the page script started, its data parsed, the first frame drawn
   ready: true,
 };

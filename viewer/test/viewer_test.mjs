@@ -91,7 +91,7 @@ function centroidWorld(c, p) {
     const pose = s === Math.floor(s) ? poses[s] : await page.evaluate((v) => window.cmgViewer.poseAt(v), s);
     const expected = await page.evaluate((p) => window.cmgViewer.project(p), centroidWorld(data.moving_centroid, pose));
     const error = Math.hypot(blob.x - expected[0], blob.y - expected[1]);
-    check(blob.n > 200 && error < 0.03 * blob.height, `pose ${s}: ${blob.n} orange pixels, centroid (${blob.x.toFixed(1)}, ${blob.y.toFixed(1)}), projected (${expected[0].toFixed(1)}, ${expected[1].toFixed(1)}), off by ${error.toFixed(1)} px`);
+    check(blob.n > 200 && error < 0.01 * blob.height, `pose ${s}: ${blob.n} orange pixels, centroid (${blob.x.toFixed(1)}, ${blob.y.toFixed(1)}), projected (${expected[0].toFixed(1)}, ${expected[1].toFixed(1)}), off by ${error.toFixed(1)} px`);
     seen.push({ blob, expected });
     const cursor = await page.evaluate(() => {
       const c = document.getElementById('cursor').getBoundingClientRect(), p = document.getElementById('plot-canvas').getBoundingClientRect();
@@ -101,7 +101,7 @@ function centroidWorld(c, p) {
   }
   const [a, , c] = seen;
   const moved = Math.hypot(c.blob.x - a.blob.x, c.blob.y - a.blob.y), projected = Math.hypot(c.expected[0] - a.expected[0], c.expected[1] - a.expected[1]);
-  check(projected > 50 && Math.abs(moved / projected - 1) < 0.1, `start -> goal: pixels moved ${moved.toFixed(1)} px, the projected pose ${projected.toFixed(1)} px`);
+  check(projected > 50 && Math.abs(moved / projected - 1) < 0.03, `start -> goal: pixels moved ${moved.toFixed(1)} px, the projected pose ${projected.toFixed(1)} px`);
   // The cursor spans the plot from its left margin to its right one, at the slider's fraction.
   const fraction = (seen[1].cursor - a.cursor) / (c.cursor - a.cursor);
   check(a.cursor < 80 && c.cursor > 800 && Math.abs(fraction - 1.5 / (poses.length - 1)) < 0.01, `plot cursor at ${seen.map((v) => v.cursor.toFixed(1)).join(', ')} px (fraction ${fraction.toFixed(3)})`);
