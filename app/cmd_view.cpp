@@ -140,9 +140,12 @@ json replay_json(const std::filesystem::path& file, std::size_t path_poses, doub
           {"disagree", disagree}};
 }
 
-// At most `per_pose` contact points of the oracle at each path pose (evenly picked from its
+// At most `requested_per_pose` contact points of the oracle at each path pose (evenly picked from its
 // spatially ordered samples), input units: flat x y z, with each pose's first point index.
-json contacts_json(const PreparedProblem& p, const Path& path, int per_pose) {
+json contacts_json(const PreparedProblem& p, const Path& path, int requested_per_pose) {
+  // At most 50000 points in all (0.8 MB of base64), whatever the path's length.
+  const int per_pose = std::max<int>(
+      1, std::min<std::size_t>(requested_per_pose, 50000 / path.poses.size()));
   const Normalization& n = p.normalized.normalization;
   std::vector<float> points;
   std::vector<std::size_t> first(path.poses.size() + 1, 0);
