@@ -43,8 +43,8 @@ std::string base64(const void* data, std::size_t bytes) {
   std::string out;
   out.reserve((bytes + 2) / 3 * 4);
   for (std::size_t i = 0; i < bytes; i += 3) {
-    const unsigned v = (b[i] << 16) | (i + 1 < bytes ? b[i + 1] << 8 : 0) |
-                       (i + 2 < bytes ? b[i + 2] : 0);
+    const unsigned v =
+        (b[i] << 16) | (i + 1 < bytes ? b[i + 1] << 8 : 0) | (i + 2 < bytes ? b[i + 2] : 0);
     out += digits[(v >> 18) & 63];
     out += digits[(v >> 12) & 63];
     out += i + 1 < bytes ? digits[(v >> 6) & 63] : '=';
@@ -140,12 +140,12 @@ json replay_json(const std::filesystem::path& file, std::size_t path_poses, doub
           {"disagree", disagree}};
 }
 
-// At most `requested_per_pose` contact points of the oracle at each path pose (evenly picked from its
-// spatially ordered samples), input units: flat x y z, with each pose's first point index.
+// At most `requested_per_pose` contact points of the oracle at each path pose (evenly picked from
+// its spatially ordered samples), input units: flat x y z, with each pose's first point index.
 json contacts_json(const PreparedProblem& p, const Path& path, int requested_per_pose) {
   // At most 50000 points in all (0.8 MB of base64), whatever the path's length.
-  const int per_pose = std::max<int>(
-      1, std::min<std::size_t>(requested_per_pose, 50000 / path.poses.size()));
+  const int per_pose =
+      std::max<int>(1, std::min<std::size_t>(requested_per_pose, 50000 / path.poses.size()));
   const Normalization& n = p.normalized.normalization;
   std::vector<float> points;
   std::vector<std::size_t> first(path.poses.size() + 1, 0);
@@ -229,7 +229,8 @@ int run_view(ViewOptions& o) {
   if (o.triangles < 4) throw InputError("view: --triangles must be at least 4");
   if (!(o.deep_fraction >= 0 && o.deep_fraction <= 10))
     throw InputError("view: --deep-fraction must be in [0, 10]");
-  if (o.contacts < 0 || o.contacts > 1000) throw InputError("view: --contacts must be in [0, 1000]");
+  if (o.contacts < 0 || o.contacts > 1000)
+    throw InputError("view: --contacts must be in [0, 1000]");
   const std::filesystem::path input = o.input_file;
   const bool is_tree = input.extension() == ".tree";
   if (o.out_file.empty()) o.out_file = input.string() + ".html";
@@ -253,9 +254,9 @@ int run_view(ViewOptions& o) {
       throw InputError("view: " + input.string() + " has no report " +
                        sidecar_file(planned_path).string() + " beside it; pass --problem");
     }
-    problem_file = !o.problem_file.empty() ? std::filesystem::path(o.problem_file)
-                                           : sidecar_problem_file(sidecar, planned_path,
-                                                                  "; or pass --problem");
+    problem_file = !o.problem_file.empty()
+                       ? std::filesystem::path(o.problem_file)
+                       : sidecar_problem_file(sidecar, planned_path, "; or pass --problem");
   } else {
     path_file = input;
     auto source = path_source(input.string(), o.problem_file);
@@ -295,7 +296,8 @@ int run_view(ViewOptions& o) {
   }
   const json config = view_config(o, problem_file, replay_file);
   data["config"] = config;
-  const std::string page = viewer_page(viewer_dir, data, "cmg view: " + data["title"].get<std::string>());
+  const std::string page =
+      viewer_page(viewer_dir, data, "cmg view: " + data["title"].get<std::string>());
   const std::filesystem::path out = o.out_file;
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   write_file_atomic(out, page);

@@ -11,8 +11,8 @@ namespace cmg::app {
 struct ReducedMesh {
   Mesh mesh;
   std::size_t triangles_total = 0;  ///< of the input mesh
-  int grid_cells = 0;               ///< clustering cells along the longest box side; 0 = not reduced
-  std::string method() const;       ///< says how the mesh was reduced, for the page
+  int grid_cells = 0;          ///< clustering cells along the longest box side; 0 = not reduced
+  std::string method() const;  ///< says how the mesh was reduced, for the page
 };
 
 /// The mesh itself when it has at most `budget` triangles; else vertices merged per cell of the

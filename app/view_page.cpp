@@ -49,10 +49,14 @@ void replace_marker(std::string& page, std::size_t& from, const std::string& mar
 std::string html_text(const std::string& s) {
   std::string out;
   for (const char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -84,7 +88,8 @@ std::string viewer_page(const std::filesystem::path& dir, const nlohmann::json& 
   replace_marker(page, from, "{{CSS}}", escape_closing_tags(read_file(dir / "viewer.css")));
   replace_marker(page, from, "{{DATA}}", escape_closing_tags(data.dump()));
   replace_marker(page, from, "{{THREE_CORE}}", escape_closing_tags(read_file(dir / kThreeCore)));
-  replace_marker(page, from, "{{THREE_MODULE}}", escape_closing_tags(read_file(dir / kThreeModule)));
+  replace_marker(page, from, "{{THREE_MODULE}}",
+                 escape_closing_tags(read_file(dir / kThreeModule)));
   replace_marker(page, from, "{{SCRIPT}}", escape_closing_tags(read_file(dir / "viewer.js")));
   return page;
 }

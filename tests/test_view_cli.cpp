@@ -106,9 +106,8 @@ TEST(ViewCli, TreePageShowsNodes) {
   const auto dir = test::scratch_dir("view_cli_tree");
   write_file_atomic(dir / "t.tree",
                     "# cmg tree\n-1 0 0 1 0 0 0 1\n0 0 0 1.5 0 0 0 1\n0 0.2 0 1.5 0 0 0 1\n");
-  const auto [code, out] =
-      cmg_view((dir / "t.tree").string() + " --problem " + kScene + " --out " +
-               (dir / "t.html").string());
+  const auto [code, out] = cmg_view((dir / "t.tree").string() + " --problem " + kScene + " --out " +
+                                    (dir / "t.html").string());
   ASSERT_EQ(code, 0) << out;
   const auto data = page_data(read_file(dir / "t.html"));
   EXPECT_EQ(data["kind"], "tree");
