@@ -17,6 +17,24 @@ add_compile_options(-Wall -Wextra)
 if(CMG_NATIVE)
   add_compile_options(-march=native)
 endif()
+# Sanitizer builds (docs/reliability.md): a comma list such as "address,undefined" or "thread",
+# added to every target's compile and link lines. UBSan does not recover, so a finding fails the
+# test that hit it instead of scrolling past.
+set(CMG_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread (empty: none)")
+if(CMG_SANITIZE)
+  if(CMG_SANITIZE MATCHES "thread" AND CMG_SANITIZE MATCHES "address")
+    message(FATAL_ERROR "CMG_SANITIZE: thread cannot be combined with address")
+  endif()
+  add_compile_options(-fsanitize=${CMG_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${CMG_SANITIZE})
+  if(CMG_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=all)
+    add_link_options(-fno-sanitize-recover=all)
+  endif()
+endif()
+# Fuzz targets (fuzz/, docs/reliability.md): clang with libFuzzer; builds the input-reading
+# libraries and the targets only.
+option(CMG_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp 5.2 REQUIRED)
@@ -24,6 +42,21 @@ find_package(OpenMP REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+
+if(CMG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CMG_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # UBSan does not recover, so undefined behaviour is a crash the fuzzer keeps.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  set(CMG_BUILD_OMPL OFF CACHE BOOL "" FORCE)
+  add_subdirectory(models)
+  add_subdirectory(planner)
+  add_subdirectory(bench/harness)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 add_subdirectory(models)
 add_subdirectory(planner)

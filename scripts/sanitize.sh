@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Builds the project with sanitizers and runs the test suite (or part of it) under them.
+# Usage: scripts/sanitize.sh address,undefined|thread [ctest args, e.g. -R 'Mesh|Problem']
+#   address,undefined (or address, undefined): g++, build-asan/
+#   thread: clang++-14 with LLVM's libomp and its Archer tool (libgomp is not instrumented, so
+#           TSan reports every OpenMP barrier as a race; Archer tells TSan about them), build-tsan/
+# Environment: CMG_JOBS (build jobs, default nproc), CMG_SANITIZE_CMAKE_ARGS (extra cmake
+# arguments, e.g. "-DCMG_BUILD_SIM=OFF -DCMG_BUILD_RENDER=OFF" to build and test less).
+# docs/reliability.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ $# -lt 1 ]; then
+  sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
+  exit 2
+fi
+SANITIZERS="$1"
+shift
+case "$SANITIZERS" in
+  address | undefined | address,undefined | undefined,address) DIR=build-asan; COMPILER=() ;;
+  thread) DIR=build-tsan; COMPILER=(-DCMAKE_CXX_COMPILER=clang++-14) ;;
+  *) echo "sanitize.sh: unknown sanitizers '$SANITIZERS' (address,undefined or thread)" >&2; exit 2 ;;
+esac
+if [ "$SANITIZERS" = thread ]; then
+  for p in clang-14 libomp-14-dev libclang-rt-14-dev; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+      SUDO=""; if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+      $SUDO apt-get update -q
+      DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+        clang-14 libomp-14-dev libclang-rt-14-dev
+      break
+    fi
+  done
+fi
+JOBS="${CMG_JOBS:-$(nproc)}"
+GENERATOR=()
+if command -v ninja >/dev/null 2>&1 && [ ! -f "$DIR/CMakeCache.txt" ]; then GENERATOR=(-G Ninja); fi
+# -O1: sanitized code at -O0 makes the planner tests several times slower; asserts stay on.
+# shellcheck disable=SC2086
+cmake -S . -B "$DIR" "${GENERATOR[@]}" "${COMPILER[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMG_SANITIZE="$SANITIZERS" \
+  ${CMG_SANITIZE_CMAKE_ARGS:-}
+cmake --build "$DIR" -j "$JOBS"
+
+# Findings end the process with a report and a non-zero exit, so the test fails.
+export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_order=1:abort_on_error=0:halt_on_error=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1"
+if [ "$SANITIZERS" = thread ]; then export OMP_TOOL_LIBRARIES=/usr/lib/llvm-14/lib/libarcher.so; fi
+export CMG_CACHE_DIR="$PWD/$DIR/test-cache"
+ctest --test-dir "$DIR" --output-on-failure -j "$JOBS" --timeout 1800 "$@"
