@@ -251,9 +251,12 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_COLORS |
                                                           aiComponent_TEXCOORDS |
                                                           aiComponent_TANGENTS_AND_BITANGENTS);
-  const aiScene* scene =
-      importer.ReadFile(name, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_RemoveComponent | aiProcess_PreTransformVertices);
+  // ValidateDataStructure runs first and refuses a scene whose faces index past the vertices:
+  // without it the next steps read out of bounds (a binary PLY with one bad index crashed).
+  const aiScene* scene = importer.ReadFile(
+      name, aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                aiProcess_JoinIdenticalVertices | aiProcess_RemoveComponent |
+                aiProcess_PreTransformVertices);
   if (!scene || !scene->mRootNode)
     throw InputError("cannot read mesh " + name + ": " + importer.GetErrorString());
 

@@ -4,7 +4,8 @@
 # Seeds: tests/fuzz/<target>/ (read only); inputs the fuzzer adds: build-fuzz/corpus/<target>/;
 # findings (crash-*, timeout-*, leak-*, oom-*): fuzz-findings/<target>/. Exit status 1 when any
 # target found something. Environment: CMG_JOBS (build jobs, default nproc), CMG_FUZZ_KEEP_GOING=1
-# (libFuzzer's fork mode: go on after a finding, for long runs). docs/reliability.md.
+# (libFuzzer's fork mode: go on after a finding, for long runs), CMG_FUZZ_BUILD=0 (run the
+# targets already built, without configuring and building). docs/reliability.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET="${1:-60}"
@@ -28,13 +29,16 @@ DIR=build-fuzz
 JOBS="${CMG_JOBS:-$(nproc)}"
 GENERATOR=()
 if command -v ninja >/dev/null 2>&1 && [ ! -f "$DIR/CMakeCache.txt" ]; then GENERATOR=(-G Ninja); fi
-cmake -S . -B "$DIR" "${GENERATOR[@]}" -DCMAKE_CXX_COMPILER=clang++-14 -DCMG_FUZZ=ON \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" >/dev/null
-cmake --build "$DIR" -j "$JOBS"
+if [ "${CMG_FUZZ_BUILD:-1}" != 0 ]; then
+  cmake -S . -B "$DIR" "${GENERATOR[@]}" -DCMAKE_CXX_COMPILER=clang++-14 -DCMG_FUZZ=ON \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" >/dev/null
+  cmake --build "$DIR" -j "$JOBS"
+fi
 
 if [ $# -gt 0 ]; then TARGETS=("$@"); else mapfile -t TARGETS < "$DIR/fuzz_targets.txt"; fi
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
 FORK=()
 if [ "${CMG_FUZZ_KEEP_GOING:-0}" = 1 ]; then
   FORK=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)

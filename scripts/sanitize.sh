@@ -4,13 +4,14 @@
 #   address,undefined (or address, undefined): g++, build-asan/
 #   thread: clang++-14 with LLVM's libomp and its Archer tool (libgomp is not instrumented, so
 #           TSan reports every OpenMP barrier as a race; Archer tells TSan about them), build-tsan/
-# Environment: CMG_JOBS (build jobs, default nproc), CMG_SANITIZE_CMAKE_ARGS (extra cmake
-# arguments, e.g. "-DCMG_BUILD_SIM=OFF -DCMG_BUILD_RENDER=OFF" to build and test less).
+# Environment: CMG_JOBS (build jobs, default nproc), CMG_SANITIZE_TESTS (a regex on test file
+# names: build only those test files and the libraries, not the `cmg` executable),
+# CMG_SANITIZE_CMAKE_ARGS (extra cmake arguments, e.g. "-DCMG_BUILD_SIM=OFF -DCMG_BUILD_RENDER=OFF").
 # docs/reliability.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 1 ]; then
-  sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
 SANITIZERS="$1"
@@ -38,8 +39,12 @@ if command -v ninja >/dev/null 2>&1 && [ ! -f "$DIR/CMakeCache.txt" ]; then GENE
 # shellcheck disable=SC2086
 cmake -S . -B "$DIR" "${GENERATOR[@]}" "${COMPILER[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMG_SANITIZE="$SANITIZERS" \
-  ${CMG_SANITIZE_CMAKE_ARGS:-}
-cmake --build "$DIR" -j "$JOBS"
+  -DCMG_TEST_ONLY="${CMG_SANITIZE_TESTS:-}" ${CMG_SANITIZE_CMAKE_ARGS:-}
+if [ -n "${CMG_SANITIZE_TESTS:-}" ]; then
+  cmake --build "$DIR" -j "$JOBS" --target cmg_tests
+else
+  cmake --build "$DIR" -j "$JOBS"
+fi
 
 # Findings end the process with a report and a non-zero exit, so the test fails.
 export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_order=1:abort_on_error=0:halt_on_error=1"

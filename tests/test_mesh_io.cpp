@@ -1,6 +1,7 @@
 // Mesh loading, welding and validation: every bad input gives the documented error.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <fstream>
 
 #include "models/atomic_file.h"
@@ -167,6 +168,39 @@ TEST(MeshIo, WriteObjRoundTripsAtomically) {
   EXPECT_NEAR(back.volume(), cube.volume(), 1e-5);  // assimp reads single precision
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+}
+
+// Found by fuzz_mesh_ply (tests/fuzz/mesh_ply/truncated_binary.ply): assimp's post-processing read
+// past the vertices of a binary PLY whose face indexes vertex 100000000 and crashed; assimp's
+// validation step now refuses it before.
+TEST(MeshIo, BinaryPlyFaceIndexBeyondVerticesIsAnInputError) {
+  const auto dir = test::scratch_dir("mesh_ply_bad_index");
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float vertices[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  ply.append(reinterpret_cast<const char*>(vertices), sizeof vertices);
+  const std::int32_t face[3] = {0, 1, 100000000};
+  ply += '\3';
+  ply.append(reinterpret_cast<const char*>(face), sizeof face);
+  write_text(dir / "bad_index.ply", ply);
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "bad_index.ply", r); },
+               {"bad_index.ply", "out of range"});
+}
+
+// Found by fuzz_mesh_stl (tests/fuzz/regressions/mesh_stl/): a NUL byte after "vertex" makes
+// assimp's ASCII STL importer throw; that is an InputError naming the file (the 2.4 KB assimp
+// leaks then is its own, scripts/lsan.supp).
+TEST(MeshIo, StlWithNulInVertexLineIsAnInputError) {
+  const auto dir = test::scratch_dir("mesh_stl_nul");
+  std::string stl = "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex";
+  stl += std::string("\2\0", 2);
+  stl += " 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid x\n";
+  write_text(dir / "nul.stl", stl);
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "nul.stl", r); }, {"nul.stl"});
 }
 
 }  // namespace
