@@ -50,9 +50,7 @@ if(CMG_FUZZ)
   # UBSan does not recover, so undefined behaviour is a crash the fuzzer keeps.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer -g)
-  set(CMG_BUILD_OMPL OFF CACHE BOOL "" FORCE)
   add_subdirectory(models)
-  add_subdirectory(planner)
   add_subdirectory(bench/harness)
   add_subdirectory(fuzz)
   return()

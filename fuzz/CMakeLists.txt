@@ -18,10 +18,9 @@ foreach(format obj stl ply off)
 endforeach()
 cmg_fuzz_target(problem fuzz_problem.cpp cmg_models)
 cmg_fuzz_target(path fuzz_path.cpp cmg_models)
-# The set-up reader lives in sim/ but uses no MuJoCo: its one file is compiled in, with the
-# planner library for validate(SetupConfig).
-cmg_fuzz_target(sidecar fuzz_sidecar.cpp cmg_planner)
-target_sources(fuzz_sidecar PRIVATE ${PROJECT_SOURCE_DIR}/sim/replay_report.cpp)
+# The sidecar's "setup" reader (sim::setup_from_json) is not in it: sim/replay_report.cpp needs
+# sim/convex_decomposition.cpp and qhull (docs/reliability.md).
+cmg_fuzz_target(sidecar fuzz_sidecar.cpp cmg_models)
 cmg_fuzz_target(bench_spec fuzz_bench_spec.cpp cmg_bench)
 # Readers on other branches add their line here, e.g. the OMPL.app .cfg reader:
 # cmg_fuzz_target(cfg fuzz_cfg.cpp cmg_models)

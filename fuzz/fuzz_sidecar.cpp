@@ -1,6 +1,6 @@
 // Fuzz target: a path's JSON sidecar (the bytes are "<path>.json").
 #include "fuzz/fuzz_common.h"
-#include "fuzz/sidecar_input.h"
+#include "fuzz/inputs.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path_file = cmg::fuzz::scratch_dir() / "input.path";

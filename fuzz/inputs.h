@@ -45,6 +45,14 @@ inline void read_path_input(const std::filesystem::path& file) {
   (void)densify(path, 0.05, 0.05);
 }
 
+/// The sidecar of `path_file` as `cmg replay` starts reading it: read_sidecar and its
+/// problem_file. Its "setup" object goes to sim::setup_from_json (sim/replay_report.cpp), which
+/// is not fuzzed: that file's object needs sim/convex_decomposition.cpp and through it qhull.
+inline void read_sidecar_input(const std::filesystem::path& path_file) {
+  const nlohmann::json sidecar = read_sidecar(path_file);
+  (void)sidecar_problem_file(sidecar, path_file);
+}
+
 /// Writes instance.json next to where spec inputs go, for specs that name it.
 inline void write_bench_spec_neighbours(const std::filesystem::path& dir) {
   std::ofstream(dir / "instance.json") << "{}\n";

@@ -8,6 +8,8 @@
 #include <cctype>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -228,6 +230,54 @@ void reject_non_finite_text(const std::filesystem::path& file) {
   }
 }
 
+// assimp 5.2 trusts the counts in PLY and OFF headers: an OFF declaring 1e9 faces made it
+// construct 16 GB of faces before reading any, and a PLY header without "end_header" made it
+// loop forever. Every element takes at least one byte of the file, so a count beyond the file's
+// size is refused here, as is a PLY header that never ends (found by fuzz_mesh_off/_ply).
+void reject_impossible_header_counts(const std::filesystem::path& file, std::uintmax_t size) {
+  std::string extension = file.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".ply" && extension != ".off") return;
+  const std::string name = file.string();
+  auto check_count = [&](const std::string& what, const std::string& token) {
+    if (token.empty() || !std::isdigit(static_cast<unsigned char>(token[0]))) return;
+    const unsigned long long count = std::strtoull(token.c_str(), nullptr, 10);
+    if (count > size)
+      throw InputError("mesh " + name + ": its header declares " + token + " " + what +
+                       " but the file has only " + std::to_string(size) + " bytes");
+  };
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  if (extension == ".off") {
+    // "OFF" (or COFF, NOFF, ...), then "vertices faces edges", possibly on the same line.
+    std::vector<std::string> tokens;
+    while (tokens.size() < 3 && std::getline(in, line)) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+      std::istringstream words(line);
+      for (std::string w; tokens.size() < 3 && words >> w;) tokens.push_back(w);
+    }
+    if (tokens.size() == 3 && tokens[0].size() >= 3 &&
+        tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {
+      check_count("vertices", tokens[1]);
+      check_count("faces", tokens[2]);
+    }
+    return;
+  }
+  // PLY: the header is text up to "end_header" whatever the body's format.
+  constexpr std::size_t kMaxHeaderBytes = 1 << 20;
+  std::size_t read = 0;
+  while (std::getline(in, line) && read <= kMaxHeaderBytes) {
+    read += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+    std::istringstream words(line);
+    std::string keyword, element, count;
+    if (words >> keyword >> element >> count && keyword == "element") check_count(element, count);
+  }
+  throw InputError("mesh " + name + ": PLY header has no \"end_header\" line in its first " +
+                   std::to_string(std::min<std::uintmax_t>(size, kMaxHeaderBytes)) + " bytes");
+}
+
 }  // namespace
 
 Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
@@ -237,14 +287,15 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
     throw InputError("mesh file not found: " + name);
   if (std::filesystem::is_directory(file, ec))
     throw InputError("mesh path is a directory, not a file: " + name);
-  if (std::filesystem::file_size(file, ec) == 0)
-    throw InputError("mesh file is empty: " + name);
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (size == 0) throw InputError("mesh file is empty: " + name);
   {
     std::ifstream probe(file, std::ios::binary);
     if (!probe) throw InputError("mesh file cannot be opened: " + name);
   }
 
   reject_non_finite_text(file);
+  reject_impossible_header_counts(file, size);
 
   Assimp::Importer importer;
   // Normals and colours are dropped so that STL's per-face vertices weld; we weld again ourselves.

@@ -27,7 +27,7 @@ inline CorpusOutcome replay_corpus(const std::string& target, const std::filesys
   namespace fs = std::filesystem;
   CorpusOutcome outcome;
   const fs::path root = fs::path(CMG_SOURCE_DIR) / "tests" / "fuzz";
-  for (const fs::path dir : {root / target, root / "regressions" / target}) {
+  for (const fs::path& dir : {root / target, root / "regressions" / target}) {
     if (!fs::is_directory(dir)) continue;
     for (const auto& entry : fs::directory_iterator(dir)) {
       const fs::path input = scratch / input_name;

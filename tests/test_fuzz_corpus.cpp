@@ -34,6 +34,16 @@ TEST(FuzzCorpus, PathFilesLoadOrRaiseInputError) {
   expect_both_outcomes(replay_corpus("path", dir, "input.path", fuzz::read_path_input), "path");
 }
 
+TEST(FuzzCorpus, SidecarsLoadOrRaiseInputError) {
+  const auto dir = scratch_dir("fuzz_corpus_sidecar");
+  const auto path_file = dir / "input.path";
+  expect_both_outcomes(replay_corpus("sidecar", dir, "input.path.json",
+                                     [&](const std::filesystem::path&) {
+                                       fuzz::read_sidecar_input(path_file);
+                                     }),
+                       "sidecar");
+}
+
 TEST(FuzzCorpus, BenchSpecsLoadOrRaiseInputError) {
   const auto dir = scratch_dir("fuzz_corpus_bench_spec");
   fuzz::write_bench_spec_neighbours(dir);

@@ -203,5 +203,35 @@ TEST(MeshIo, StlWithNulInVertexLineIsAnInputError) {
   expect_error([&] { load_mesh(dir / "nul.stl", r); }, {"nul.stl"});
 }
 
+// Found by fuzz_mesh_off and fuzz_mesh_ply (tests/fuzz/regressions/): assimp allocates what a
+// header declares (1e9 faces: 16 GB before reading one) and loops forever on a PLY header
+// without "end_header"; both are refused before assimp runs.
+TEST(MeshIo, ImpossibleOffAndPlyHeadersAreInputErrors) {
+  const auto dir = test::scratch_dir("mesh_bad_headers");
+  write_text(dir / "many_faces.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "many_vertices.off", "COFF 2147483647 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "no_end_header.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+             "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "many_faces.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 4000000000\n"
+             "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "many_faces.off", r); },
+               {"many_faces.off", "1000000000 faces", "bytes"});
+  expect_error([&] { load_mesh(dir / "many_vertices.off", r); },
+               {"many_vertices.off", "2147483647 vertices"});
+  expect_error([&] { load_mesh(dir / "no_end_header.ply", r); },
+               {"no_end_header.ply", "end_header"});
+  expect_error([&] { load_mesh(dir / "many_faces.ply", r); },
+               {"many_faces.ply", "4000000000 face"});
+  // The counts of a real file pass the check (the cube seeds load).
+  const auto seeds = std::filesystem::path(CMG_SOURCE_DIR) / "tests" / "fuzz";
+  EXPECT_EQ(load_mesh(seeds / "mesh_off" / "cube.off", r).triangles.size(), 12u);
+  EXPECT_EQ(load_mesh(seeds / "mesh_ply" / "cube_binary.ply", r).triangles.size(), 12u);
+}
+
 }  // namespace
 }  // namespace cmg
