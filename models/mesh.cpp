@@ -302,12 +302,18 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_COLORS |
                                                           aiComponent_TEXCOORDS |
                                                           aiComponent_TANGENTS_AND_BITANGENTS);
-  // ValidateDataStructure runs first and refuses a scene whose faces index past the vertices:
-  // without it the next steps read out of bounds (a binary PLY with one bad index crashed).
-  const aiScene* scene = importer.ReadFile(
-      name, aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                aiProcess_JoinIdenticalVertices | aiProcess_RemoveComponent |
-                aiProcess_PreTransformVertices);
+  // The scene is validated before any other step touches it (found by fuzz_mesh_ply): assimp's
+  // ValidateDataStructure refuses faces that index past the vertices (the next steps read out of
+  // bounds), and a face without indices, which it lets through, aborts Triangulate's assert.
+  const aiScene* scene = importer.ReadFile(name, aiProcess_ValidateDataStructure);
+  if (!scene || !scene->mRootNode)
+    throw InputError("cannot read mesh " + name + ": " + importer.GetErrorString());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+    for (unsigned f = 0; f < scene->mMeshes[m]->mNumFaces; ++f)
+      if (scene->mMeshes[m]->mFaces[f].mNumIndices == 0)
+        throw InputError("mesh " + name + ": face " + std::to_string(f) + " has no vertices");
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                       aiProcess_RemoveComponent | aiProcess_PreTransformVertices);
   if (!scene || !scene->mRootNode)
     throw InputError("cannot read mesh " + name + ": " + importer.GetErrorString());
 

@@ -103,16 +103,32 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
     throw InputError("densify needs positive step limits");
   Path out;
   if (path.poses.empty()) return out;
-  out.poses.push_back(path.poses.front());
+  // Counted first: each motion may take up to 1e8 steps, so a path with a far pose asked for
+  // gigabytes of poses before anything was checked (found by fuzz_path).
+  constexpr double kMaxDensePoses = 1e7;
+  std::vector<int> steps(path.poses.size(), 0);
+  double total = 1;
   for (std::size_t i = 1; i < path.poses.size(); ++i) {
     const Pose& a = path.poses[i - 1];
     const Pose& b = path.poses[i];
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
-    const int steps =
+    steps[i] =
         std::max(interpolation_steps(dt, max_translation), interpolation_steps(dr, max_rotation));
-    for (int s = 1; s <= steps; ++s) {
-      out.poses.push_back(s == steps ? b : interpolate(a, b, static_cast<double>(s) / steps));
+    total += steps[i];
+  }
+  if (total > kMaxDensePoses)
+    throw InputError("densifying the path to steps of " + message_number(max_translation) +
+                     " (input units) and " + message_number(max_rotation) + " rad needs " +
+                     message_number(total) + " poses, more than 1e7 (a pose far away?)");
+  out.poses.reserve(static_cast<std::size_t>(total));
+  out.poses.push_back(path.poses.front());
+  for (std::size_t i = 1; i < path.poses.size(); ++i) {
+    const Pose& a = path.poses[i - 1];
+    const Pose& b = path.poses[i];
+    for (int s = 1; s <= steps[i]; ++s) {
+      out.poses.push_back(s == steps[i] ? b
+                                        : interpolate(a, b, static_cast<double>(s) / steps[i]));
     }
   }
   return out;

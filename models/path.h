@@ -38,7 +38,7 @@ std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
 
 /// Linear interpolation of position and slerp of orientation between poses, so that no two
 /// consecutive poses differ by more than `max_translation` (input units) or `max_rotation`
-/// (radians). Keeps every original pose.
+/// (radians). Keeps every original pose. InputError when that takes more than 1e7 poses.
 Path densify(const Path& path, double max_translation, double max_rotation);
 
 /// Pieces that divide a motion of `travel` into steps of at most `resolution`: at least 1. An

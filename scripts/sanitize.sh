@@ -3,7 +3,7 @@
 # Usage: scripts/sanitize.sh address,undefined|thread [ctest args, e.g. -R 'Mesh|Problem']
 #   address,undefined (or address, undefined): g++, build-asan/
 #   thread: clang++-14 with LLVM's libomp and its Archer tool (libgomp is not instrumented, so
-#           TSan reports every OpenMP barrier as a race; Archer tells TSan about them), build-tsan/
+#           TSan cannot see OpenMP's synchronization; Archer tells TSan about it), build-tsan/
 # Environment: CMG_JOBS (build jobs, default nproc), CMG_SANITIZE_TESTS (a regex on test file
 # names: build only those test files and the libraries, not the `cmg` executable),
 # CMG_SANITIZE_CMAKE_ARGS (extra cmake arguments, e.g. "-DCMG_BUILD_SIM=OFF -DCMG_BUILD_RENDER=OFF").
