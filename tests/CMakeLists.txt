@@ -10,6 +10,20 @@ endif()
 if(NOT TARGET cmg_ompl)
   list(FILTER CMG_TEST_SOURCES EXCLUDE REGEX "/test_ompl[^/]*$")
 endif()
+# A subset of the test files, for slow builds such as the sanitizer ones (scripts/sanitize.sh):
+# a regex on the file name; test_helpers.cpp is always built. The subset does not build the `cmg`
+# executable, so the CLI tests in it need `cmake --build <dir> --target cmg` first.
+set(CMG_TEST_ONLY "" CACHE STRING "Build only the test_*.cpp files whose names match this regex")
+if(CMG_TEST_ONLY)
+  set(kept)
+  foreach(file ${CMG_TEST_SOURCES})
+    get_filename_component(name ${file} NAME)
+    if(name STREQUAL "test_helpers.cpp" OR name MATCHES "${CMG_TEST_ONLY}")
+      list(APPEND kept ${file})
+    endif()
+  endforeach()
+  set(CMG_TEST_SOURCES ${kept})
+endif()
 # The viewer's mesh reduction lives in app/ (no library of its own): compiled in for its test.
 add_executable(cmg_tests ${CMG_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/app/view_mesh.cpp)
 # FCL: the strict tests' own dense collision loop, independent of planner/path_certifier.cpp.
@@ -19,7 +33,9 @@ target_include_directories(cmg_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
   CMG_EXE="$<TARGET_FILE:cmg>")
-add_dependencies(cmg_tests cmg)
+if(NOT CMG_TEST_ONLY)
+  add_dependencies(cmg_tests cmg)
+endif()
 foreach(lib cmg_sim cmg_render cmg_ompl)
   if(TARGET ${lib})
     target_link_libraries(cmg_tests PRIVATE ${lib})

@@ -1,6 +1,7 @@
 // Mesh loading, welding and validation: every bad input gives the documented error.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <fstream>
 
 #include "models/atomic_file.h"
@@ -167,6 +168,69 @@ TEST(MeshIo, WriteObjRoundTripsAtomically) {
   EXPECT_NEAR(back.volume(), cube.volume(), 1e-5);  // assimp reads single precision
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+}
+
+// Found by fuzz_mesh_ply (tests/fuzz/mesh_ply/truncated_binary.ply): assimp's post-processing read
+// past the vertices of a binary PLY whose face indexes vertex 100000000 and crashed; assimp's
+// validation step now refuses it before.
+TEST(MeshIo, BinaryPlyFaceIndexBeyondVerticesIsAnInputError) {
+  const auto dir = test::scratch_dir("mesh_ply_bad_index");
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float vertices[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  ply.append(reinterpret_cast<const char*>(vertices), sizeof vertices);
+  const std::int32_t face[3] = {0, 1, 100000000};
+  ply += '\3';
+  ply.append(reinterpret_cast<const char*>(face), sizeof face);
+  write_text(dir / "bad_index.ply", ply);
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "bad_index.ply", r); },
+               {"bad_index.ply", "out of range"});
+}
+
+// Found by fuzz_mesh_stl (tests/fuzz/regressions/mesh_stl/): a NUL byte after "vertex" makes
+// assimp's ASCII STL importer throw; that is an InputError naming the file (the 2.4 KB assimp
+// leaks then is its own, scripts/lsan.supp).
+TEST(MeshIo, StlWithNulInVertexLineIsAnInputError) {
+  const auto dir = test::scratch_dir("mesh_stl_nul");
+  std::string stl = "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex";
+  stl += std::string("\2\0", 2);
+  stl += " 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid x\n";
+  write_text(dir / "nul.stl", stl);
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "nul.stl", r); }, {"nul.stl"});
+}
+
+// Found by fuzz_mesh_off and fuzz_mesh_ply (tests/fuzz/regressions/): assimp allocates what a
+// header declares (1e9 faces: 16 GB before reading one) and loops forever on a PLY header
+// without "end_header"; both are refused before assimp runs.
+TEST(MeshIo, ImpossibleOffAndPlyHeadersAreInputErrors) {
+  const auto dir = test::scratch_dir("mesh_bad_headers");
+  write_text(dir / "many_faces.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "many_vertices.off", "COFF 2147483647 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "no_end_header.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+             "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir / "many_faces.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 4000000000\n"
+             "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  MeshReport r;
+  expect_error([&] { load_mesh(dir / "many_faces.off", r); },
+               {"many_faces.off", "1000000000 faces", "bytes"});
+  expect_error([&] { load_mesh(dir / "many_vertices.off", r); },
+               {"many_vertices.off", "2147483647 vertices"});
+  expect_error([&] { load_mesh(dir / "no_end_header.ply", r); },
+               {"no_end_header.ply", "end_header"});
+  expect_error([&] { load_mesh(dir / "many_faces.ply", r); },
+               {"many_faces.ply", "4000000000 face"});
+  // The counts of a real file pass the check (the cube seeds load).
+  const auto seeds = std::filesystem::path(CMG_SOURCE_DIR) / "tests" / "fuzz";
+  EXPECT_EQ(load_mesh(seeds / "mesh_off" / "cube.off", r).triangles.size(), 12u);
+  EXPECT_EQ(load_mesh(seeds / "mesh_ply" / "cube_binary.ply", r).triangles.size(), 12u);
 }
 
 }  // namespace
