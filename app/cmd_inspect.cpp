@@ -7,6 +7,7 @@
 
 #include "app/commands.h"
 #include "app/options.h"
+#include "models/mesh_repair.h"
 #include "models/problem.h"
 #include "planner/problem_setup.h"
 
@@ -34,6 +35,8 @@ json sdf_json(const SdfGrid& g, const SdfBuildStats& s) {
           {"far_seconds", s.far_seconds},
           {"band_nodes", s.band_nodes},
           {"sign_disagreements", s.sign_disagreements},
+          {"sign", to_string(s.sign)},
+          {"winding_evaluations", s.winding_evaluations},
           {"cache_hit", s.cache_hit},
           {"cache_file", s.cache_file}};
 }
@@ -74,6 +77,14 @@ void print_human(const json& j) {
       std::printf(", %zu degenerate triangles removed",
                   m["degenerate_triangles"].get<std::size_t>());
     std::printf("  [%s]\n", m["source"].get<std::string>().c_str());
+    const auto& r = m["repair"];
+    if (r["changed"].get<bool>())
+      std::printf("          repaired in %.3f s (before: %zu open, %zu non-manifold, %zu misoriented "
+                  "edges; %zu opposite-winding twins removed): %s\n",
+                  r["seconds"].get<double>(), r["open_edges_before"].get<std::size_t>(),
+                  r["nonmanifold_edges_before"].get<std::size_t>(),
+                  r["misoriented_edges_before"].get<std::size_t>(),
+                  m["twin_triangles"].get<std::size_t>(), r["summary"].get<std::string>().c_str());
   }
   const auto& n = j["normalization"];
   std::printf(
@@ -85,13 +96,13 @@ void print_human(const json& j) {
     const auto& s = j["sdf"][part];
     std::printf(
         "sdf %-6s %dx%dx%d, spacing %.4g, %.0f MB, %s %.2f s (band %.2f, sign %.2f, far %.2f), "
-        "far-field error <= %.3g, L = %.3f\n",
+        "far-field error <= %.3g, L = %.3f, sign by %s\n",
         part, s["dims"][0].get<int>(), s["dims"][1].get<int>(), s["dims"][2].get<int>(),
         s["spacing"].get<double>(), s["memory_mb"].get<double>(),
         s["cache_hit"].get<bool>() ? "cache hit" : "built", s["seconds"].get<double>(),
         s["band_seconds"].get<double>(), s["sign_seconds"].get<double>(),
         s["far_seconds"].get<double>(), s["far_error_bound"].get<double>(),
-        s["lipschitz"].get<double>());
+        s["lipschitz"].get<double>(), s["sign"].get<std::string>().c_str());
   }
   std::printf(
       "samples   %d per part (seed %llu) + feature points: moving %zu, static %zu, %.3f s\n",
@@ -127,6 +138,8 @@ int run_inspect(const InspectOptions& o) {
                   {"puzzle", p.problem.puzzle}};
   j["meshes"] = {{"static", mesh_json(p.problem.static_report)},
                  {"moving", mesh_json(p.problem.moving_report)}};
+  j["meshes"]["static"]["repair"]["summary"] = repair_summary(p.problem.static_report);
+  j["meshes"]["moving"]["repair"]["summary"] = repair_summary(p.problem.moving_report);
   j["load_seconds"] = load_seconds;
   j["normalization"] = {
       {"scale", norm.scale},

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "models/error.h"
+#include "models/mesh_repair.h"
 
 namespace cmg::app {
 
@@ -121,6 +122,26 @@ std::vector<std::string> given_options(const CLI::App& app) {
   return names;
 }
 
+nlohmann::json repair_json(const MeshRepairReport& r) {
+  return {{"changed", r.changed},
+          {"open_edges_before", r.open_edges_before},
+          {"nonmanifold_edges_before", r.nonmanifold_edges_before},
+          {"misoriented_edges_before", r.misoriented_edges_before},
+          {"components", r.components},
+          {"closed_components", r.closed_components},
+          {"reoriented_triangles", r.reoriented_triangles},
+          {"snapped_vertices", r.snapped_vertices},
+          {"snap_tolerance", r.snap_tolerance},
+          {"stitched_edges", r.stitched_edges},
+          {"degenerate_triangles", r.degenerate_triangles},
+          {"filled_holes", r.filled_holes},
+          {"hole_triangles", r.hole_triangles},
+          {"merged_shells", r.merged_shells},
+          {"failed_unions", r.failed_unions},
+          {"enclosed_share", r.enclosed_share},
+          {"seconds", r.seconds}};
+}
+
 nlohmann::json mesh_json(const MeshReport& r) {
   return {{"source", r.source},
           {"triangles", r.triangles},
@@ -129,33 +150,30 @@ nlohmann::json mesh_json(const MeshReport& r) {
           {"welded_vertices", r.welded_vertices},
           {"degenerate_triangles", r.degenerate_triangles},
           {"duplicate_triangles", r.duplicate_triangles},
+          {"twin_triangles", r.twin_triangles},
           {"open_edges", r.open_edges},
           {"nonmanifold_edges", r.nonmanifold_edges},
           {"misoriented_edges", r.misoriented_edges},
           {"watertight", r.watertight()},
+          {"closed", r.closed()},
+          {"sign", to_string(r.sign)},
+          {"repair", repair_json(r.repair)},
           {"area", r.area},
           {"volume", r.volume}};
 }
 
 void check_closed_meshes(const Problem& problem) {
   for (const auto* r : {&problem.static_report, &problem.moving_report}) {
-    const char* part = r == &problem.static_report ? "static" : "moving";
-    if (r->closed()) continue;
-    // Each triangle has three edge uses; a manifold edge takes two, an open one one.
-    const double edges =
-        0.5 * (3.0 * static_cast<double>(r->triangles) + static_cast<double>(r->open_edges));
-    const double defects = static_cast<double>(r->open_edges + r->nonmanifold_edges);
-    if (edges > 0 && defects > kMaxDefectEdgeShare * edges) {
-      std::ostringstream m;
-      m << part << " mesh " << r->source << " is not a closed surface: " << r->open_edges
-        << " open and " << r->nonmanifold_edges << " non-manifold edges of about "
-        << static_cast<long long>(edges) << " (more than " << 100 * kMaxDefectEdgeShare
-        << " %), so its inside and every penetration depth are undefined; close the mesh "
-           "first (cmg inspect lists the counts)";
-      throw InputError(m.str());
+    const std::string part = r == &problem.static_report ? "static" : "moving";
+    if (r->closed() && r->sign == SignMethod::ray_parity) {
+      if (r->repair.changed)
+        std::cerr << "note: " << part << " mesh " << r->source
+                  << " repaired: " << repair_summary(*r) << "\n";
+      continue;
     }
+    require_inside(*r, part + " mesh");
     std::cerr << "warning: " << part << " mesh " << r->source << ": " << r->summary()
-              << "; the SDF sign and the depths near those edges are less certain\n";
+              << "; inside by the winding number, depths near open edges are less certain\n";
   }
 }
 

@@ -45,12 +45,11 @@ std::vector<std::string> given_options(const CLI::App& app);
 
 /// A mesh's welding and defect counts, as `cmg inspect --json` and the plan report print them.
 nlohmann::json mesh_json(const MeshReport& report);
-/// Open or non-manifold edges, as a share of a mesh's edges, beyond which `check_closed_meshes`
-/// refuses it: inside and outside, hence every penetration depth, are then undefined.
-inline constexpr double kMaxDefectEdgeShare = 0.1;
-/// Says on stderr which of the problem's meshes are not closed surfaces (the few defects real
-/// datasets have: planning goes on, with depths near them less certain) and throws InputError
-/// naming the file when a mesh's open and non-manifold edges exceed kMaxDefectEdgeShare.
+/// What repair_mesh did, as mesh_json nests it under "repair".
+nlohmann::json repair_json(const MeshRepairReport& report);
+/// Says on stderr what repair did to the problem's meshes and which are not closed surfaces
+/// (planning goes on, inside by the winding number, depths near open edges less certain);
+/// throws InputError naming the file for a mesh without an inside (require_inside).
 void check_closed_meshes(const Problem& problem);
 
 }  // namespace cmg::app

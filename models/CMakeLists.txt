@@ -1,6 +1,16 @@
-# models: mesh I/O, validation, normalization, surface sampling, built-in puzzles, problem loading.
+# models: mesh I/O, validation, repair, normalization, surface sampling, built-in puzzles, problem loading.
 file(GLOB CMG_MODELS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(cmg_models STATIC ${CMG_MODELS_SOURCES})
+list(REMOVE_ITEM CMG_MODELS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/mesh_repair.cpp)
+# CGAL (header-only; gmp/mpfr for the exact kernel) is confined to the repair translation unit, so
+# its slow compile and its -frounding-math touch nothing else.
+find_package(CGAL 5.5 REQUIRED)
+add_library(cmg_mesh_repair OBJECT mesh_repair.cpp)
+target_include_directories(cmg_mesh_repair PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cmg_mesh_repair PRIVATE CGAL::CGAL Eigen3::Eigen)
+# GCC 12 reports a false -Wmaybe-uninitialized inside CGAL's face-intersection test on the lazy
+# exact kernel (self_intersections.h, Strict_intersect_faces): silenced for this file only.
+target_compile_options(cmg_mesh_repair PRIVATE -Wno-maybe-uninitialized)
+add_library(cmg_models STATIC ${CMG_MODELS_SOURCES} $<TARGET_OBJECTS:cmg_mesh_repair>)
 target_include_directories(cmg_models PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cmg_models PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                      PRIVATE assimp::assimp OpenMP::OpenMP_CXX)
+                      PRIVATE assimp::assimp OpenMP::OpenMP_CXX gmp mpfr)

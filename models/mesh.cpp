@@ -16,6 +16,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/mesh_repair.h"
 
 namespace cmg {
 
@@ -75,6 +76,10 @@ Mesh Mesh::translated_scaled(const Eigen::Vector3d& translation, double scale) c
   return m;
 }
 
+const char* to_string(SignMethod method) {
+  return method == SignMethod::ray_parity ? "ray parity" : "winding number";
+}
+
 std::string MeshReport::summary() const {
   std::ostringstream s;
   s << triangles << " triangles, " << vertices << " vertices";
@@ -87,7 +92,12 @@ std::string MeshReport::summary() const {
     if (misoriented_edges) s << " " << misoriented_edges << " misoriented edges";
   }
   if (degenerate_triangles) s << ", " << degenerate_triangles << " degenerate triangles removed";
-  if (duplicate_triangles) s << ", " << duplicate_triangles << " duplicate triangles removed";
+  if (duplicate_triangles) {
+    s << ", " << duplicate_triangles << " duplicate triangles removed";
+    if (twin_triangles) s << " (" << twin_triangles << " opposite-winding twins)";
+  }
+  if (repair.changed) s << "; repaired: " << repair_summary(*this);
+  if (sign != SignMethod::ray_parity) s << "; sign by " << to_string(sign);
   return s.str();
 }
 
@@ -142,8 +152,10 @@ Mesh clean_mesh(const Mesh& input, MeshReport& report) {
 
   // Drop degenerate triangles (repeated index or zero area) and duplicates (same vertex set).
   Mesh out;
-  std::map<std::array<int, 3>, int> seen;
-  report.degenerate_triangles = report.duplicate_triangles = 0;
+  // Key: sorted vertex indices; value: the first triangle's parity (an even rotation of the
+  // sorted key or an odd one), so an opposite-winding twin is told from a plain duplicate.
+  std::map<std::array<int, 3>, bool> seen;
+  report.degenerate_triangles = report.duplicate_triangles = report.twin_triangles = 0;
   for (const auto& t0 : input.triangles) {
     for (int c = 0; c < 3; ++c) {
       if (t0[c] < 0 || static_cast<std::size_t>(t0[c]) >= input.vertices.size())
@@ -163,8 +175,14 @@ Mesh clean_mesh(const Mesh& input, MeshReport& report) {
     }
     std::array<int, 3> key{t[0], t[1], t[2]};
     std::sort(key.begin(), key.end());
-    if (!seen.emplace(key, 1).second) {
+    // (a, b, c) is an even permutation of its sorted order iff its smallest entry is followed
+    // (cyclically) by the middle one.
+    const int lowest = t[0] == key[0] ? 0 : (t[1] == key[0] ? 1 : 2);
+    const bool even = t[(lowest + 1) % 3] == key[1];
+    const auto [it, inserted] = seen.emplace(key, even);
+    if (!inserted) {
       ++report.duplicate_triangles;
+      report.twin_triangles += it->second != even;
       continue;
     }
     out.triangles.push_back(t);
@@ -298,7 +316,7 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
   if (clean.triangles.empty())
     throw InputError("mesh " + name + ": all " + std::to_string(raw.triangles.size()) +
                      " triangles are degenerate");
-  return clean;
+  return repair_mesh(clean, report);
 }
 
 void write_obj(const Mesh& mesh, const std::filesystem::path& file) {

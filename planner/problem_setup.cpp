@@ -64,15 +64,21 @@ PreparedProblem prepare_problem(Problem problem, const SetupConfig& config) {
   out.problem = std::move(problem);
   out.normalized = normalize(out.problem);
 
-  auto build = [&](const Mesh& mesh, SdfBuildStats& stats) {
+  // Each part's sign method follows from its repair report (ray parity only for one closed,
+  // non-overlapping surface).
+  auto build = [&](const Mesh& mesh, SignMethod sign, SdfBuildStats& stats) {
+    SdfGridConfig sdf = config.sdf;
+    sdf.sign = sign;
     if (config.cache_dir.empty())
-      return std::make_shared<const SdfGrid>(SdfGrid::build(mesh, config.sdf, &stats));
+      return std::make_shared<const SdfGrid>(SdfGrid::build(mesh, sdf, &stats));
     return std::make_shared<const SdfGrid>(
-        SdfGrid::build_cached(mesh, config.sdf, config.cache_dir, &stats));
+        SdfGrid::build_cached(mesh, sdf, config.cache_dir, &stats));
   };
-  out.static_sdf = build(out.normalized.static_part, out.static_sdf_stats);
+  out.static_sdf =
+      build(out.normalized.static_part, out.problem.static_report.sign, out.static_sdf_stats);
   if (config.oracle.reverse)
-    out.moving_sdf = build(out.normalized.moving_part, out.moving_sdf_stats);
+    out.moving_sdf =
+        build(out.normalized.moving_part, out.problem.moving_report.sign, out.moving_sdf_stats);
 
   const auto t0 = clock::now();
   // Area samples, then the feature points where polyhedra penetrate deepest (surface_sampler.h).

@@ -7,7 +7,8 @@
 //    (to float32 rounding);
 //  * all other nodes: |value - d| <= sqrt(3)/2 * spacing (less than one voxel).
 // Sign: majority vote of ray-parity along the three grid axes, which survives small holes and a
-// few non-manifold edges.
+// few non-manifold edges; or, for meshes that are not one closed surface (config.sign, set from
+// the mesh's repair report), the generalized winding number (inside iff >= 1/2).
 // Outside the grid box, value(p) = value(clamp(p)) + |p - clamp(p)| (an upper bound of the true
 // distance; the box is padded so outside points are always far from the surface).
 #include <Eigen/Core>
@@ -25,15 +26,20 @@ struct SdfGridConfig {
   double padding = 0.1;       ///< absolute padding around the mesh's bounding box (mesh units)
   int band_voxels = 3;        ///< exact-distance band half-width, in voxels
   int threads = 0;            ///< 0 = all cores (OpenMP default)
+  /// Inside test: ray parity for closed, non-overlapping surfaces (the mesh's MeshReport::sign);
+  /// the winding number otherwise. Not a user option: it follows from the mesh.
+  SignMethod sign = SignMethod::ray_parity;
 };
 
 struct SdfBuildStats {
   double seconds = 0.0;         ///< total wall time of build() (or load() on a cache hit)
   double band_seconds = 0.0;    ///< exact band
-  double sign_seconds = 0.0;    ///< ray-parity sign
+  double sign_seconds = 0.0;    ///< sign pass (ray parity or winding number)
   double far_seconds = 0.0;     ///< distance transform outside the band
   std::size_t band_nodes = 0;   ///< nodes with exact distance
   std::size_t sign_disagreements = 0;  ///< nodes where the three axis votes were not unanimous
+  SignMethod sign = SignMethod::ray_parity;  ///< how the sign was decided
+  std::size_t winding_evaluations = 0;  ///< nodes whose winding number was evaluated exactly
   bool cache_hit = false;
   std::string cache_file;       ///< empty when no cache was used
 };

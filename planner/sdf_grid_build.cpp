@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/error.h"
+#include "models/winding_number.h"
 #include "planner/sdf_grid.h"
 #include "planner/sdf_internal.h"
 
@@ -277,6 +278,50 @@ std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
   return disagreements;
 }
 
+// Pass 2 for meshes that are not one closed surface: inside iff the generalized winding number at
+// the node is >= 1/2. Band nodes are evaluated exactly. Along a row, a run of non-band nodes
+// never crosses the surface (consecutive nodes are h apart, both more than w >= h from it), and
+// there |grad w| <= L / (4 pi d^2) (L the boundary length, d the distance to the boundary), so a
+// node inherits the sign of the run's last exact node while that bound cannot carry w across
+// 1/2; otherwise it is evaluated exactly. Rows in parallel; the result does not depend on the
+// thread count.
+std::size_t winding_sign(const Mesh& mesh, const Geometry& g, const std::vector<float>& dist,
+                         float band, int threads, std::vector<std::uint8_t>& inside) {
+  const WindingNumberTree winding(mesh);
+  const double rate = winding.boundary_length() / (4.0 * 3.14159265358979323846);
+  const int rows = g.n[1] * g.n[2];
+  std::size_t evaluated = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : evaluated) num_threads(threads)
+  for (int r = 0; r < rows; ++r) {
+    const int j = r % g.n[1], k = r / g.n[1];
+    const std::size_t base = g.idx(0, j, k);
+    bool anchored = false;
+    double w_anchor = 0.0, d_anchor = 0.0, travelled = 0.0;
+    for (int i = 0; i < g.n[0]; ++i) {
+      const Eigen::Vector3d p(g.pos(0, i), g.pos(1, j), g.pos(2, k));
+      const bool in_band = dist[base + i] <= band;
+      if (anchored && !in_band) {
+        travelled += g.h;
+        const double d = d_anchor - travelled;
+        if (rate == 0.0 || (d > 0.0 && std::abs(w_anchor - 0.5) > rate * travelled / (d * d))) {
+          inside[base + i] = w_anchor >= 0.5;
+          continue;
+        }
+      }
+      const double w = winding(p);
+      ++evaluated;
+      inside[base + i] = w >= 0.5;
+      anchored = !in_band;
+      if (anchored) {
+        w_anchor = w;
+        d_anchor = rate == 0.0 ? 0.0 : winding.boundary_distance(p);
+        travelled = 0.0;
+      }
+    }
+  }
+  return evaluated;
+}
+
 // Pass 3: sq[n] = squared distance (in voxels^2) from n to the nearest band node.
 void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) {
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
@@ -422,7 +467,11 @@ SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildSt
 
   t0 = Clock::now();
   std::vector<std::uint8_t> inside(g.count(), 0);
-  const std::size_t disagreements = sign_vote(mesh, g, threads, inside);
+  std::size_t disagreements = 0, winding_evaluations = 0;
+  if (config.sign == SignMethod::winding_number)
+    winding_evaluations = winding_sign(mesh, g, grid.data_, wf, threads, inside);
+  else
+    disagreements = sign_vote(mesh, g, threads, inside);
   const double sign_seconds = since(t0);
 
   t0 = Clock::now();
@@ -474,6 +523,8 @@ SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildSt
     stats->far_seconds = far_seconds;
     stats->band_nodes = band_nodes;
     stats->sign_disagreements = disagreements;
+    stats->sign = config.sign;
+    stats->winding_evaluations = winding_evaluations;
   }
   return grid;
 }

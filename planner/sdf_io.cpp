@@ -168,6 +168,8 @@ std::uint64_t cache_key(const Mesh& mesh, const SdfGridConfig& c) {
   h = fnv1a(&c.resolution, sizeof c.resolution, h);
   h = fnv1a(&c.padding, sizeof c.padding, h);
   h = fnv1a(&c.band_voxels, sizeof c.band_voxels, h);
+  // Mixed in only for the winding number, so ray-parity grids keep their keys and cache files.
+  if (c.sign == SignMethod::winding_number) h = fnv1a("winding", 7, h);
   return fnv1a(&kVersion, sizeof kVersion, h);
 }
 
@@ -235,6 +237,7 @@ SdfGrid SdfGrid::build_cached(const Mesh& mesh, const SdfGridConfig& config,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           stats->cache_hit = true;
           stats->cache_file = file.string();
+          stats->sign = config.sign;
         }
         return g;
       }

@@ -10,6 +10,7 @@ PACKAGES=(
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libpng-dev libstb-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libbenchmark-dev libbullet-extras-dev ffmpeg parallel
+  libcgal-dev libgmp-dev libmpfr-dev
 )
 
 missing=()

@@ -48,6 +48,42 @@ TEST(Cli, InspectBuiltInSceneAsJson) {
   EXPECT_EQ(j["config"]["sdf"]["resolution"].get<int>(), 48);
 }
 
+// A double-sided box (each triangle twice, both windings) as the static part: inspect says what
+// the repair did, in text and JSON, and the sign method of each grid.
+TEST(Cli, InspectReportsTheRepair) {
+  const auto dir = test::scratch_dir("cli_inspect_repair");
+  Mesh box = test::box_mesh({-1, -1, -1}, {1, 1, 1});
+  const std::size_t n = box.triangles.size();
+  for (std::size_t t = 0; t < n; ++t) {
+    const Eigen::Vector3i f = box.triangles[t];
+    box.triangles.emplace_back(f[0], f[2], f[1]);
+  }
+  std::swap(box.triangles[0], box.triangles[n]);  // the first kept copy of one is inward
+  write_obj(box, dir / "double.obj");
+  write_obj(test::box_mesh({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}), dir / "1.obj");
+  std::ofstream(dir / "p.json") << R"({"name": "p", "static": {"mesh": "double.obj"},
+    "moving": {"mesh": "1.obj", "start": {"position": [3,0,0], "quaternion_wxyz": [1,0,0,0]},
+      "goal": {"position": [4,0,0], "quaternion_wxyz": [1,0,0,0]}}})";
+  const CliRun text = run("inspect " + (dir / "p.json").string() + kFast, "inspect_repair_text");
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("12 opposite-winding twins removed"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("triangles reoriented"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("sign by ray parity"), std::string::npos) << text.out;
+  const CliRun js = run("inspect " + (dir / "p.json").string() + " --json" + kFast,
+                        "inspect_repair_json");
+  ASSERT_EQ(js.code, 0) << js.err;
+  const auto j = nlohmann::json::parse(js.out);
+  const auto& m = j["meshes"]["static"];
+  EXPECT_EQ(m["twin_triangles"].get<int>(), 12);
+  EXPECT_TRUE(m["repair"]["changed"].get<bool>());
+  EXPECT_GE(m["repair"]["reoriented_triangles"].get<int>(), 1);
+  EXPECT_TRUE(m["closed"].get<bool>());
+  EXPECT_EQ(m["sign"].get<std::string>(), "ray parity");
+  EXPECT_NEAR(m["volume"].get<double>(), 8.0, 1e-9);
+  EXPECT_FALSE(j["meshes"]["moving"]["repair"]["changed"].get<bool>());
+  EXPECT_EQ(j["sdf"]["static"]["sign"].get<std::string>(), "ray parity");
+}
+
 TEST(Cli, InspectHumanSummaryAndHelp) {
   const CliRun r =
       run("inspect " + std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json" + kFast,
@@ -117,15 +153,20 @@ TEST(Cli, StartInCollisionIsReported) {
 }
 
 // A sphere missing one triangle (3 open edges of ~800) plans with a warning and its defects in the
-// report; a box missing one (3 of ~20) has no inside, so plan refuses it before any output.
+// report; an open sheet has no inside (winding number), so plan refuses it before any output,
+// while a sphere missing its top is planned with the winding-number sign and a warning.
 TEST(Cli, PlanNamesOpenMeshesAndRefusesOnesWithoutAnInside) {
   const auto dir = test::scratch_dir("cli_open_meshes");
+  // Without its two top rings: a rim of 24 edges, too long a hole to fill.
   Mesh holey = test::sphere_mesh({0, 0, 0}, 1.0);
-  holey.triangles.erase(holey.triangles.begin() + 40);
+  std::erase_if(holey.triangles, [&](const Eigen::Vector3i& t) {
+    return holey.vertices[t[0]].z() + holey.vertices[t[1]].z() + holey.vertices[t[2]].z() > 2.55;
+  });
   write_obj(holey, dir / "holey.obj");
-  Mesh open_box = test::box_mesh({-1, -1, -1}, {1, 1, 1});
-  open_box.triangles.pop_back();
-  write_obj(open_box, dir / "open_box.obj");
+  Mesh sheet;
+  sheet.vertices = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  sheet.triangles = {{0, 1, 2}, {0, 2, 3}};
+  write_obj(sheet, dir / "sheet.obj");
   write_obj(test::box_mesh({-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}), dir / "1.obj");
   auto instance = [&](const std::string& name, const std::string& static_mesh) {
     std::ofstream(dir / name) << R"({"name": "part", "static": {"mesh": ")" << static_mesh
@@ -140,21 +181,23 @@ TEST(Cli, PlanNamesOpenMeshesAndRefusesOnesWithoutAnInside) {
                             "open_mesh_warned");
   EXPECT_EQ(warned.code, 0) << warned.err;
   EXPECT_NE(warned.err.find("warning: static mesh"), std::string::npos) << warned.err;
-  EXPECT_NE(warned.err.find("3 open edges"), std::string::npos) << warned.err;
+  EXPECT_NE(warned.err.find("24 open edges"), std::string::npos) << warned.err;
+  EXPECT_NE(warned.err.find("winding number"), std::string::npos) << warned.err;
   std::ifstream in(dir / "holey" / "part.path.json");
   ASSERT_TRUE(in);
   const auto report = nlohmann::json::parse(in);
-  EXPECT_EQ(report["problem"]["meshes"]["static"]["open_edges"].get<int>(), 3);
+  EXPECT_EQ(report["problem"]["meshes"]["static"]["open_edges"].get<int>(), 24);
+  EXPECT_EQ(report["problem"]["meshes"]["static"]["sign"].get<std::string>(), "winding number");
   EXPECT_FALSE(report["problem"]["meshes"]["static"]["watertight"].get<bool>());
   EXPECT_TRUE(report["problem"]["meshes"]["moving"]["watertight"].get<bool>());
 
-  const CliRun refused = run("plan " + instance("open_box.json", "open_box.obj") + " --out " +
-                                 (dir / "open_box").string() + plan_args,
+  const CliRun refused = run("plan " + instance("sheet.json", "sheet.obj") + " --out " +
+                                 (dir / "sheet").string() + plan_args,
                              "open_mesh_refused");
   EXPECT_EQ(refused.code, 2) << refused.err;
-  EXPECT_NE(refused.err.find("not a closed surface"), std::string::npos) << refused.err;
-  EXPECT_NE(refused.err.find("open_box.obj"), std::string::npos) << refused.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "open_box"));
+  EXPECT_NE(refused.err.find("has no inside"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("sheet.obj"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "sheet"));
 }
 
 }  // namespace
