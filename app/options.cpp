@@ -173,7 +173,8 @@ void check_closed_meshes(const Problem& problem) {
     }
     require_inside(*r, part + " mesh");
     std::cerr << "warning: " << part << " mesh " << r->source << ": " << r->summary()
-              << "; inside by the winding number, depths near open edges are less certain\n";
+              << "; inside by the winding number (the surface is open, or shells overlap or "
+                 "self-intersect), depths near those places are less certain\n";
   }
 }
 

@@ -134,7 +134,8 @@ TEST(MeshRepair, SmallGapIsStitched) {
   EXPECT_EQ(report.sign, SignMethod::ray_parity);
   EXPECT_EQ(m.vertices.size(), 8u);
   EXPECT_NEAR(m.volume(), 1.0, 1e-4);
-  EXPECT_LE(report.repair.snap_tolerance, 1e-3 * std::sqrt(3.0) + 1e-9);
+  EXPECT_NEAR(report.repair.snap_tolerance, kSnapToleranceShare * box.bounds().diagonal().norm(),
+              1e-12);
 }
 
 // A sphere missing one triangle: the hole is small (perimeter 0.8 of a diagonal of 3.5), so its
