@@ -11,6 +11,7 @@ PACKAGES=(
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libpng-dev libstb-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libbenchmark-dev libbullet-extras-dev ffmpeg parallel
+  libcgal-dev libgmp-dev libmpfr-dev
   chromium
 )
 # Node.js and npm for the viewer: Debian's, unless node and npm are already there (another build
