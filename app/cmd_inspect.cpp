@@ -56,10 +56,61 @@ json clearance_json(const PreparedProblem& p, const Pose& pose) {
   return j;
 }
 
+json vector_json(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+json box_json(const std::optional<Eigen::AlignedBox3d>& b) {
+  if (!b) return nullptr;
+  return {{"min", vector_json(b->min())}, {"max", vector_json(b->max())}};
+}
+
+// What a problem file says beyond the parts and poses: the path files' frame, OMPL.app's volume
+// and [benchmark] defaults, and the keys that are read but not used.
+json problem_file_json(const Problem& p, const NormalizedProblem& n) {
+  auto optional = [](const auto& v) { return v ? json(*v) : json(nullptr); };
+  return {{"pose_frame", p.path_frame.name},
+          {"pose_frame_offset", vector_json(p.path_frame.offset)},
+          {"volume", box_json(p.position_bounds)},
+          {"centroid_bounds_normalized", box_json(n.centroid_bounds)},
+          {"time_limit", optional(p.time_limit)},
+          {"mem_limit", optional(p.mem_limit)},
+          {"run_count", optional(p.run_count)},
+          {"ignored_keys", p.ignored_keys}};
+}
+
+void print_problem_file(const json& pr) {
+  if (pr["pose_frame"] != "mesh") {
+    const auto& c = pr["pose_frame_offset"];
+    std::printf(
+        "frame     path poses in %s: the robot mesh shifted by its vertex mean (%.9g %.9g %.9g)\n",
+        pr["pose_frame"].get<std::string>().c_str(), c[0].get<double>(), c[1].get<double>(),
+        c[2].get<double>());
+  }
+  if (!pr["volume"].is_null()) {
+    const auto &lo = pr["volume"]["min"], &hi = pr["volume"]["max"];
+    const auto &nlo = pr["centroid_bounds_normalized"]["min"],
+               &nhi = pr["centroid_bounds_normalized"]["max"];
+    std::printf(
+        "volume    state position in [%.6g, %.6g] x [%.6g, %.6g] x [%.6g, %.6g]; sampling box of "
+        "the centroid (normalized) [%.4g, %.4g] x [%.4g, %.4g] x [%.4g, %.4g]\n",
+        lo[0].get<double>(), hi[0].get<double>(), lo[1].get<double>(), hi[1].get<double>(),
+        lo[2].get<double>(), hi[2].get<double>(), nlo[0].get<double>(), nhi[0].get<double>(),
+        nlo[1].get<double>(), nhi[1].get<double>(), nlo[2].get<double>(), nhi[2].get<double>());
+  }
+  if (!pr["time_limit"].is_null())
+    std::printf(
+        "benchmark time limit %.6g s (the default of plan --time-limit and of bench runs)\n",
+        pr["time_limit"].get<double>());
+  for (const auto& key : pr["ignored_keys"])
+    std::printf("ignored   %s\n", key.get<std::string>().c_str());
+}
+
 void print_human(const json& j) {
   const auto& pr = j["problem"];
   std::printf("problem   %s (%s)\n", pr["name"].get<std::string>().c_str(),
               pr["file"].get<std::string>().c_str());
+  print_problem_file(pr);
   for (const char* part : {"static", "moving"}) {
     const auto& m = j["meshes"][part];
     std::printf("%-9s %zu triangles, %zu vertices, %s", part, m["triangles"].get<std::size_t>(),
@@ -125,6 +176,7 @@ int run_inspect(const InspectOptions& o) {
                   {"category", p.problem.category},
                   {"units", p.problem.units},
                   {"puzzle", p.problem.puzzle}};
+  j["problem"].update(problem_file_json(p.problem, p.normalized));
   j["meshes"] = {{"static", mesh_json(p.problem.static_report)},
                  {"moving", mesh_json(p.problem.moving_report)}};
   j["load_seconds"] = load_seconds;
@@ -159,7 +211,8 @@ Runner register_inspect(CLI::App& root) {
   CLI::App* sub = root.add_subcommand(
       "inspect",
       "Load a problem; report meshes, normalization, SDF build and start/goal clearance");
-  sub->add_option("problem", opts->problem_file, "instance.json or scene file")
+  sub->add_option("problem", opts->problem_file,
+                  "instance.json, scene file or OMPL.app problem file (.cfg)")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_flag("--json", opts->json_output, "print the report as JSON on stdout");

@@ -2,6 +2,7 @@
 // and its JSON report (also on failure or Ctrl-C).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -41,6 +42,22 @@ json normalization_json(const Normalization& n) {
           {"moving_offset", {n.moving_offset.x(), n.moving_offset.y(), n.moving_offset.z()}}};
 }
 
+// An OMPL.app problem's [benchmark] time_limit is the default of --time-limit. Says on stderr
+// which limit the search gets and where it comes from; returns that source for the report.
+std::string apply_problem_time_limit(const Problem& problem, const PlanOptions& o,
+                                     PlannerConfig& pc) {
+  std::string source = "default";
+  if (std::find(o.given.begin(), o.given.end(), "--time-limit") != o.given.end())
+    source = "--time-limit";
+  else if (problem.time_limit) {
+    pc.time_limit = *problem.time_limit;
+    source = problem.source_file.filename().string() + " [benchmark] time_limit";
+  }
+  std::fprintf(stderr, "plan: time limit %s s (%s)\n", message_number(pc.time_limit).c_str(),
+               source.c_str());
+  return source;
+}
+
 int run_plan(PlanOptions& o) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -55,6 +72,7 @@ int run_plan(PlanOptions& o) {
   Problem problem = load_problem(o.problem_file);
   check_closed_meshes(problem);
   const double load_s = since(t0);
+  const std::string time_limit_source = apply_problem_time_limit(problem, o, pc);
   const std::string stem = problem.name.empty() ? "path" : problem.name;
   const std::filesystem::path out_dir =
       o.out_dir.empty() ? std::filesystem::path("out") /
@@ -70,12 +88,18 @@ int run_plan(PlanOptions& o) {
   const Config start = pose_to_config(p.normalized.start);
   const Config goal = pose_to_config(p.normalized.goal);
   if (auto_ws) pc.workspace = auto_workspace(start, goal);
+  // An OMPL.app volume bounds the samples unless --workspace says otherwise.
+  const bool volume_ws = auto_ws && p.normalized.centroid_bounds.has_value();
+  if (volume_ws)
+    pc.workspace_box =
+        ChartBounds{p.normalized.centroid_bounds->min(), p.normalized.centroid_bounds->max()};
 
   json report;
   report["format"] = "cmg-path-1";
   report["planner"] = pc.planner;
   report["seed"] = pc.seed;
   report["problem_file"] = std::filesystem::absolute(o.problem_file).string();
+  report.update(p.problem.path_frame.to_json());  // the frame of the path file's poses
   report["problem"] = {{"name", p.problem.name},
                        {"category", p.problem.category},
                        {"units", p.problem.units},
@@ -95,7 +119,8 @@ int run_plan(PlanOptions& o) {
   report["parameters"]["repair_edge_limit"] = o.repair.edge_limit;
   report["parameters"]["exact_retries"] = o.exact_retries;
   report["parameters"]["exact_accept"] = o.exact_accept;
-  report["parameters"]["workspace_rule"] = auto_ws ? "auto" : "given";
+  report["parameters"]["workspace_rule"] = volume_ws ? "volume" : auto_ws ? "auto" : "given";
+  report["parameters"]["time_limit_source"] = time_limit_source;
   report["normalization"] = normalization_json(norm);
   report["start_clearance"] =
       p.oracle->combined_clearance(p.normalized.start.isometry()) / norm.scale;
@@ -216,14 +241,14 @@ int run_plan(PlanOptions& o) {
                     o.exact_accept * p.oracle->config().delta / norm.scale, attempts.size());
       result.message = why;
     }
-    write_path(best.path, path_file);
+    write_path(best.path, path_file, p.problem.path_frame);
   }
   if (best.interrupted) result.status = PlanStatus::kAbort;  // its path is written, unchecked
   // Ctrl-C during a retry keeps the earlier, checked path (beyond delta by its exact check).
   if (interrupt.interrupted() && beyond_delta)
     result.message += " (Ctrl-C stopped the exact-check retries)";
   if (o.tree && !result.tree.empty()) {
-    const std::string text = tree_text(result, norm);
+    const std::string text = tree_text(result, norm, p.problem.path_frame);
     write_file_atomic(out_dir / (stem + ".tree"), text);
     report["tree_file"] = std::filesystem::absolute(out_dir / (stem + ".tree")).string();
   }
@@ -257,7 +282,7 @@ int run_plan(PlanOptions& o) {
     rc.cache_dir = setup.cache_dir;
     rc.threads = setup.sdf.threads;
     rc.goal_test = pc.goal_test;
-    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file), rc, interrupt.flag());
+    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");
     write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
     report["verification"] = {{"verdict", rr.verdict}, {"report_file", replay_file.string()}};
@@ -270,7 +295,7 @@ int run_plan(PlanOptions& o) {
   if (solved && o.render) {
 #ifdef CMG_HAVE_RENDER
     const auto strip_file = out_dir / (stem + ".strip.png");
-    render_strip(p, read_path(path_file), RenderConfig{}, strip_file);
+    render_strip(p, read_path(path_file, p.problem.path_frame), RenderConfig{}, strip_file);
     report["strip_file"] = strip_file.string();
     std::printf("  strip %s\n", strip_file.string().c_str());
 #else

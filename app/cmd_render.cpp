@@ -137,14 +137,15 @@ int run_render(RenderOptions& o) {
   c.labels = !o.no_labels;
   validate(c);
 
-  const Path path = read_path(o.path_file);
   nlohmann::json sidecar = nlohmann::json::object();
   if (o.problem_file.empty() || std::filesystem::exists(sidecar_file(o.path_file)))
     sidecar = read_sidecar(o.path_file);
   apply_sidecar_setup(sidecar, *o.app, o.setup);
   const SetupConfig setup = resolve(o.setup);
   const std::filesystem::path problem_file = problem_of(o, sidecar);
-  PreparedProblem p = prepare_problem(load_problem(problem_file), setup);
+  Problem problem = load_problem(problem_file);
+  const Path path = read_path(o.path_file, sidecar_path_frame(sidecar, problem.path_frame));
+  PreparedProblem p = prepare_problem(std::move(problem), setup);
   nlohmann::json record = render_json(o, c, problem_file);
   record["setup"] = to_json(setup);
   // Beside the output: <sequence folder>.json, else <strip>.json or <video>.json.
@@ -229,7 +230,8 @@ Runner register_render(CLI::App& root) {
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--problem", o->problem_file,
-                  "problem file (default: the sidecar's problem_file)");
+                  "problem file (instance.json, scene or OMPL.app .cfg; default: the sidecar's "
+                  "problem_file; the sidecar is then optional)");
   // Options that show their default in --help.
   auto opt = [sub](const char* name, auto& value, const char* help, const char* group) {
     sub->add_option(name, value, help)->capture_default_str()->group(group);

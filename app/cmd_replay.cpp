@@ -24,6 +24,7 @@ using nlohmann::json;
 
 struct ReplayOptions {
   std::string path_file;
+  std::string problem_file;  ///< overrides the sidecar's; the sidecar is then optional
   std::string report_file;
   std::string mjcf_file;
   std::string cache_dir;
@@ -95,11 +96,17 @@ int run_replay(ReplayOptions o) {
   validate(c);
   check_dynamic_options(o);
   app::validate(o.exact);
-  const Path path = read_path(o.path_file);
-  const json sidecar = read_sidecar(o.path_file);
-  const std::filesystem::path problem_file = sidecar_problem_file(sidecar, o.path_file);
+  // With --problem the sidecar is optional (OMPL.app's shipped .path files have none).
+  json sidecar = json::object();
+  if (o.problem_file.empty() || std::filesystem::exists(sidecar_file(o.path_file)))
+    sidecar = read_sidecar(o.path_file);
+  const std::filesystem::path problem_file =
+      o.problem_file.empty() ? sidecar_problem_file(sidecar, o.path_file, "; or pass --problem")
+                             : std::filesystem::path(o.problem_file);
   Problem problem = load_problem(problem_file);
   check_closed_meshes(problem);
+  const PathFrame frame = sidecar_path_frame(sidecar, problem.path_frame);
+  const Path path = read_path(o.path_file, frame);
 
   SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));
   if (o.sdf_resolution > 0) setup.sdf.resolution = o.sdf_resolution;
@@ -141,6 +148,8 @@ int run_replay(ReplayOptions o) {
   }
   j["exact_check"] = exact;
   j["path_file"] = std::filesystem::absolute(o.path_file).string();
+  j["problem_file"] = std::filesystem::absolute(problem_file).string();
+  j.update(frame.to_json());
   j["setup"] = to_json(setup);
   j["replay_config"] = {{"max_step", c.max_step},
                         {"max_rotation", c.max_rotation},
@@ -181,8 +190,13 @@ Runner register_replay(CLI::App& root) {
       "replay",
       "Prove a path: check every pose with the SDF oracle, MuJoCo and FCL (and optionally a "
       "dynamic MuJoCo run); exit 0 when it passes, 1 when it fails, 2 for bad input");
-  sub->add_option("path", o->path_file, "path file (its sidecar <path>.json names the problem)")
+  sub->add_option("path", o->path_file,
+                  "path file (its sidecar <path>.json names the problem, or give --problem)")
       ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--problem", o->problem_file,
+                  "problem file (instance.json, scene or OMPL.app .cfg) instead of the sidecar's; "
+                  "the sidecar is then optional")
       ->check(CLI::ExistingFile);
   sub->add_flag("--dynamic", c.dynamic,
                 "also drag the part along the path through a weld in a dynamic MuJoCo run");

@@ -126,7 +126,7 @@ PlannerConfig resolve_planner(const PlanOptions& o) {
 }
 
 void add_plan_options(CLI::App& app, PlanOptions& o) {
-  app.add_option("problem", o.problem_file, "instance.json or scene file")
+  app.add_option("problem", o.problem_file, "instance.json, scene file or OMPL.app problem file (.cfg)")
       ->required()
       ->check(CLI::ExistingFile);
   auto& c = o.planner;

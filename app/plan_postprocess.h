@@ -41,7 +41,8 @@ Processed postprocess(const PreparedProblem& problem, const StateValidity& valid
 nlohmann::json attempt_json(std::uint64_t seed, const PlanResult& result, const Processed& p);
 
 /// The explored tree as text: one node per line, "parent x y z qx qy qz qw" in input units and
-/// frame (docs/formats.md).
-std::string tree_text(const PlanResult& result, const Normalization& normalization);
+/// the path files' frame (docs/formats.md).
+std::string tree_text(const PlanResult& result, const Normalization& normalization,
+                      const PathFrame& frame);
 
 }  // namespace cmg::app

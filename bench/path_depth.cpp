@@ -62,13 +62,14 @@ int main(int argc, char** argv) {
                "that they agree");
   CLI11_PARSE(app, argc, argv);
   try {
-    const Path path = read_path(path_file);
     const nlohmann::json sidecar = read_sidecar(path_file);
     const std::filesystem::path problem_file = sidecar_problem_file(sidecar, path_file);
     SetupConfig setup = sim::setup_from_json(sidecar.value("setup", nlohmann::json()));
     setup.cache_dir = default_cache_dir();
     if (resolution > 0) setup.sdf.resolution = resolution;
     const PreparedProblem pp = prepare_problem(load_problem(problem_file), setup);
+    const Path path =
+        read_path(path_file, sidecar_path_frame(sidecar, pp.problem.path_frame));
     const Normalization& norm = pp.normalized.normalization;
     std::vector<Config> qs;
     std::vector<double> f;

@@ -312,12 +312,12 @@ int main(int argc, char** argv) {
     Path path;
     for (const Config& q : section_best)
       path.poses.push_back(pp.normalized.normalization.to_world(config_to_pose(q)));
-    write_path(path, a.write_path);
-    const nlohmann::json sidecar = {
-        {"format", "cmg-path-1"},
-        {"planner", "tunnel-probe"},
-        {"problem_file", std::filesystem::absolute(a.instance).string()},
-        {"setup", to_json(sc)}};
+    write_path(path, a.write_path, pp.problem.path_frame);
+    nlohmann::json sidecar = {{"format", "cmg-path-1"},
+                              {"planner", "tunnel-probe"},
+                              {"problem_file", std::filesystem::absolute(a.instance).string()},
+                              {"setup", to_json(sc)}};
+    sidecar.update(pp.problem.path_frame.to_json());
     write_file_atomic(sidecar_file(a.write_path), sidecar.dump(2) + "\n");
   }
   if (a.extend_test) run_extend_test(a, oracle, section_best);

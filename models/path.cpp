@@ -9,10 +9,49 @@
 
 namespace cmg {
 
-void write_path(const Path& path, const std::filesystem::path& file) {
+Pose PathFrame::to_file(const Pose& mesh_pose) const {
+  Pose p = mesh_pose;
+  p.position += mesh_pose.orientation * offset;
+  return p;
+}
+
+Pose PathFrame::from_file(const Pose& file_pose) const {
+  Pose p = file_pose;
+  p.position -= file_pose.orientation * offset;
+  return p;
+}
+
+nlohmann::json PathFrame::to_json() const {
+  return {{"pose_frame", name}, {"pose_frame_offset", {offset.x(), offset.y(), offset.z()}}};
+}
+
+PathFrame sidecar_path_frame(const nlohmann::json& sidecar, const PathFrame& fallback) {
+  if (!sidecar.is_object() || !sidecar.contains("pose_frame")) return fallback;
+  const nlohmann::json& name = sidecar["pose_frame"];
+  if (!name.is_string() || (name != "mesh" && name != "omplapp_state"))
+    throw InputError("path sidecar: \"pose_frame\" must be \"mesh\" or \"omplapp_state\", got " +
+                     name.dump());
+  PathFrame frame;
+  frame.name = name.get<std::string>();
+  const nlohmann::json offset = sidecar.value("pose_frame_offset", nlohmann::json());
+  if (!offset.is_array() || offset.size() != 3 ||
+      !std::all_of(offset.begin(), offset.end(), [](const nlohmann::json& x) {
+        return x.is_number() && std::isfinite(x.get<double>());
+      }))
+    throw InputError("path sidecar: \"pose_frame_offset\" must be 3 finite numbers, got " +
+                     offset.dump());
+  frame.offset = {offset[0].get<double>(), offset[1].get<double>(), offset[2].get<double>()};
+  if (frame.name == "mesh" && frame.offset != Eigen::Vector3d::Zero())
+    throw InputError("path sidecar: pose_frame \"mesh\" has a non-zero pose_frame_offset " +
+                     offset.dump());
+  return frame;
+}
+
+void write_path(const Path& path, const std::filesystem::path& file, const PathFrame& frame) {
   std::ostringstream s;
   s.precision(17);
-  for (const auto& p : path.poses) {
+  for (const auto& mesh_pose : path.poses) {
+    const Pose p = frame.to_file(mesh_pose);
     const auto& q = p.orientation;
     s << p.position.x() << ' ' << p.position.y() << ' ' << p.position.z() << ' ' << q.x() << ' '
       << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
@@ -20,7 +59,7 @@ void write_path(const Path& path, const std::filesystem::path& file) {
   write_file_atomic(file, s.str());
 }
 
-Path read_path(const std::filesystem::path& file) {
+Path read_path(const std::filesystem::path& file, const PathFrame& frame) {
   std::istringstream in(read_file(file));
   Path path;
   std::string line;
@@ -52,7 +91,7 @@ Path read_path(const std::filesystem::path& file) {
                        ": quaternion is not unit (norm " + std::to_string(norm) + ")");
     Pose p = Pose::from_wxyz({v[0], v[1], v[2]}, v[6], v[3], v[4], v[5]);
     p.orientation.normalize();
-    path.poses.push_back(p);
+    path.poses.push_back(frame.from_file(p));
   }
   if (path.poses.empty()) throw InputError("path file " + file.string() + " has no poses");
   return path;

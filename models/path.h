@@ -16,13 +16,37 @@ struct Path {
   std::vector<Pose> poses;
 };
 
-/// Writes the text file atomically; 17 significant digits, so reading back is exact.
-void write_path(const Path& path, const std::filesystem::path& file);
+/// The frame of a path file's poses (docs/formats.md, "Path frames"). A file pose (R, t) puts the
+/// moving mesh's point p at R (p - offset) + t: "mesh" (instance.json problems) has offset 0, so
+/// file poses are mesh-frame poses; "omplapp_state" (OMPL.app problem files) has the robot's
+/// vertex mean as offset, so the file is OMPL.app's state path and plays in OMPL.app unchanged.
+/// The one conversion between the poses everything else uses and the poses in files.
+struct PathFrame {
+  std::string name = "mesh";
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< moving mesh frame, input units
+
+  /// Mesh-frame pose (R, x) -> file pose (R, x + R offset).
+  Pose to_file(const Pose& mesh_pose) const;
+  /// File pose (R, t) -> mesh-frame pose (R, t - R offset).
+  Pose from_file(const Pose& file_pose) const;
+  /// The sidecar keys that name it: {"pose_frame": name, "pose_frame_offset": [x, y, z]}.
+  nlohmann::json to_json() const;
+};
+
+/// The frame a path file's sidecar names ("pose_frame", "pose_frame_offset"), else `fallback`
+/// (no sidecar, or one written before the key existed: the problem's own frame). InputError for
+/// an unknown frame name or a malformed offset.
+PathFrame sidecar_path_frame(const nlohmann::json& sidecar, const PathFrame& fallback);
+
+/// Writes the text file atomically; 17 significant digits, so reading back is exact. Poses are
+/// mesh-frame poses, written in `frame`.
+void write_path(const Path& path, const std::filesystem::path& file, const PathFrame& frame = {});
 
 /// Reads a path file. Blank lines and lines starting with '#' are skipped. Throws InputError
 /// naming the file and line for: not 7 numbers, non-finite values, a quaternion whose norm is
 /// off by more than 1e-4 (text may be rounded; it is renormalized), or no poses at all.
-Path read_path(const std::filesystem::path& file);
+/// The poses are returned as mesh-frame poses, converted from `frame`.
+Path read_path(const std::filesystem::path& file, const PathFrame& frame = {});
 
 /// "<file>.json", the sidecar that describes the path.
 std::filesystem::path sidecar_file(const std::filesystem::path& path_file);

@@ -6,6 +6,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/omplapp_problem.h"
 #include "models/puzzles.h"
 
 namespace cmg {
@@ -98,6 +99,7 @@ Problem load_problem(const std::filesystem::path& file) {
   const std::string name = file.string();
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) throw InputError("problem file not found: " + name);
+  if (is_omplapp_problem_file(file)) return load_omplapp_problem(file);
   json root;
   try {
     root = json::parse(read_file(file));
@@ -201,6 +203,13 @@ NormalizedProblem normalize(const Problem& problem) {
   out.moving_part = problem.moving_mesh.translated_scaled(-out.normalization.moving_offset, s);
   out.start = out.normalization.to_normalized(problem.start);
   out.goal = out.normalization.to_normalized(problem.goal);
+  if (problem.position_bounds) {
+    // The centroid sits at t + R (m - c) for a path-frame position t: within |m - c| of it.
+    const double reach = (out.normalization.moving_offset - problem.path_frame.offset).norm();
+    const Eigen::Vector3d widen = Eigen::Vector3d::Constant(reach);
+    out.centroid_bounds = Eigen::AlignedBox3d(s * (problem.position_bounds->min() - widen - center),
+                                              s * (problem.position_bounds->max() + widen - center));
+  }
   // The oracle transforms its samples in single precision, and edge checks and step counts scale
   // with the distance, so far poses are not checked meaningfully: a goal at 1e30 gave a
   // "re-validated" two-pose path (the step count overflowed: 2 checks over 1e30 units).

@@ -3,9 +3,12 @@
 // (format: docs/formats.md), and its normalization into the unit sphere.
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "models/mesh.h"
+#include "models/path.h"
 #include "models/pose.h"
 
 namespace cmg {
@@ -26,10 +29,24 @@ struct Problem {
   MeshReport moving_report;
   Pose start;  ///< moving mesh frame -> world, assembled
   Pose goal;   ///< moving mesh frame -> world, disassembled
+
+  /// The frame of this problem's path files: "mesh" for instance.json, OMPL.app's state frame
+  /// (offset = the robot's vertex mean) for an OMPL.app problem file.
+  PathFrame path_frame;
+  /// Bounds of the path frame's position (input units): an OMPL.app problem's `volume`, the box
+  /// its planners sample the state's position in. Unset for instance.json.
+  std::optional<Eigen::AlignedBox3d> position_bounds;
+  /// An OMPL.app problem's [benchmark] defaults (unset for instance.json).
+  std::optional<double> time_limit;  ///< seconds per run
+  std::optional<double> mem_limit;   ///< MB per run
+  std::optional<int> run_count;      ///< runs per planner
+  /// Known OMPL.app keys that cmg does not use, as "[section] key = value (line N)".
+  std::vector<std::string> ignored_keys;
 };
 
-/// Loads an instance.json or a scene file. Throws InputError (with the file, key and value) for
-/// unknown keys, missing keys, wrong types, NaN or non-unit quaternions and unusable meshes.
+/// Loads a problem: an OMPL.app problem file (`.cfg`, models/omplapp_problem.h) or else an
+/// instance.json or scene file. Throws InputError (with the file, key and value) for unknown
+/// keys, missing keys, wrong types, NaN or non-unit quaternions and unusable meshes.
 Problem load_problem(const std::filesystem::path& file);
 
 /// Parses a pose object {"position": [x,y,z], "quaternion_wxyz": [w,x,y,z]}; `where` names it in
@@ -59,6 +76,10 @@ struct NormalizedProblem {
   Pose start;        ///< pose of the moving centroid frame
   Pose goal;
   Normalization normalization;
+  /// Bounds of the moving centroid's position (normalized) from Problem::position_bounds,
+  /// widened by the distance between the centroid and the path frame's origin so that every
+  /// orientation is covered. Unset when the problem has no position bounds.
+  std::optional<Eigen::AlignedBox3d> centroid_bounds;
 };
 
 NormalizedProblem normalize(const Problem& problem);

@@ -280,10 +280,11 @@ PlanResult plan_ompl(const ClearanceOracle& oracle, const Config& start, const C
   try {
     auto space = std::make_shared<ob::SE3StateSpace>();
     ob::RealVectorBounds bounds(3);
-    const double margin = 0.05 * config.workspace;  // start and goal strictly inside
+    const ChartBounds box = translation_bounds(config);
     for (int i = 0; i < 3; ++i) {
-      bounds.setLow(i, std::min(-config.workspace, std::min(start[i], goal[i]) - margin));
-      bounds.setHigh(i, std::max(config.workspace, std::max(start[i], goal[i]) + margin));
+      const double margin = 0.05 * (box.hi[i] - box.lo[i]) / 2;  // start and goal strictly inside
+      bounds.setLow(i, std::min(box.lo[i], std::min(start[i], goal[i]) - margin));
+      bounds.setHigh(i, std::max(box.hi[i], std::max(start[i], goal[i]) + margin));
     }
     space->setBounds(bounds);
     auto si = std::make_shared<ob::SpaceInformation>(space);

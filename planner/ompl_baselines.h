@@ -19,8 +19,8 @@ std::vector<std::string> ompl_planner_names();
 bool is_ompl_planner(const std::string& name);
 
 /// Plans with the OMPL planner config.planner from start to goal (normalized chart, oracle
-/// frame). Uses time_limit, seed (ompl::RNG::setSeed, global), workspace (translation bounds
-/// [-w, w]^3, widened to contain start and goal) and path_resolution; ignores threads, batch,
+/// frame). Uses time_limit, seed (ompl::RNG::setSeed, global), translation_bounds (the
+/// workspace box, else [-w, w]^3; widened to contain start and goal) and path_resolution; ignores threads, batch,
 /// max_iterations and the CMG-specific parameters. Optimizing planners (PRMstar, BITstar) stop at
 /// their first solution. `interrupt` (may be null) stops the search (status kAbort). The path
 /// samples the certified slerp motions every path_resolution of travel and at most 0.02 rad apart:

@@ -31,6 +31,14 @@ double auto_workspace(const Config& start, const Config& goal) {
          1.0;
 }
 
+ChartBounds translation_bounds(const PlannerConfig& config) {
+  if (config.workspace_box) return *config.workspace_box;
+  ChartBounds b;
+  b.lo = Eigen::Vector3d::Constant(-config.workspace);
+  b.hi = Eigen::Vector3d::Constant(config.workspace);
+  return b;
+}
+
 const char* to_string(PlanStatus s) {
   switch (s) {
     case PlanStatus::kUnknown:
@@ -75,6 +83,14 @@ void validate(const PlannerConfig& c) {
   positive(c.refine_factor, "--refine-factor");
   positive(c.refine_scale, "--refine-scale");
   positive(c.workspace, "--workspace");
+  if (c.workspace_box) {
+    // The limit of --workspace (sparse cells and float poses hold within it).
+    const ChartBounds& b = *c.workspace_box;
+    if (!b.lo.allFinite() || !b.hi.allFinite() || !(b.lo.array() < b.hi.array()).all() ||
+        !(b.lo.cwiseAbs().maxCoeff() <= 1e4) || !(b.hi.cwiseAbs().maxCoeff() <= 1e4))
+      throw InputError(
+          "the workspace box must have lo < hi on each axis within +-10000 normalized units");
+  }
   positive(c.path_resolution, "path resolution");
   if (!(c.goal_bias >= 0 && c.uniform_fraction >= 0 && c.goal_bias + c.uniform_fraction <= 1))
     throw InputError("--goal-bias and --uniform-fraction must be >= 0 and sum to <= 1");
@@ -207,9 +223,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   const ContactExtender extender(sv, ec);
   const int threads = config.threads > 0 ? config.threads : omp_get_max_threads();
 
-  ChartBounds bounds;
-  bounds.lo = Eigen::Vector3d::Constant(-config.workspace);
-  bounds.hi = Eigen::Vector3d::Constant(config.workspace);
+  const ChartBounds bounds = translation_bounds(config);
   SubdivisionSampler sampler(bounds);
   // Work is counted from the oracle's counters (deterministic, and proportional to time), so the
   // refine schedule T_refine * factor < T_expand does not depend on the machine or threads.

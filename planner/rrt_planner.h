@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct PlannerConfig {
   /// Translation box half-width (normalized units) of the samples and of cmg's root box.
   /// `cmg plan` resolves its default "auto" with auto_workspace().
   double workspace = 1.0;
+  /// An axis-aligned translation box (normalized units, oracle frame) that replaces the cube
+  /// +-workspace when set: `cmg plan` sets it from an OMPL.app problem's volume
+  /// (NormalizedProblem::centroid_bounds) unless --workspace is given.
+  std::optional<ChartBounds> workspace_box;
   double goal_bias = 0.0;         ///< probability that a sample is the goal itself
   double uniform_fraction = 0.0;  ///< cmg: probability of a uniform instead of a box sample
   /// Probability that an extension starts from a node of a thinly filled translation cell
@@ -139,6 +144,10 @@ bool check_endpoints(const StateValidity& validity, const Config& start, const C
 /// max(1, |start xyz|_inf, |goal xyz|_inf) + 1. The margin lets samples pull the part clear of
 /// the assembly and past the goal; docs/planner.md, "Workspace", has the measurements.
 double auto_workspace(const Config& start, const Config& goal);
+
+/// The translation bounds of the samples (and of cmg's root box, and OMPL's state space):
+/// workspace_box when set, else the cube +-workspace.
+ChartBounds translation_bounds(const PlannerConfig& config);
 
 /// Throws InputError for an unknown planner name or impossible parameters.
 void validate(const PlannerConfig& config);

@@ -69,7 +69,14 @@ std::string markdown_report(const SweepData& d) {
   o << d.results.size() << " of " << d.expected << " runs finished";
   if (d.results.size() < d.expected) o << " (**" << d.expected - d.results.size() << " missing**)";
   o << "; " << s.seeds.size() << " seed(s) per instance and planner, time limit " << s.time_limit_s
-    << " s (+ " << s.grace_s << " s grace), memory cap " << s.memory_limit_mb << " MB, "
+    << " s";
+  if (!s.problem_time_limits.empty()) {
+    o << " (OMPL.app problems: their [benchmark] time_limit,";
+    for (const auto& [instance, limit] : s.problem_time_limits)
+      o << " " << instance_name(instance) << " " << limit << " s";
+    o << ")";
+  }
+  o << " (+ " << s.grace_s << " s grace), memory cap " << s.memory_limit_mb << " MB, "
     << s.threads << " thread(s) per run; spec hash `" << d.spec_hash << "`.\n\n";
 
   std::map<std::string, Group> overall;

@@ -122,7 +122,7 @@ std::string ompl_log(const SweepData& d, const std::string& instance) {
   o << "\n|>>>\n";
   o << "<<<|\n" << cpu_model() << "|>>>\n";
   o << s.seeds.front() << " is the random seed\n";
-  o << num(s.time_limit_s) << " seconds per run\n";
+  o << num(s.time_limit_for(instance_file)) << " seconds per run\n";
   o << num(s.memory_limit_mb) << " MB per run\n";
   o << s.seeds.size() << " runs per planner\n";
   o << num(seconds) << " seconds spent to collect the data\n";

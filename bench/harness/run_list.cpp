@@ -12,7 +12,7 @@ using nlohmann::json;
 json run_parameters(const Run& run, const BenchSpec& spec) {
   return {{"instance", run.instance}, {"label", run.label},
           {"planner", run.planner},   {"seed", run.seed},
-          {"params", run.params},     {"time_limit_s", spec.time_limit_s},
+          {"params", run.params},     {"time_limit_s", run.time_limit_s},
           {"grace_s", spec.grace_s},  {"memory_limit_mb", spec.memory_limit_mb},
           {"threads", spec.threads},  {"replay", spec.replay}};
 }
@@ -29,6 +29,7 @@ std::vector<Run> make_run_list(const BenchSpec& spec) {
         r.label = p.label;
         r.planner = p.planner;
         r.seed = seed;
+        r.time_limit_s = spec.time_limit_for(instance);
         r.params = spec.params;
         for (const auto& [k, v] : p.params.items()) r.params[k] = v;
         r.hash = hash_hex(run_parameters(r, spec).dump());
@@ -81,7 +82,7 @@ std::vector<std::string> plan_command(const Run& run, const BenchSpec& spec,
                                    "--seed",
                                    std::to_string(run.seed),
                                    "--time-limit",
-                                   num(spec.time_limit_s),
+                                   num(run.time_limit_s),
                                    "--threads",
                                    std::to_string(spec.threads),
                                    "--out",

@@ -20,6 +20,7 @@ struct Run {
   std::string label;
   std::string planner;
   std::uint64_t seed = 1;
+  double time_limit_s = 60;  ///< BenchSpec::time_limit_for(instance)
   nlohmann::json params = nlohmann::json::object();  ///< spec params merged with planner params
 };
 

@@ -147,7 +147,6 @@ SweepSummary run_sweep(const BenchSpec& spec, const std::vector<Run>& runs,
                  "[bench] %zu runs in this shard, %zu already finished, %zu to run, %d at a time\n",
                  sum.selected, sum.skipped, pending.size(), o.jobs);
   const auto t0 = Clock::now();
-  const double deadline = spec.time_limit_s + spec.grace_s;
   std::vector<Active> active;
   std::size_t next = 0;
   auto interrupted = [&] { return o.interrupt && o.interrupt->load(); };
@@ -203,7 +202,7 @@ SweepSummary run_sweep(const BenchSpec& spec, const std::vector<Run>& runs,
       // Watchdog.
       for (auto& a : active) {
         const double el = seconds_since(a.start);
-        if (!a.term_sent && el > deadline) {
+        if (!a.term_sent && el > a.run.time_limit_s + spec.grace_s) {
           ::kill(-a.pid, SIGTERM);
           a.term_sent = true;
           a.term_time = Clock::now();

@@ -11,6 +11,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/json_integer.h"
+#include "models/omplapp_problem.h"
 
 namespace cmg::bench {
 namespace {
@@ -81,7 +82,7 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
   const std::string where = "bench spec";
   check_keys(j,
              {"name", "instances", "planners", "seeds", "time_limit_s", "grace_s",
-              "memory_limit_mb", "threads", "jobs", "replay", "params"},
+              "memory_limit_mb", "threads", "jobs", "replay", "params", "problem_time_limits"},
              where);
   BenchSpec s;
   if (j.contains("name")) s.name = get<std::string>(j, "name", where);
@@ -127,7 +128,18 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
       s.seeds = get<std::vector<std::uint64_t>>(j, "seeds", where);
     }
   }
-  if (j.contains("time_limit_s")) s.time_limit_s = get<double>(j, "time_limit_s", where);
+  if (j.contains("time_limit_s")) {
+    s.time_limit_s = get<double>(j, "time_limit_s", where);
+    s.time_limit_given = true;
+  }
+  if (j.contains("problem_time_limits")) {  // as resolve() found them (a sweep's spec.json)
+    s.problem_time_limits =
+        get<std::map<std::string, double>>(j, "problem_time_limits", where);
+    for (const auto& [instance, limit] : s.problem_time_limits)
+      if (!(limit > 0 && limit <= 1e7))
+        throw InputError(where + ": problem_time_limits[\"" + instance +
+                         "\"] must be in (0, 1e7] seconds");
+  }
   if (j.contains("grace_s")) s.grace_s = get<double>(j, "grace_s", where);
   if (j.contains("memory_limit_mb")) s.memory_limit_mb = get<double>(j, "memory_limit_mb", where);
   // Integers that fit; validate() checks their ranges.
@@ -153,11 +165,16 @@ BenchSpec load_spec(const fs::path& file) {
   }
 }
 
+double BenchSpec::time_limit_for(const std::string& instance) const {
+  const auto it = problem_time_limits.find(instance);
+  return it == problem_time_limits.end() ? time_limit_s : it->second;
+}
+
 json to_json(const BenchSpec& s) {
   json planners = json::array();
   for (const auto& p : s.planners)
     planners.push_back({{"label", p.label}, {"planner", p.planner}, {"params", p.params}});
-  return {{"name", s.name},
+  json j = {{"name", s.name},
           {"instances", s.instances},
           {"planners", planners},
           {"seeds", s.seeds},
@@ -168,6 +185,9 @@ json to_json(const BenchSpec& s) {
           {"jobs", s.jobs},
           {"replay", s.replay},
           {"params", s.params}};
+  // Only when there are any, so that the hash of every other sweep stays what it was.
+  if (!s.problem_time_limits.empty()) j["problem_time_limits"] = s.problem_time_limits;
+  return j;
 }
 
 std::vector<std::string> preset_names() {
@@ -182,6 +202,7 @@ BenchSpec preset(const std::string& name, const fs::path& dataset_dir) {
     s.planners.push_back({p, p, json::object()});
   // The paper's running time includes the SDF grid construction: build it in every run.
   s.params = {{"no-cache", true}};
+  s.time_limit_given = true;
   if (name == "quick") {
     // 10 instances x 7 planners x 2 seeds = 140 runs of at most 20 s search + ~1.5 s set-up,
     // 2 at a time: 140 * 21.5 / 2 = 1505 s ~ 25 min when nothing solves early (docs/bench.md).
@@ -233,14 +254,22 @@ BenchSpec resolve(const BenchSpec& spec) {
     for (const auto& e : fs::directory_iterator(p)) {
       if (e.is_directory() && fs::is_regular_file(e.path() / "instance.json"))
         found.push_back(e.path() / "instance.json");
-      else if (e.is_regular_file() && e.path().extension() == ".json")
+      else if (e.is_regular_file() &&
+               (e.path().extension() == ".json" || is_omplapp_problem_file(e.path())))
         found.push_back(e.path());
     }
     std::sort(found.begin(), found.end());
     if (found.empty())
-      throw InputError("folder " + given + " holds no instance (no instance.json, no *.json)");
+      throw InputError("folder " + given +
+                       " holds no instance (no instance.json, no *.json, no *.cfg)");
     for (const auto& f : found) r.instances.push_back(f.string());
   }
+  r.problem_time_limits.clear();
+  if (!r.time_limit_given)
+    for (const auto& i : r.instances)
+      if (is_omplapp_problem_file(i))
+        if (const auto limit = parse_omplapp_config(read_file(i), i).time_limit)
+          r.problem_time_limits[i] = *limit;
   std::set<std::string> names;
   for (const auto& i : r.instances)
     if (!names.insert(instance_name(i)).second)

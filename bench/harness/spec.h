@@ -3,6 +3,7 @@
 // the per-run limits. Read from JSON with strict keys, or built from a preset (quick, paper).
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -26,12 +27,19 @@ struct BenchSpec {
   std::vector<PlannerEntry> planners;
   std::vector<std::uint64_t> seeds{1};
   double time_limit_s = 60.0;     ///< `plan --time-limit` (search, refine included)
+  bool time_limit_given = false;  ///< the spec or preset sets time_limit_s (not written out)
+  /// OMPL.app problem files among the instances and their [benchmark] time_limit, the time limit
+  /// of their runs when the spec gives none (filled by resolve(); written to spec.json).
+  std::map<std::string, double> problem_time_limits;
   double grace_s = 60.0;          ///< watchdog = time limit + grace (load, SDF, post-processing)
   double memory_limit_mb = 4096;  ///< RLIMIT_AS of each run
   int threads = 1;                ///< `plan --threads` of each run
   int jobs = 1;                   ///< concurrent runs
   bool replay = false;            ///< `plan --verify` (MuJoCo replay + FCL verdict)
   nlohmann::json params = nlohmann::json::object();  ///< overrides for every planner
+
+  /// The time limit of the runs on `instance`: its problem file's, else time_limit_s.
+  double time_limit_for(const std::string& instance) const;
 };
 
 /// Strict parse: unknown keys, wrong types and impossible values throw InputError naming the key
@@ -44,9 +52,10 @@ nlohmann::json to_json(const BenchSpec& spec);
 std::vector<std::string> preset_names();
 BenchSpec preset(const std::string& name, const std::filesystem::path& dataset_dir);
 
-/// Expands folders (their instance.json, else their sorted *.json files and sub-folders holding an
-/// instance.json) and checks that every file exists. Throws InputError for missing paths, empty
-/// folders and two instances with the same name.
+/// Expands folders (their instance.json, else their sorted *.json and *.cfg files and sub-folders
+/// holding an instance.json) and checks that every file exists. Throws InputError for missing
+/// paths, empty folders and two instances with the same name. Without a spec time limit, reads
+/// the [benchmark] time_limit of the OMPL.app problem files (problem_time_limits).
 BenchSpec resolve(const BenchSpec& spec);
 
 /// Checks planner names against `known` and parameter keys the harness sets itself.
