@@ -282,7 +282,8 @@ int run_plan(PlanOptions& o) {
     rc.cache_dir = setup.cache_dir;
     rc.threads = setup.sdf.threads;
     rc.goal_test = pc.goal_test;
-    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc, interrupt.flag());
+    const sim::ReplayReport rr =
+        sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");
     write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
     report["verification"] = {{"verdict", rr.verdict}, {"report_file", replay_file.string()}};

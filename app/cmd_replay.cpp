@@ -98,8 +98,12 @@ int run_replay(ReplayOptions o) {
   app::validate(o.exact);
   // With --problem the sidecar is optional (OMPL.app's shipped .path files have none).
   json sidecar = json::object();
-  if (o.problem_file.empty() || std::filesystem::exists(sidecar_file(o.path_file)))
-    sidecar = read_sidecar(o.path_file);
+  const bool has_sidecar = std::filesystem::exists(sidecar_file(o.path_file));
+  if (!has_sidecar && o.problem_file.empty())
+    throw InputError("path sidecar not found: " + sidecar_file(o.path_file).string() +
+                     " (it names the problem; written by `cmg plan`); or give the problem with "
+                     "--problem FILE");
+  if (has_sidecar) sidecar = read_sidecar(o.path_file);
   const std::filesystem::path problem_file =
       o.problem_file.empty() ? sidecar_problem_file(sidecar, o.path_file, "; or pass --problem")
                              : std::filesystem::path(o.problem_file);

@@ -105,10 +105,9 @@ json attempt_json(std::uint64_t seed, const PlanResult& r, const Processed& p) {
            p.exact_json.is_null() ? json(nullptr) : json(p.exact_depth)}};
 }
 
-std::string tree_text(const PlanResult& result, const Normalization& norm,
-                      const PathFrame& frame) {
-  std::string text = "# cmg tree: parent x y z qx qy qz qw (input units, pose frame " +
-                     frame.name + "; parent -1 = start)\n";
+std::string tree_text(const PlanResult& result, const Normalization& norm, const PathFrame& frame) {
+  std::string text = "# cmg tree: parent x y z qx qy qz qw (input units, pose frame " + frame.name +
+                     "; parent -1 = start)\n";
   char line[256];
   for (std::size_t i = 0; i < result.tree.size(); ++i) {
     const Pose w = frame.to_file(norm.to_world(config_to_pose(result.tree[i])));

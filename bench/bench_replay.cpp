@@ -163,8 +163,8 @@ json replay_paths(const std::vector<std::string>& files, int threads) {
     c.cache_dir = default_cache_dir();
     c.threads = threads;
     const auto t0 = std::chrono::steady_clock::now();
-    const sim::ReplayReport r = sim::replay_path(
-        p, read_path(f, sidecar_path_frame(sidecar, p.problem.path_frame)), c);
+    const sim::ReplayReport r =
+        sim::replay_path(p, read_path(f, sidecar_path_frame(sidecar, p.problem.path_frame)), c);
     const double s = since(t0);
     std::printf("| %s | %zu | %s | %.2g / %.2g / %.2g | %.2g | %.2g | %d | %.1f |\n",
                 p.problem.name.c_str(), r.poses.size(), r.verdict.c_str(), r.max_penetration_sdf,

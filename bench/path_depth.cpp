@@ -68,8 +68,7 @@ int main(int argc, char** argv) {
     setup.cache_dir = default_cache_dir();
     if (resolution > 0) setup.sdf.resolution = resolution;
     const PreparedProblem pp = prepare_problem(load_problem(problem_file), setup);
-    const Path path =
-        read_path(path_file, sidecar_path_frame(sidecar, pp.problem.path_frame));
+    const Path path = read_path(path_file, sidecar_path_frame(sidecar, pp.problem.path_frame));
     const Normalization& norm = pp.normalized.normalization;
     std::vector<Config> qs;
     std::vector<double> f;

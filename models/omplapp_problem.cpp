@@ -131,7 +131,8 @@ class Reader {
                          std::to_string(it->second.line) + ")");
       if (section == "planner" || contains(kIgnoredProblemKeys, key) ||
           (section == "benchmark" && contains(kIgnoredBenchmarkKeys, key)))
-        ignored_.push_back("[" + section + "] " + key + " = " + it->second.value + " (line " +
+        ignored_.push_back("[" + section + "] " + key +
+                           (it->second.value.empty() ? "" : " = " + it->second.value) + " (line " +
                            std::to_string(number) + ")");
     }
   }

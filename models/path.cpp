@@ -93,6 +93,7 @@ Path read_path(const std::filesystem::path& file, const PathFrame& frame) {
     p.orientation.normalize();
     path.poses.push_back(frame.from_file(p));
   }
+  path.frame = frame;
   if (path.poses.empty()) throw InputError("path file " + file.string() + " has no poses");
   return path;
 }
@@ -141,18 +142,19 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
   if (!(max_translation > 0) || !(max_rotation > 0))
     throw InputError("densify needs positive step limits");
   Path out;
+  out.frame = path.frame;
   if (path.poses.empty()) return out;
   out.poses.push_back(path.poses.front());
   for (std::size_t i = 1; i < path.poses.size(); ++i) {
-    const Pose& a = path.poses[i - 1];
-    const Pose& b = path.poses[i];
+    const Pose a = path.frame.to_file(path.poses[i - 1]);
+    const Pose b = path.frame.to_file(path.poses[i]);
     const double dt = (b.position - a.position).norm();
     const double dr = a.orientation.angularDistance(b.orientation);
     const int steps =
         std::max(interpolation_steps(dt, max_translation), interpolation_steps(dr, max_rotation));
-    for (int s = 1; s <= steps; ++s) {
-      out.poses.push_back(s == steps ? b : interpolate(a, b, static_cast<double>(s) / steps));
-    }
+    for (int s = 1; s < steps; ++s)
+      out.poses.push_back(path.frame.from_file(interpolate(a, b, static_cast<double>(s) / steps)));
+    out.poses.push_back(path.poses[i]);  // exactly (the frame round trip rounds)
   }
   return out;
 }

@@ -6,15 +6,12 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "models/pose.h"
 
 namespace cmg {
-
-struct Path {
-  std::vector<Pose> poses;
-};
 
 /// The frame of a path file's poses (docs/formats.md, "Path frames"). A file pose (R, t) puts the
 /// moving mesh's point p at R (p - offset) + t: "mesh" (instance.json problems) has offset 0, so
@@ -31,6 +28,18 @@ struct PathFrame {
   Pose from_file(const Pose& file_pose) const;
   /// The sidecar keys that name it: {"pose_frame": name, "pose_frame_offset": [x, y, z]}.
   nlohmann::json to_json() const;
+};
+
+struct Path {
+  Path() = default;
+  // Not an aggregate: Path{{a, b}} stays warning-free with the frame left at its default.
+  Path(std::vector<Pose> mesh_poses, PathFrame file_frame = {})
+      : poses(std::move(mesh_poses)), frame(std::move(file_frame)) {}
+
+  std::vector<Pose> poses;  ///< mesh-frame poses
+  /// The frame of the file the poses were read from: the motion between two poses moves its
+  /// origin straight (lerp) while the orientation turns (slerp), as OMPL.app interpolates states.
+  PathFrame frame;
 };
 
 /// The frame a path file's sidecar names ("pose_frame", "pose_frame_offset"), else `fallback`
@@ -62,7 +71,9 @@ std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
 
 /// Linear interpolation of position and slerp of orientation between poses, so that no two
 /// consecutive poses differ by more than `max_translation` (input units) or `max_rotation`
-/// (radians). Keeps every original pose.
+/// (radians). Positions are those of path.frame's origin (a mesh-frame path: the mesh origin;
+/// OMPL.app's: the vertex mean), so a shipped OMPL.app path is densified along the motion OMPL.app
+/// checked. Keeps every original pose, and the frame.
 Path densify(const Path& path, double max_translation, double max_rotation);
 
 /// Pieces that divide a motion of `travel` into steps of at most `resolution`: at least 1. An

@@ -207,8 +207,9 @@ NormalizedProblem normalize(const Problem& problem) {
     // The centroid sits at t + R (m - c) for a path-frame position t: within |m - c| of it.
     const double reach = (out.normalization.moving_offset - problem.path_frame.offset).norm();
     const Eigen::Vector3d widen = Eigen::Vector3d::Constant(reach);
-    out.centroid_bounds = Eigen::AlignedBox3d(s * (problem.position_bounds->min() - widen - center),
-                                              s * (problem.position_bounds->max() + widen - center));
+    out.centroid_bounds =
+        Eigen::AlignedBox3d(s * (problem.position_bounds->min() - widen - center),
+                            s * (problem.position_bounds->max() + widen - center));
   }
   // The oracle transforms its samples in single precision, and edge checks and step counts scale
   // with the distance, so far poses are not checked meaningfully: a goal at 1e30 gave a

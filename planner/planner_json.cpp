@@ -38,12 +38,14 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"refine_scale", c.refine_scale},
           {"rotation_interval", c.rotation_interval},
           {"workspace", c.workspace},
-          {"workspace_box",
-           c.workspace_box ? nlohmann::json{{"lo", {c.workspace_box->lo.x(), c.workspace_box->lo.y(),
-                                                    c.workspace_box->lo.z()}},
-                                            {"hi", {c.workspace_box->hi.x(), c.workspace_box->hi.y(),
-                                                    c.workspace_box->hi.z()}}}
-                           : nlohmann::json(nullptr)},
+          {"workspace_box", c.workspace_box
+                                ? nlohmann::json{{"lo",
+                                                  {c.workspace_box->lo.x(), c.workspace_box->lo.y(),
+                                                   c.workspace_box->lo.z()}},
+                                                 {"hi",
+                                                  {c.workspace_box->hi.x(), c.workspace_box->hi.y(),
+                                                   c.workspace_box->hi.z()}}}
+                                : nlohmann::json(nullptr)},
           {"goal_bias", c.goal_bias},
           {"uniform_fraction", c.uniform_fraction},
           {"local_fraction", c.local_fraction},

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
@@ -77,6 +78,40 @@ Mesh torus_mesh(double R, double r, int major, int minor) {
       m.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
     }
   return m;
+}
+
+CmgRun run_cmg(const std::string& args, const std::filesystem::path& dir) {
+  const std::string cmd = std::string(CMG_EXE) + " " + args + " >" + (dir / "out").string() +
+                          " 2>" + (dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  auto slurp = [](const std::filesystem::path& f) {
+    std::ifstream in(f);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out"), slurp(dir / "err")};
+}
+
+OmplAppFiles write_omplapp_problem(const std::string& name, const std::string& extra) {
+  const auto dir = scratch_dir("omplapp_" + name);
+  const Mesh box = box_mesh({1, 1, 1}, {2, 1.5, 1.25});
+  Mesh tetra;
+  tetra.vertices = {{3, 1, 1}, {3.6, 1, 1}, {3, 1.4, 1}, {3, 1, 1.5}};
+  tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  write_obj(merged_mesh(box, tetra), dir / "robot.obj");
+  write_obj(box_mesh({-10, 6, -10}, {10, 7, 10}), dir / "world.obj");
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& v : box.vertices) sum += 3 * v;
+  for (const auto& v : tetra.vertices) sum += 3 * v;
+  OmplAppFiles g{dir / (name + ".cfg"), sum / 36};
+  std::ofstream(g.cfg) << "[problem]\nrobot = robot.obj\nworld = world.obj\n"
+                       << "start.x = 0\nstart.y = 0\nstart.z = 0\nstart.theta = 0.7\n"
+                       << "start.axis.x = 0\nstart.axis.y = 1\nstart.axis.z = 3\n"
+                       << "goal.x = 1.5\ngoal.y = -1\ngoal.z = 0.5\ngoal.theta = -0.4\n"
+                       << "goal.axis.x = 1\ngoal.axis.y = 0\ngoal.axis.z = 0\n"
+                       << "volume.min.x = -3\nvolume.min.y = -4\nvolume.min.z = -3\n"
+                       << "volume.max.x = 4\nvolume.max.y = 3\nvolume.max.z = 3\n"
+                       << extra;
+  return g;
 }
 
 std::filesystem::path scratch_dir(const std::string& name) {

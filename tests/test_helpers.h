@@ -20,6 +20,27 @@ Mesh merged_mesh(const Mesh& a, const Mesh& b);
 /// Torus about the z axis: major radius R, minor radius r.
 Mesh torus_mesh(double R, double r, int major = 32, int minor = 16);
 
+/// A generated OMPL.app problem: `<name>.cfg` with robot.obj (a box and a tetrahedron apart, so
+/// that its vertex mean, solid centroid and mesh origin differ) and world.obj (a wall far from
+/// the robot's free motion from start to goal, both inside the cfg's volume).
+struct OmplAppFiles {
+  std::filesystem::path cfg;
+  /// The robot's vertex mean as OMPL.app computes it, by hand: assimp gives every corner of the
+  /// OBJ box and of the tetrahedron three vertices (one per face normal), so it is
+  /// (3 x 8 box corners + 3 x 4 tetrahedron corners) / 36.
+  Eigen::Vector3d vertex_mean;
+};
+/// Writes one into scratch_dir("omplapp_" + name); `extra` is appended to the cfg text.
+OmplAppFiles write_omplapp_problem(const std::string& name, const std::string& extra = "");
+
+/// What a `cmg` run printed and its exit code (-1 if it did not exit normally).
+struct CmgRun {
+  int code = -1;
+  std::string out, err;
+};
+/// Runs the built `cmg` with `args` (shell words), its stdout and stderr kept in files in `dir`.
+CmgRun run_cmg(const std::string& args, const std::filesystem::path& dir);
+
 /// A fresh empty folder under the build tree for one test.
 std::filesystem::path scratch_dir(const std::string& name);
 /// A cache folder shared by the test processes that ctest runs side by side: created, never

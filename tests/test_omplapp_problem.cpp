@@ -87,6 +87,7 @@ TEST(OmplAppConfig, ParsesAGoodFile) {
   ASSERT_EQ(c.ignored_keys.size(), 4u);
   EXPECT_EQ(c.ignored_keys[0], "[problem] sampler = obstacle_based (line 25)");
   EXPECT_EQ(c.ignored_keys[1], "[benchmark] save_paths = all (line 31)");
+  EXPECT_EQ(c.ignored_keys[2], "[planner] rrt (line 34)");  // a planner without parameters
   EXPECT_EQ(c.ignored_keys[3], "[planner] rrt.range = 10 (line 35)");
 }
 
@@ -101,11 +102,12 @@ TEST(OmplAppConfig, AxisAngleMatchesAHandComputedQuaternion) {
   // It maps x to y (a cyclic permutation of the axes).
   EXPECT_TRUE((q * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-14));
   // theta 0 is the identity about any axis, a zero or non-finite axis with theta != 0 an error.
-  EXPECT_TRUE(axis_angle_rotation(0, Eigen::Vector3d::Zero(), "t").isApprox(
-      Eigen::Quaterniond::Identity()));
+  EXPECT_TRUE(axis_angle_rotation(0, Eigen::Vector3d::Zero(), "t")
+                  .isApprox(Eigen::Quaterniond::Identity()));
   EXPECT_THROW(axis_angle_rotation(0.3, Eigen::Vector3d::Zero(), "t"), InputError);
   EXPECT_THROW(axis_angle_rotation(0.3, Eigen::Vector3d(1, NAN, 0), "t"), InputError);
-  const std::string e = error_of(replaced(good_cfg(), "start.axis.x = 2\nstart.axis.y = 2\n"
+  const std::string e = error_of(replaced(good_cfg(),
+                                          "start.axis.x = 2\nstart.axis.y = 2\n"
                                           "start.axis.z = 2",
                                           "start.axis.x = 0\nstart.axis.y = 0\nstart.axis.z = 0"));
   EXPECT_NE(e.find("p.cfg:8:"), std::string::npos) << e;  // the line of start.theta
@@ -159,41 +161,8 @@ TEST(OmplAppConfig, MissingKeyBadNumberAndMalformedLines) {
             std::string::npos);
 }
 
-// A robot whose vertex mean, solid centroid and mesh origin all differ: a box and a tetrahedron
-// apart. Written as OBJ, assimp (OMPL.app's flags) gives every box corner 3 vertices (one per face
-// normal) and every tetrahedron corner 3: the vertex mean is (3 * 8 box corners + 3 * 4
-// tetrahedron corners) / 36.
-struct GeneratedProblem {
-  std::filesystem::path cfg;
-  Eigen::Vector3d vertex_mean;
-};
-
-GeneratedProblem write_generated_problem(const std::string& name, const std::string& extra = "") {
-  const auto dir = test::scratch_dir("omplapp_" + name);
-  const Mesh box = test::box_mesh({1, 1, 1}, {2, 1.5, 1.25});
-  Mesh tetra;
-  tetra.vertices = {{3, 1, 1}, {3.6, 1, 1}, {3, 1.4, 1}, {3, 1, 1.5}};
-  tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
-  write_obj(test::merged_mesh(box, tetra), dir / "robot.obj");
-  // A wall with nothing near the robot's motion: the plan is one free move.
-  write_obj(test::box_mesh({-10, 6, -10}, {10, 7, 10}), dir / "world.obj");
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& v : box.vertices) sum += 3 * v;
-  for (const auto& v : tetra.vertices) sum += 3 * v;
-  GeneratedProblem g{dir / (name + ".cfg"), sum / 36};
-  std::ofstream(g.cfg) << "[problem]\nrobot = robot.obj\nworld = world.obj\n"
-                       << "start.x = 0\nstart.y = 0\nstart.z = 0\nstart.theta = 0.7\n"
-                       << "start.axis.x = 0\nstart.axis.y = 1\nstart.axis.z = 3\n"
-                       << "goal.x = 1.5\ngoal.y = -1\ngoal.z = 0.5\ngoal.theta = -0.4\n"
-                       << "goal.axis.x = 1\ngoal.axis.y = 0\ngoal.axis.z = 0\n"
-                       << "volume.min.x = -3\nvolume.min.y = -4\nvolume.min.z = -3\n"
-                       << "volume.max.x = 4\nvolume.max.y = 3\nvolume.max.z = 3\n"
-                       << extra;
-  return g;
-}
-
 TEST(OmplAppProblem, VertexMeanFrameAndStartPose) {
-  const GeneratedProblem g = write_generated_problem("frame");
+  const test::OmplAppFiles g = test::write_omplapp_problem("frame");
   const Problem p = load_problem(g.cfg);
   EXPECT_EQ(p.name, "frame");  // no name key: the file's stem
   EXPECT_EQ(p.path_frame.name, "omplapp_state");
@@ -213,7 +182,7 @@ TEST(OmplAppProblem, VertexMeanFrameAndStartPose) {
 }
 
 TEST(OmplAppProblem, VolumeBecomesTheCentroidSamplingBox) {
-  const GeneratedProblem g = write_generated_problem("volume");
+  const test::OmplAppFiles g = test::write_omplapp_problem("volume");
   const Problem p = load_problem(g.cfg);
   const NormalizedProblem n = normalize(p);
   ASSERT_TRUE(n.centroid_bounds.has_value());
@@ -244,7 +213,8 @@ TEST(OmplAppProblem, PathFramesConvertAndSidecarNamesThem) {
   f.offset = {0.3, -2, 5};
   Pose mesh_pose;
   mesh_pose.position = {1, 2, 3};
-  mesh_pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 2, 0).normalized()));
+  mesh_pose.orientation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 2, 0).normalized()));
   const Pose file_pose = f.to_file(mesh_pose);
   EXPECT_TRUE(file_pose.position.isApprox(mesh_pose.position + mesh_pose.orientation * f.offset));
   EXPECT_TRUE(f.from_file(file_pose).position.isApprox(mesh_pose.position, 1e-14));
@@ -258,12 +228,13 @@ TEST(OmplAppProblem, PathFramesConvertAndSidecarNamesThem) {
   EXPECT_EQ(from_sidecar.offset, f.offset);
   EXPECT_EQ(sidecar_path_frame(nlohmann::json::object(), f).offset, f.offset);
   EXPECT_THROW(sidecar_path_frame({{"pose_frame", "ompl"}}, f), InputError);
-  EXPECT_THROW(sidecar_path_frame({{"pose_frame", "omplapp_state"}, {"pose_frame_offset", {1, 2}}}, f),
-               InputError);
+  EXPECT_THROW(
+      sidecar_path_frame({{"pose_frame", "omplapp_state"}, {"pose_frame_offset", {1, 2}}}, f),
+      InputError);
 }
 
 TEST(OmplAppProblem, LoadProblemDispatchesOnTheExtension) {
-  const GeneratedProblem g = write_generated_problem("dispatch");
+  const test::OmplAppFiles g = test::write_omplapp_problem("dispatch");
   // The same text under another name is read as JSON (and is not JSON).
   const auto as_json = g.cfg.parent_path() / "dispatch.json";
   std::filesystem::copy_file(g.cfg, as_json);

@@ -76,8 +76,8 @@ std::string markdown_report(const SweepData& d) {
       o << " " << instance_name(instance) << " " << limit << " s";
     o << ")";
   }
-  o << " (+ " << s.grace_s << " s grace), memory cap " << s.memory_limit_mb << " MB, "
-    << s.threads << " thread(s) per run; spec hash `" << d.spec_hash << "`.\n\n";
+  o << " (+ " << s.grace_s << " s grace), memory cap " << s.memory_limit_mb << " MB, " << s.threads
+    << " thread(s) per run; spec hash `" << d.spec_hash << "`.\n\n";
 
   std::map<std::string, Group> overall;
   Group all;

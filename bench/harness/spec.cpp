@@ -133,8 +133,7 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
     s.time_limit_given = true;
   }
   if (j.contains("problem_time_limits")) {  // as resolve() found them (a sweep's spec.json)
-    s.problem_time_limits =
-        get<std::map<std::string, double>>(j, "problem_time_limits", where);
+    s.problem_time_limits = get<std::map<std::string, double>>(j, "problem_time_limits", where);
     for (const auto& [instance, limit] : s.problem_time_limits)
       if (!(limit > 0 && limit <= 1e7))
         throw InputError(where + ": problem_time_limits[\"" + instance +
@@ -175,16 +174,16 @@ json to_json(const BenchSpec& s) {
   for (const auto& p : s.planners)
     planners.push_back({{"label", p.label}, {"planner", p.planner}, {"params", p.params}});
   json j = {{"name", s.name},
-          {"instances", s.instances},
-          {"planners", planners},
-          {"seeds", s.seeds},
-          {"time_limit_s", s.time_limit_s},
-          {"grace_s", s.grace_s},
-          {"memory_limit_mb", s.memory_limit_mb},
-          {"threads", s.threads},
-          {"jobs", s.jobs},
-          {"replay", s.replay},
-          {"params", s.params}};
+            {"instances", s.instances},
+            {"planners", planners},
+            {"seeds", s.seeds},
+            {"time_limit_s", s.time_limit_s},
+            {"grace_s", s.grace_s},
+            {"memory_limit_mb", s.memory_limit_mb},
+            {"threads", s.threads},
+            {"jobs", s.jobs},
+            {"replay", s.replay},
+            {"params", s.params}};
   // Only when there are any, so that the hash of every other sweep stays what it was.
   if (!s.problem_time_limits.empty()) j["problem_time_limits"] = s.problem_time_limits;
   return j;
