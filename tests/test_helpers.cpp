@@ -26,7 +26,8 @@ Mesh merged_mesh(const Mesh& a, const Mesh& b) {
 Mesh box_mesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   Mesh m;
   for (int k = 0; k < 8; ++k)
-    m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+    m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(),
+                            k & 4 ? hi.z() : lo.z());
   const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
                            {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& q : quads) {
@@ -67,8 +68,8 @@ Mesh torus_mesh(double R, double r, int major, int minor) {
     const double u = 2 * M_PI * i / major;
     for (int j = 0; j < minor; ++j) {
       const double v = 2 * M_PI * j / minor;
-      m.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
-                              r * std::sin(v));
+      m.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u),
+                              (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
     }
   }
   auto id = [&](int i, int j) { return (i % major) * minor + (j % minor); };
@@ -81,14 +82,15 @@ Mesh torus_mesh(double R, double r, int major, int minor) {
 }
 
 CmgRun run_cmg(const std::string& args, const std::filesystem::path& dir) {
-  const std::string cmd = std::string(CMG_EXE) + " " + args + " >" + (dir / "out").string() +
-                          " 2>" + (dir / "err").string();
+  const std::string cmd = std::string(CMG_EXE) + " " + args + " >" + (dir / "cmg.stdout").string() +
+                          " 2>" + (dir / "cmg.stderr").string();
   const int status = std::system(cmd.c_str());
   auto slurp = [](const std::filesystem::path& f) {
     std::ifstream in(f);
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out"), slurp(dir / "err")};
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "cmg.stdout"),
+          slurp(dir / "cmg.stderr")};
 }
 
 OmplAppFiles write_omplapp_problem(const std::string& name, const std::string& extra) {

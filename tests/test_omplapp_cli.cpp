@@ -95,7 +95,7 @@ TEST(OmplAppCli, PlanWritesOmplAppStatesAndReadsThemBack) {
   EXPECT_LT(back.poses.back().orientation.angularDistance(p.goal.orientation), 1e-9);
   for (std::size_t i = 0; i < raw.poses.size(); ++i)
     EXPECT_LT(
-        (raw.poses[i].position - back.poses[i].position - back.poses[i].orientation * g.vertex_mean)
+        (raw.poses[i].position - back.poses[i].position - back.poses[i].orientation * frame.offset)
             .norm(),
         1e-9);
 
@@ -148,12 +148,12 @@ TEST(OmplAppCli, BenchTakesCfgInstancesAndTheirTimeLimit) {
   };
   const test::CmgRun from_cfg = spec("");
   ASSERT_EQ(from_cfg.code, 0) << from_cfg.err;
-  EXPECT_NE(from_cfg.out.find(g.cfg.string() + " --planner rrt --seed 1 --time-limit 7 "),
+  EXPECT_NE(from_cfg.out.find(g.cfg.string() + " --planner rrt --seed 1 --time-limit 7.0 "),
             std::string::npos)
       << from_cfg.out;
   const test::CmgRun from_spec = spec(R"(, "time_limit_s": 3)");
   ASSERT_EQ(from_spec.code, 0) << from_spec.err;
-  EXPECT_NE(from_spec.out.find("--time-limit 3 "), std::string::npos) << from_spec.out;
+  EXPECT_NE(from_spec.out.find("--time-limit 3.0 "), std::string::npos) << from_spec.out;
   // A folder of .cfg files expands to them.
   write_file_atomic(dir / "folder.json", R"({"name": "folder", "instances": [")" +
                                              g.cfg.parent_path().string() +

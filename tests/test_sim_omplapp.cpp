@@ -31,21 +31,32 @@ const std::filesystem::path kDir =
   GTEST_SKIP() << "the OMPL.app problems are absent (" << kDir.string() \
                << "): these tests need ../shared/datasets/omplapp"
 
-// The vertex mean another way: assimp applies the node transforms itself and the sum is in double.
+// The vertex mean in double precision over the same import (OMPL.app's flags, node transforms
+// applied in double): what single-precision summation costs.
 Eigen::Vector3d double_vertex_mean(const std::filesystem::path& file) {
   Assimp::Importer importer;
   const aiScene* scene =
       importer.ReadFile(file.string(), aiProcess_GenNormals | aiProcess_Triangulate |
                                            aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                                           aiProcess_PreTransformVertices);
+                                           aiProcess_OptimizeGraph);
   EXPECT_NE(scene, nullptr) << file;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::size_t n = 0;
-  for (unsigned m = 0; scene && m < scene->mNumMeshes; ++m)
-    for (unsigned v = 0; v < scene->mMeshes[m]->mNumVertices; ++v, ++n) {
-      const aiVector3D& p = scene->mMeshes[m]->mVertices[v];
-      sum += Eigen::Vector3d(p.x, p.y, p.z);
+  auto visit = [&](auto& self, const aiNode* node, Eigen::Matrix4d transform) -> void {
+    Eigen::Matrix4d local;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) local(r, c) = node->mTransformation[r][c];
+    transform = transform * local;
+    for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+      const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+      for (unsigned v = 0; v < mesh->mNumVertices; ++v, ++n) {
+        const aiVector3D& p = mesh->mVertices[v];
+        sum += (transform * Eigen::Vector4d(p.x, p.y, p.z, 1)).head<3>();
+      }
     }
+    for (unsigned c = 0; c < node->mNumChildren; ++c) self(self, node->mChildren[c], transform);
+  };
+  if (scene) visit(visit, scene->mRootNode, Eigen::Matrix4d::Identity());
   return sum / static_cast<double>(n);
 }
 
