@@ -263,8 +263,8 @@ int run_view(ViewOptions& o) {
     sidecar = std::move(source.sidecar);
     problem_file = source.problem_file;
   }
-  if (!path_file.empty()) path = read_path(path_file);
   Problem problem = load_problem(problem_file);
+  if (!path_file.empty()) path = read_path(path_file, sidecar_path_frame(sidecar, problem.path_frame));
   data["title"] = problem.name.empty() ? input.filename().string() : problem.name;
   data["units"] = problem.units;
   data["input_file"] = input.filename().string();

@@ -2,9 +2,9 @@
 // planner's clearance F (grid and samples, no offset) against the FCL mesh distance: how far the
 // grid reads above the true clearance where the parts are close (what strict mode's margin must
 // cover, docs/planner.md "Strict mode").
-// Usage: bench_certify PROBLEM PATH [--vertex-mean cx cy cz] [--resolution R] [--threads N]
-//   PATH: `x y z qx qy qz qw` per line in PROBLEM's input units, poses of the moving mesh's frame;
-//   with --vertex-mean, poses of OMPL.app's state (the mesh shifted by its vertex mean c).
+// Usage: bench_certify PROBLEM PATH [--resolution R] [--threads N]
+//   PATH: `x y z qx qy qz qw` per line in PROBLEM's input units and path frame (for an OMPL.app
+//   .cfg, OMPL.app's state: the mesh shifted by its vertex mean).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
@@ -17,15 +17,12 @@
 int main(int argc, char** argv) {
   using namespace cmg;
   std::string problem_file, path_file;
-  std::vector<double> mean;
   CertifierConfig cc;
   double near = 0.05;
   int sdf_resolution = 240;
   CLI::App app{"Strict FCL certificate of a path, and grid clearance against FCL distance"};
-  app.add_option("problem", problem_file, "instance.json or scene file")->required();
+  app.add_option("problem", problem_file, "instance.json, scene or OMPL.app .cfg file")->required();
   app.add_option("path", path_file, "path file (input units)")->required();
-  app.add_option("--vertex-mean", mean, "the path is in OMPL.app's frame shifted by this")
-      ->expected(3);
   app.add_option("--resolution", cc.resolution, "certifier's discrete step (normalized)")
       ->capture_default_str();
   app.add_option("--threads", cc.threads, "0: all cores")->capture_default_str();
@@ -41,13 +38,11 @@ int main(int argc, char** argv) {
     setup.sdf.threads = cc.threads;
     const PreparedProblem pp = prepare_problem(load_problem(problem_file), setup);
     const Normalization& norm = pp.normalized.normalization;
-    Path path = read_path(path_file);
+    const Path path = read_path(path_file, pp.problem.path_frame);
     std::vector<Pose> poses;
-    for (Pose p : path.poses) {
-      if (!mean.empty()) p.position -= p.orientation * Eigen::Vector3d(mean[0], mean[1], mean[2]);
-      poses.push_back(norm.to_normalized(p));
-    }
-    const PathCertifier certifier(pp.normalized.static_part, pp.normalized.moving_part);
+    for (const Pose& p : path.poses) poses.push_back(norm.to_normalized(p));
+    const PathCertifier certifier(pp.normalized.static_part, pp.normalized.moving_part,
+                                  norm.to_moving_normalized(path.frame.offset));
     const CertificationReport r = certifier.certify(poses, cc);
     std::printf("%s\n", to_json(r, norm.scale).dump(2).c_str());
     // Grid clearance at the poses against the true distance.

@@ -64,13 +64,40 @@ struct MotionOutcome {
 
 struct PathCertifier::Impl {
   std::shared_ptr<Model> static_model, moving_model;
-  Mesh static_mesh, moving_mesh;
-  double radius = 0.0;
+  Mesh static_mesh, moving_mesh;  ///< the moving mesh in the pivot's frame
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  double radius = 0.0;  ///< about the pivot
 
-  MotionOutcome motion(const PathCertifier& c, const Pose& a, const Pose& b, double da, double db,
+  // Poses in the pivot's frame: the moving mesh shifted by -pivot, so (R, t) of the moving part's
+  // frame is (R, t + R pivot) of the pivot's, and lerp + slerp of those moves the pivot straight.
+  Pose to_pivot(const Pose& p) const {
+    Pose q = p;
+    q.position += p.orientation * pivot;
+    return q;
+  }
+  bool collides(const Eigen::Isometry3d& pose) const {
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    fcl::collide(static_model.get(), fcl::Transform3d::Identity(), moving_model.get(),
+                 fcl::Transform3d(pose.matrix()), request, result);
+    return result.isCollision();
+  }
+  double distance(const Eigen::Isometry3d& pose) const {
+    fcl::DistanceRequestd request;  // exact
+    fcl::DistanceResultd result;
+    fcl::distance(static_model.get(), fcl::Transform3d::Identity(), moving_model.get(),
+                  fcl::Transform3d(pose.matrix()), request, result);
+    return std::max(0.0, result.min_distance);
+  }
+  double travel(const Pose& a, const Pose& b) const {
+    // Chord <= arc: a point at |p| <= r moves by at most r x the rotation angle.
+    return (b.position - a.position).norm() + radius * a.orientation.angularDistance(b.orientation);
+  }
+
+  MotionOutcome motion(const Pose& a, const Pose& b, double da, double db,
                        double resolution) const {
     MotionOutcome out;
-    const double length = c.travel(a, b);
+    const double length = travel(a, b);
     struct Piece {
       double s0, s1, d0, d1;
     };
@@ -100,9 +127,9 @@ struct PathCertifier::Impl {
       const Eigen::Isometry3d m = interpolate(a, b, sm).isometry();
       ++out.collisions;
       double dm = 0.0;
-      if (!c.collides(m)) {
+      if (!collides(m)) {
         ++out.distances;
-        dm = c.distance(m);
+        dm = distance(m);
       }
       if (!(dm > 0.0)) {
         out.free = false;
@@ -116,15 +143,18 @@ struct PathCertifier::Impl {
   }
 };
 
-PathCertifier::PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh)
+PathCertifier::PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh,
+                             const Eigen::Vector3d& pivot)
     : impl_(std::make_unique<Impl>()) {
-  impl_->static_model = bvh(static_mesh);
-  impl_->moving_model = bvh(moving_mesh);
+  impl_->pivot = pivot;
   impl_->static_mesh = static_mesh;
   impl_->moving_mesh = moving_mesh;
-  for (const auto& tri : moving_mesh.triangles)
-    for (int k = 0; k < 3; ++k)
-      impl_->radius = std::max(impl_->radius, moving_mesh.vertices[tri[k]].norm());
+  for (auto& v : impl_->moving_mesh.vertices) v -= pivot;
+  impl_->static_model = bvh(impl_->static_mesh);
+  impl_->moving_model = bvh(impl_->moving_mesh);
+  const Mesh& m = impl_->moving_mesh;
+  for (const auto& tri : m.triangles)
+    for (int k = 0; k < 3; ++k) impl_->radius = std::max(impl_->radius, m.vertices[tri[k]].norm());
 }
 
 PathCertifier::~PathCertifier() = default;
@@ -134,31 +164,24 @@ double PathCertifier::moving_radius() const {
 }
 
 bool PathCertifier::collides(const Eigen::Isometry3d& pose) const {
-  fcl::CollisionRequestd request;
-  fcl::CollisionResultd result;
-  fcl::collide(impl_->static_model.get(), fcl::Transform3d::Identity(), impl_->moving_model.get(),
-               fcl::Transform3d(pose.matrix()), request, result);
-  return result.isCollision();
+  return impl_->collides(pose * Eigen::Translation3d(impl_->pivot));
 }
 
 double PathCertifier::distance(const Eigen::Isometry3d& pose) const {
-  fcl::DistanceRequestd request;  // exact
-  fcl::DistanceResultd result;
-  fcl::distance(impl_->static_model.get(), fcl::Transform3d::Identity(), impl_->moving_model.get(),
-                fcl::Transform3d(pose.matrix()), request, result);
-  return std::max(0.0, result.min_distance);
+  return impl_->distance(pose * Eigen::Translation3d(impl_->pivot));
 }
 
 double PathCertifier::travel(const Pose& a, const Pose& b) const {
-  // Chord <= arc: a point at |p| <= r moves by at most r x the rotation angle.
-  return (b.position - a.position).norm() +
-         impl_->radius * a.orientation.angularDistance(b.orientation);
+  return impl_->travel(impl_->to_pivot(a), impl_->to_pivot(b));
 }
 
-CertificationReport PathCertifier::certify(const std::vector<Pose>& poses,
+CertificationReport PathCertifier::certify(const std::vector<Pose>& path_poses,
                                            const CertifierConfig& config,
                                            const std::atomic<bool>* stop) const {
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Pose> poses;
+  poses.reserve(path_poses.size());
+  for (const Pose& p : path_poses) poses.push_back(impl_->to_pivot(p));
   CertificationReport r;
   r.poses = poses.size();
   r.motions = poses.empty() ? 0 : poses.size() - 1;
@@ -175,12 +198,12 @@ CertificationReport PathCertifier::certify(const std::vector<Pose>& poses,
     if (stop_requested(stop)) continue;
     const Eigen::Isometry3d pose = poses[i].isometry();
     ++collisions;
-    if (collides(pose)) {
+    if (impl_->collides(pose)) {
       hit[i] = 1;
       continue;
     }
     ++distances;
-    dist[i] = distance(pose);
+    dist[i] = impl_->distance(pose);
     hit[i] = !(dist[i] > 0.0);  // touching counts
   }
   const int motions = static_cast<int>(r.motions);
@@ -188,8 +211,7 @@ CertificationReport PathCertifier::certify(const std::vector<Pose>& poses,
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (int k = 0; k < motions; ++k) {
     if (stop_requested(stop) || hit[k] || hit[k + 1]) continue;
-    outcome[k] =
-        impl_->motion(*this, poses[k], poses[k + 1], dist[k], dist[k + 1], config.resolution);
+    outcome[k] = impl_->motion(poses[k], poses[k + 1], dist[k], dist[k + 1], config.resolution);
   }
   r.interrupted = stop_requested(stop);
   for (int i = 0; i < n; ++i) {

@@ -61,7 +61,12 @@ struct CertificationReport {
 class PathCertifier {
  public:
   /// Both meshes normalized: the static part in the world frame, the moving part in its own.
-  PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh);
+  /// Poses given to every call are of the moving part's frame; the motion between two of them
+  /// moves `pivot` (a point in that frame) straight while the orientation turns: the origin of
+  /// the frame the path's file is written in (models/path.h PathFrame; OMPL.app's vertex mean),
+  /// so the certified motion is the one a consumer of the file interpolates.
+  PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh,
+                const Eigen::Vector3d& pivot = Eigen::Vector3d::Zero());
   ~PathCertifier();
   PathCertifier(const PathCertifier&) = delete;
   PathCertifier& operator=(const PathCertifier&) = delete;
@@ -70,7 +75,7 @@ class PathCertifier {
   bool collides(const Eigen::Isometry3d& moving_pose) const;
   /// FCL mesh-mesh distance (0 when the meshes intersect). Thread-safe.
   double distance(const Eigen::Isometry3d& moving_pose) const;
-  /// The travel bound L of the motion a -> b (see above).
+  /// The travel bound L of the motion a -> b (see above; r about the pivot).
   double travel(const Pose& a, const Pose& b) const;
   double moving_radius() const;
 

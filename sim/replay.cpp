@@ -559,7 +559,9 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     std::vector<Pose> normalized;
     for (const Pose& pose : path.poses)
       normalized.push_back(p.normalized.normalization.to_normalized(pose));
-    const PathCertifier certifier(p.normalized.static_part, p.normalized.moving_part);
+    // Along the motion the file's frame interpolates (OMPL.app's: its vertex mean moves straight).
+    const PathCertifier certifier(p.normalized.static_part, p.normalized.moving_part,
+                                  p.normalized.normalization.to_moving_normalized(path.frame.offset));
     CertifierConfig cc = c.certify;
     cc.threads = threads;
     r.strict = true;
