@@ -30,7 +30,7 @@ inline std::string read_text(const std::filesystem::path& f) {
 }
 
 /// `cmg` with `args`, its stdout and stderr into `log`: the exit code.
-inline int run_cmg(const std::string& args, const std::filesystem::path& log) {
+inline int run_cmg_logged(const std::string& args, const std::filesystem::path& log) {
   const int status =
       std::system((std::string(CMG_EXE) + " " + args + " > " + log.string() + " 2>&1").c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -47,9 +47,10 @@ inline StrictPlan plan_tight_peg(const std::filesystem::path& dir) {
                                                 {{"clearance", kTightPegClearance}}}}}}
                                   .dump();
   const auto log = dir / "plan.log";
-  p.exit_code = run_cmg("plan " + p.problem.string() + " --strict --seed 1 --threads 2 --out " +
-                            dir.string() + " --no-cache --time-limit 120",
-                        log);
+  p.exit_code =
+      run_cmg_logged("plan " + p.problem.string() + " --strict --seed 1 --threads 2 --out " +
+                         dir.string() + " --no-cache --time-limit 120",
+                     log);
   p.log = read_text(log);
   p.path_file = dir / "tight_peg.path";
   if (std::filesystem::exists(sidecar_file(p.path_file)))

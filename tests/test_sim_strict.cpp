@@ -19,9 +19,9 @@ TEST(SimStrict, ReplayPassesTheCertifiedPathAndFailsAPosePushedIntoTheWall) {
   ASSERT_EQ(plan.exit_code, 0) << plan.log;
   const auto log = dir / "replay.log";
   const auto report_file = dir / "replay.json";
-  ASSERT_EQ(test::run_cmg("replay " + plan.path_file.string() +
-                              " --threads 2 --no-cache --report " + report_file.string(),
-                          log),
+  ASSERT_EQ(test::run_cmg_logged("replay " + plan.path_file.string() +
+                                     " --threads 2 --no-cache --report " + report_file.string(),
+                                 log),
             0)
       << test::read_text(log);
   auto replay = nlohmann::json::parse(test::read_text(report_file));
@@ -38,9 +38,9 @@ TEST(SimStrict, ReplayPassesTheCertifiedPathAndFailsAPosePushedIntoTheWall) {
   const auto moved_file = dir / "moved.path";
   write_path(moved, moved_file);
   std::filesystem::copy_file(sidecar_file(plan.path_file), sidecar_file(moved_file));
-  EXPECT_EQ(test::run_cmg("replay " + moved_file.string() + " --threads 2 --no-cache --report " +
-                              report_file.string(),
-                          log),
+  EXPECT_EQ(test::run_cmg_logged("replay " + moved_file.string() +
+                                     " --threads 2 --no-cache --report " + report_file.string(),
+                                 log),
             1)
       << test::read_text(log);
   replay = nlohmann::json::parse(test::read_text(report_file));
@@ -52,9 +52,9 @@ TEST(SimStrict, ReplayPassesTheCertifiedPathAndFailsAPosePushedIntoTheWall) {
     named = named || f.get<std::string>().find("strict: FCL finds the parts touching") == 0;
   EXPECT_TRUE(named) << replay["failures"].dump();
   // Not strict, the same pose is within the allowance: the strict verdict is what failed it.
-  EXPECT_EQ(
-      test::run_cmg("replay " + moved_file.string() + " --no-strict --threads 2 --no-cache", log),
-      0)
+  EXPECT_EQ(test::run_cmg_logged(
+                "replay " + moved_file.string() + " --no-strict --threads 2 --no-cache", log),
+            0)
       << test::read_text(log);
 }
 

@@ -96,13 +96,14 @@ TEST(StrictPlan, ContactFoundByTheCertificateIsNotSolvedAndRaisesTheMargin) {
   const auto dir = test::scratch_dir("strict_plan_coarse");
   const auto log = dir / "plan.log";
   const std::string scene = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
-  ASSERT_EQ(test::run_cmg("plan " + scene +
-                              " --strict --margin 0.00001 --sdf-resolution 48 --samples 300 "
-                              "--feature-samples false --exact-retries 1 --seed 1 --threads 2 "
-                              "--time-limit 120 --no-cache --out " +
-                              dir.string(),
-                          log),
-            1)
+  ASSERT_EQ(
+      test::run_cmg_logged("plan " + scene +
+                               " --strict --margin 0.00001 --sdf-resolution 48 --samples 300 "
+                               "--feature-samples false --exact-retries 1 --seed 1 --threads 2 "
+                               "--time-limit 120 --no-cache --out " +
+                               dir.string(),
+                           log),
+      1)
       << test::read_text(log);
   const auto report =
       nlohmann::json::parse(test::read_text(sidecar_file(dir / "ring_on_rod.path")));
@@ -123,16 +124,16 @@ TEST(StrictPlan, OptionsAreListedAndBadValuesRefused) {
   const auto dir = test::scratch_dir("strict_plan_options");
   const auto log = dir / "cli.log";
   const std::string scene = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
-  ASSERT_EQ(test::run_cmg("plan --help", log), 0);
+  ASSERT_EQ(test::run_cmg_logged("plan --help", log), 0);
   const std::string help = test::read_text(log);
   for (const char* name : {"--strict", "--margin", "--certify-resolution"})
     EXPECT_NE(help.find(name), std::string::npos) << name;
-  ASSERT_EQ(test::run_cmg("replay --help", log), 0);
+  ASSERT_EQ(test::run_cmg_logged("replay --help", log), 0);
   EXPECT_NE(test::read_text(log).find("--no-strict"), std::string::npos);
   const std::string out = " --out " + dir.string() + " --no-cache --quiet";
   for (const std::string bad : {"--margin 0.001", "--strict --margin abc", "--strict --margin 0",
                                 "--strict --margin 0.7", "--strict --certify-resolution 0"}) {
-    EXPECT_EQ(test::run_cmg("plan " + scene + " " + bad + out, log), 2) << bad;
+    EXPECT_EQ(test::run_cmg_logged("plan " + scene + " " + bad + out, log), 2) << bad;
     EXPECT_NE(test::read_text(log).find("--"), std::string::npos) << bad;
   }
 }
