@@ -69,6 +69,7 @@ void check_overrides(const BenchSpec& spec) {
     try {
       plan.parse(args);
       options.given = given_options(plan);
+      resolve_strict(options);
       resolve_planner(options);
     } catch (const CLI::ParseError& e) {
       throw InputError(who + e.what());

@@ -19,6 +19,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/memory_usage.h"
+#include "models/omplapp_problem.h"
 #include "models/path.h"
 #include "planner/path_certifier.h"
 #include "planner/path_tools.h"
@@ -69,6 +70,11 @@ int run_plan(PlanOptions& o) {
   auto since = [](clock::time_point t) {
     return std::chrono::duration<double>(clock::now() - t).count();
   };
+  resolve_strict(o);
+  if (o.strict && !o.quiet && is_omplapp_problem_file(o.problem_file))
+    std::fprintf(stderr,
+                 "plan: strict (an OMPL.app problem: no contact at all; --no-strict for "
+                 "delta's allowance)\n");
   PlannerConfig pc = resolve_planner(o);
   pc.memory_limit = address_space_limit();  // the bench's cap: stop the search before it
   const bool auto_ws = o.workspace == "auto";
@@ -391,8 +397,8 @@ int run_plan(PlanOptions& o) {
     rc.goal_test = pc.goal_test;
     rc.strict = o.strict;  // a strict plan is proved strictly
     rc.certify = o.certify;
-    const sim::ReplayReport rr = sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc,
-                                                    interrupt.flag());
+    const sim::ReplayReport rr =
+        sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");
     write_file_atomic(replay_file, sim::to_json(rr).dump(2) + "\n");
     report["verification"] = {{"verdict", rr.verdict}, {"report_file", replay_file.string()}};

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "models/error.h"
+#include "models/omplapp_problem.h"
 #include "planner/contact_extender.h"
 #ifdef CMG_HAVE_OMPL
 #include "planner/ompl_baselines.h"
@@ -69,6 +70,11 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
 }
 
 }  // namespace
+
+void resolve_strict(PlanOptions& o) {
+  if (o.strict && o.no_strict) throw InputError("--strict and --no-strict cannot be combined");
+  if (!o.strict && !o.no_strict && is_omplapp_problem_file(o.problem_file)) o.strict = true;
+}
 
 PlannerConfig resolve_planner(const PlanOptions& o) {
   PlannerConfig pc = o.planner;
@@ -166,7 +172,8 @@ double strict_margin(const PlanOptions& o, double static_spacing, double moving_
 }
 
 void add_plan_options(CLI::App& app, PlanOptions& o) {
-  app.add_option("problem", o.problem_file, "instance.json, scene file or OMPL.app problem file (.cfg)")
+  app.add_option("problem", o.problem_file,
+                 "instance.json, scene file or OMPL.app problem file (.cfg)")
       ->required()
       ->check(CLI::ExistingFile);
   auto& c = o.planner;
@@ -190,7 +197,8 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                "replay the path in MuJoCo with the FCL cross-check (writes <name>.replay.json)");
   app.add_flag("--render", o.render, "render a frame strip of the path (<name>.strip.png)");
   app.add_flag("--tree", o.tree,
-               "write the explored tree, solved or not (<name>.tree: parent + pose per node, and its picture <name>.tree.png; cmg, "
+               "write the explored tree, solved or not (<name>.tree: parent + pose per node, and "
+               "its picture <name>.tree.png; cmg, "
                "trrrt, rrt)");
   app.add_option("--batch", c.batch,
                  "extensions per parallel round (results depend on it, not on threads)")
@@ -384,6 +392,10 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                "the contact band around that offset surface), and a path is solved only when FCL "
                "certifies it collision-free at every pose and along every motion (the exact "
                "repair and exact check are off)")
+      ->group("Strict mode");
+  app.add_flag("--no-strict", o.no_strict,
+               "delta's penetration allowance (the CMG-RRT paper's rule) for an OMPL.app .cfg "
+               "problem, which is planned strictly by default (OMPL.app's criterion)")
       ->group("Strict mode");
   app.add_option("--margin", o.margin,
                  "strict mode: clearance the planner keeps (normalized), \"auto\" = " +

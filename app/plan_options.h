@@ -33,6 +33,7 @@ struct PlanOptions {
   /// Strict mode (docs/planner.md "Strict mode"): valid means grid clearance > margin, and a
   /// path is solved only when the FCL certificate (planner/path_certifier.h) passes it.
   bool strict = false;
+  bool no_strict = false;  ///< --no-strict: delta's allowance even for an OMPL.app problem
   std::string margin = "auto";  ///< "auto" (strict_margin) or a clearance, normalized
   CertifierConfig certify;      ///< the strict certificate's discrete step (threads: the setup's)
   std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized
@@ -51,6 +52,9 @@ void add_plan_options(CLI::App& app, PlanOptions& options);
 /// The planner configuration the options give; InputError for a value out of range or an option
 /// in `given` that the planner does not read (a cmg-only option with trrrt, say). With
 /// `--workspace auto` the workspace is left for auto_workspace (it needs start and goal).
+/// Strict mode by default for OMPL.app problem files (OMPL.app's criterion: no contact at
+/// all) unless --no-strict; --strict and --no-strict together are an InputError.
+void resolve_strict(PlanOptions& options);
 PlannerConfig resolve_planner(const PlanOptions& options);
 
 /// Strict mode's margin (normalized): the number given, or for "auto" kAutoMarginCells x the

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <ctime>
 #include <exception>
+#include <unordered_map>
 
 #include "models/atomic_file.h"
 #include "models/error.h"
@@ -18,6 +19,46 @@
 
 namespace cmg::sim {
 namespace {
+
+// True when every vertex of `part` at pose a lies within `tolerance` of a vertex at pose b and
+// the other way round: the part occupies the same place (a symmetry maps one onto the other).
+// Vertices binned in cells of `tolerance`, so each look-up reads 27 cells.
+bool same_place(const Mesh& part, const Pose& a, const Pose& b, double tolerance) {
+  if (part.vertices.empty() || !(tolerance > 0)) return false;
+  auto covered = [&](const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) {
+    std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> cells;
+    auto key = [&](const Eigen::Vector3d& x, int dx, int dy, int dz) {
+      const auto c = [&](double v, int d) {
+        return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / tolerance)) +
+                                          d) &
+               0x1fffffULL;
+      };
+      return (c(x.x(), dx) << 42) | (c(x.y(), dy) << 21) | c(x.z(), dz);
+    };
+    for (const auto& v : part.vertices) {
+      const Eigen::Vector3d x = to * v;
+      cells[key(x, 0, 0, 0)].push_back(x);
+    }
+    for (const auto& v : part.vertices) {
+      const Eigen::Vector3d x = from * v;
+      bool found = false;
+      for (int dx = -1; dx <= 1 && !found; ++dx)
+        for (int dy = -1; dy <= 1 && !found; ++dy)
+          for (int dz = -1; dz <= 1 && !found; ++dz) {
+            const auto it = cells.find(key(x, dx, dy, dz));
+            if (it == cells.end()) continue;
+            for (const auto& y : it->second)
+              if ((x - y).norm() <= tolerance) {
+                found = true;
+                break;
+              }
+          }
+      if (!found) return false;
+    }
+    return true;
+  };
+  return covered(a.isometry(), b.isometry()) && covered(b.isometry(), a.isometry());
+}
 
 using clock = std::chrono::steady_clock;
 
@@ -140,8 +181,17 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
           "or a bounding box holds the other)");
   } else if (end_error > c.dynamic_config.goal_tolerance ||
              end_rotation > c.dynamic_config.goal_rotation_tolerance) {
-    r.failures.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
-                         " rad) from the problem's goal");
+    // A symmetric part can end turned against the goal pose and still fill the goal's place
+    // (OMPL.app's shipped Twistycool path ends a half-turn about y from its cfg goal).
+    if (same_place(p.normalized.moving_part, last, goal, c.dynamic_config.goal_tolerance))
+      r.warnings.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
+                           " rad) from the problem's goal pose, but there the moving part fills "
+                           "the goal's place (every vertex within " +
+                           num(c.dynamic_config.goal_tolerance) +
+                           " of one at the goal): a symmetry of the part");
+    else
+      r.failures.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
+                           " rad) from the problem's goal");
   }
   const Pose& start = p.normalized.start;
   if ((r.poses.front().pose.position - start.position).norm() > c.dynamic_config.goal_tolerance)
@@ -560,8 +610,9 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     for (const Pose& pose : path.poses)
       normalized.push_back(p.normalized.normalization.to_normalized(pose));
     // Along the motion the file's frame interpolates (OMPL.app's: its vertex mean moves straight).
-    const PathCertifier certifier(p.normalized.static_part, p.normalized.moving_part,
-                                  p.normalized.normalization.to_moving_normalized(path.frame.offset));
+    const PathCertifier certifier(
+        p.normalized.static_part, p.normalized.moving_part,
+        p.normalized.normalization.to_moving_normalized(path.frame.offset));
     CertifierConfig cc = c.certify;
     cc.threads = threads;
     r.strict = true;

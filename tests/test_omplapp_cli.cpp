@@ -109,6 +109,20 @@ TEST(OmplAppCli, PlanWritesOmplAppStatesAndReadsThemBack) {
   const json g2 = read_sidecar(dir / "given" / "cli_plan.path");
   EXPECT_EQ(g2["parameters"]["workspace_rule"], "given");
   EXPECT_TRUE(g2["parameters"]["workspace_box"].is_null());
+
+  // OMPL.app's criterion is the default: strict, certified by FCL; --no-strict gives delta's
+  // allowance, and the two together are refused.
+  EXPECT_TRUE(report["parameters"]["strict"].get<bool>());
+  EXPECT_TRUE(report["strict_certificate"]["certified"].get<bool>());
+  const test::CmgRun loose = test::run_cmg(
+      "plan " + g.cfg.string() + kFast + " --no-strict --out " + (dir / "loose").string(), dir);
+  ASSERT_EQ(loose.code, 0) << loose.err;
+  EXPECT_FALSE(read_sidecar(dir / "loose" / "cli_plan.path")["parameters"]["strict"].get<bool>());
+  EXPECT_EQ(test::run_cmg("plan " + g.cfg.string() + kFast + " --strict --no-strict --out " +
+                              (dir / "both").string(),
+                          dir)
+                .code,
+            2);
 }
 
 TEST(OmplAppCli, ReplayReadsThePlannedPathInItsFrame) {

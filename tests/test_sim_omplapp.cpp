@@ -188,7 +188,10 @@ TEST(OmplAppDataset, PlanTwistycool) {
   const json report = read_sidecar(dir / "out" / "Twistycool.path");
   EXPECT_EQ(report["pose_frame"], "omplapp_state");
   EXPECT_EQ(report["parameters"]["workspace_rule"], "volume");
+  // OMPL.app's criterion by default: strict, solved only when FCL certifies the path.
+  EXPECT_TRUE(report["parameters"]["strict"].get<bool>());
   if (!report["solved"].get<bool>()) return;
+  EXPECT_TRUE(report["strict_certificate"]["certified"].get<bool>());
   // The written path starts at the cfg's start state, as OMPL.app's own path does.
   const Path written = read_path(dir / "out" / "Twistycool.path");
   const Path shipped = read_path(kDir / "Twistycool.path");
@@ -198,18 +201,40 @@ TEST(OmplAppDataset, PlanTwistycool) {
 TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   REQUIRE_OMPLAPP_DATASET();
   const auto dir = test::scratch_dir("omplapp_replay_twistycool");
-  const test::CmgRun r =
-      test::run_cmg("replay " + (kDir / "Twistycool.path").string() + " --problem " +
-                        (kDir / "Twistycool.cfg").string() + " --json --threads 2" + cache_option(),
-                    dir);
-  // The verdict follows today's rules (delta, the goal pose); the replay runs and reads the
-  // file in OMPL.app's frame.
-  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;
+  const std::string problem = " --problem " + (kDir / "Twistycool.cfg").string();
+  const test::CmgRun r = test::run_cmg("replay " + (kDir / "Twistycool.path").string() + problem +
+                                           " --strict --json --threads 2" + cache_option(),
+                                       dir);
+  // OMPL.app's own solution passes the strict certificate: no contact at any pose or along any
+  // motion (interpolated in OMPL.app's frame). It ends a half-turn about y from the cfg's goal
+  // pose, which moves the bar's vertices up to 44 input units from their goal places (the bar is
+  // not symmetric about its vertex mean): the goal rule, not the strict one, fails it.
+  ASSERT_EQ(r.code, 1) << r.out << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["pose_frame"], "omplapp_state");
   EXPECT_EQ(j["path_poses"].get<int>(), 35);
-  // FCL on the meshes finds no overlap along the motion OMPL.app checked.
   EXPECT_EQ(j["max_penetration_fcl"].get<double>(), 0.0);
+  const json& cert = j["strict_certificate"];
+  ASSERT_TRUE(cert["certified"].get<bool>()) << cert.dump();
+  ASSERT_EQ(j["failures"].size(), 1u) << j["failures"].dump();
+  EXPECT_NE(j["failures"][0].get<std::string>().find("from the problem's goal"), std::string::npos);
+
+  // The tightest pose (the window passage) moved 30 units sideways, into the wall: strict fails.
+  const int tight = cert["min_distance_pose"].get<int>();
+  ASSERT_GT(tight, 0);
+  Path moved =
+      read_path(kDir / "Twistycool.path", load_problem(kDir / "Twistycool.cfg").path_frame);
+  moved.poses[tight].position.x() += 30.0;
+  const auto moved_file = dir / "moved.path";
+  write_path(moved, moved_file, moved.frame);
+  const test::CmgRun bad = test::run_cmg(
+      "replay " + moved_file.string() + problem + " --strict --json --threads 2" + cache_option(),
+      dir);
+  EXPECT_EQ(bad.code, 1) << bad.err;
+  const json b = json::parse(bad.out);
+  EXPECT_GT(b["failures"].size(), 1u);  // the goal, and now the strict certificate
+  EXPECT_FALSE(b["strict_certificate"]["certified"].get<bool>());
+  EXPECT_EQ(b["strict_certificate"]["first_colliding_pose"].get<int>(), tight);
 }
 
 }  // namespace

@@ -72,6 +72,37 @@ TEST(SimReplay, CleanPegPathPasses) {
   EXPECT_LT(r.agreement[1].max_abs, 5e-4);
 }
 
+// A path may end turned against the goal pose and still put the part in the goal's place (a
+// symmetry of the part): a warning. Turned into another place, it fails.
+TEST(SimReplay, AnEndTurnedByASymmetryOfThePartReachesTheGoal) {
+  const auto& p = prepared("peg_in_hole", 64);
+  const Pose& goal = p.problem.goal;
+  const Vector3d m = p.problem.moving_mesh.centroid();  // mesh frame
+  auto turned = [&](const Eigen::Vector3d& axis, double angle) {
+    // The goal turned about `axis` (world) through the peg's centroid.
+    Pose q = goal;
+    q.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis)) * goal.orientation;
+    q.position = goal.isometry() * m - q.orientation * m;
+    return q;
+  };
+  // The square peg's half-turn about its long axis (z at the goal) maps it onto itself.
+  const sim::ReplayReport same =
+      sim::replay_path(p, Path{{p.problem.start, goal, turned(Vector3d::UnitZ(), M_PI)}}, config());
+  EXPECT_EQ(same.verdict, "pass") << sim::summary(same);
+  bool warned = false;
+  for (const auto& w : same.warnings)
+    warned = warned || w.find("a symmetry of the part") != std::string::npos;
+  EXPECT_TRUE(warned);
+  // A quarter turn about x stands the peg on its side: another place.
+  const sim::ReplayReport other = sim::replay_path(
+      p, Path{{p.problem.start, goal, turned(Vector3d::UnitX(), M_PI / 2)}}, config());
+  EXPECT_EQ(other.verdict, "fail");
+  bool failed = false;
+  for (const auto& f : other.failures)
+    failed = failed || f.find("from the problem's goal") != std::string::npos;
+  EXPECT_TRUE(failed) << sim::summary(other);
+}
+
 TEST(SimReplay, PegPushedIntoTheWallFailsEveryChecker) {
   const auto& p = prepared("peg_in_hole", 64);
   const Pose up = moved(p.problem.start, {0, 0, 0.3});
