@@ -22,8 +22,8 @@ cmg_fuzz_target(path fuzz_path.cpp cmg_models)
 # sim/convex_decomposition.cpp and qhull (docs/reliability.md).
 cmg_fuzz_target(sidecar fuzz_sidecar.cpp cmg_models)
 cmg_fuzz_target(bench_spec fuzz_bench_spec.cpp cmg_bench)
-# Readers on other branches add their line here, e.g. the OMPL.app .cfg reader:
-# cmg_fuzz_target(cfg fuzz_cfg.cpp cmg_models)
+# OMPL.app problem files (.cfg), through the same load_problem.
+cmg_fuzz_target(cfg fuzz_cfg.cpp cmg_models)
 
 # scripts/fuzz.sh reads the list of targets from this file.
 get_property(targets GLOBAL PROPERTY CMG_FUZZ_TARGETS)

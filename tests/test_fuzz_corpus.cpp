@@ -29,6 +29,12 @@ TEST(FuzzCorpus, ProblemFilesLoadOrRaiseInputError) {
                        "problem");
 }
 
+TEST(FuzzCorpus, OmplAppProblemFilesLoadOrRaiseInputError) {
+  const auto dir = scratch_dir("fuzz_corpus_cfg");
+  fuzz::write_problem_neighbours(dir);
+  expect_both_outcomes(replay_corpus("cfg", dir, "problem.cfg", fuzz::load_problem_input), "cfg");
+}
+
 TEST(FuzzCorpus, PathFilesLoadOrRaiseInputError) {
   const auto dir = scratch_dir("fuzz_corpus_path");
   expect_both_outcomes(replay_corpus("path", dir, "input.path", fuzz::read_path_input), "path");
