@@ -8,23 +8,10 @@
 #include <cmath>
 
 #include "models/stop_flag.h"
+#include "planner/fcl_bvh.h"
 
 namespace cmg {
 namespace {
-
-using Model = fcl::BVHModel<fcl::OBBRSSd>;
-
-std::shared_ptr<Model> bvh(const Mesh& m) {
-  auto model = std::make_shared<Model>();
-  std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
-  std::vector<fcl::Triangle> t;
-  t.reserve(m.triangles.size());
-  for (const auto& tri : m.triangles) t.emplace_back(tri[0], tri[1], tri[2]);
-  model->beginModel();
-  model->addSubModel(v, t);
-  model->endModel();
-  return model;
-}
 
 // Ray parity of point p against a closed mesh (Moller-Trumbore along one fixed, generic
 // direction): true iff p lies inside. A ray through an edge or vertex is improbable along this
@@ -63,7 +50,7 @@ struct MotionOutcome {
 }  // namespace
 
 struct PathCertifier::Impl {
-  std::shared_ptr<Model> static_model, moving_model;
+  std::shared_ptr<FclMeshModel> static_model, moving_model;
   Mesh static_mesh, moving_mesh;  ///< the moving mesh in the pivot's frame
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   double radius = 0.0;  ///< about the pivot
@@ -150,8 +137,8 @@ PathCertifier::PathCertifier(const Mesh& static_mesh, const Mesh& moving_mesh,
   impl_->static_mesh = static_mesh;
   impl_->moving_mesh = moving_mesh;
   for (auto& v : impl_->moving_mesh.vertices) v -= pivot;
-  impl_->static_model = bvh(impl_->static_mesh);
-  impl_->moving_model = bvh(impl_->moving_mesh);
+  impl_->static_model = fcl_bvh(impl_->static_mesh);
+  impl_->moving_model = fcl_bvh(impl_->moving_mesh);
   const Mesh& m = impl_->moving_mesh;
   for (const auto& tri : m.triangles)
     for (int k = 0; k < 3; ++k) impl_->radius = std::max(impl_->radius, m.vertices[tri[k]].norm());

@@ -5,24 +5,11 @@
 #include <algorithm>
 #include <limits>
 
+#include "planner/fcl_bvh.h"
 #include "sim/box_tree.h"
 
 namespace cmg::sim {
 namespace {
-
-using Model = fcl::BVHModel<fcl::OBBRSSd>;
-
-std::shared_ptr<Model> bvh(const Mesh& m) {
-  auto model = std::make_shared<Model>();
-  std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
-  std::vector<fcl::Triangle> t;
-  t.reserve(m.triangles.size());
-  for (const auto& tri : m.triangles) t.emplace_back(tri[0], tri[1], tri[2]);
-  model->beginModel();
-  model->addSubModel(v, t);
-  model->endModel();
-  return model;
-}
 
 std::shared_ptr<fcl::Convexd> convex(const ConvexPiece& p) {
   auto v = std::make_shared<std::vector<fcl::Vector3d>>(p.vertices.begin(), p.vertices.end());
@@ -42,7 +29,7 @@ Eigen::AlignedBox3d transformed_box(const Eigen::AlignedBox3d& b, const Eigen::I
 }  // namespace
 
 struct FclChecker::Impl {
-  std::shared_ptr<Model> static_mesh, moving_mesh;
+  std::shared_ptr<FclMeshModel> static_mesh, moving_mesh;
   std::vector<ConvexPiece> moving_pieces;
   std::vector<std::shared_ptr<fcl::Convexd>> static_convex, moving_convex;
   BoxTree tree;  ///< over the static pieces' boxes
@@ -52,8 +39,8 @@ FclChecker::FclChecker(const Mesh& static_mesh, const Mesh& moving_mesh,
                        const std::vector<ConvexPiece>& static_pieces,
                        const std::vector<ConvexPiece>& moving_pieces)
     : impl_(std::make_unique<Impl>()) {
-  impl_->static_mesh = bvh(static_mesh);
-  impl_->moving_mesh = bvh(moving_mesh);
+  impl_->static_mesh = fcl_bvh(static_mesh);
+  impl_->moving_mesh = fcl_bvh(moving_mesh);
   impl_->moving_pieces = moving_pieces;
   for (const auto& p : static_pieces) impl_->static_convex.push_back(convex(p));
   for (const auto& p : moving_pieces) impl_->moving_convex.push_back(convex(p));

@@ -11,29 +11,17 @@
 
 #include "models/path.h"
 #include "models/problem.h"
+#include "planner/fcl_bvh.h"
 #include "tests/strict_fixture.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
 namespace {
 
-using Model = fcl::BVHModel<fcl::OBBRSSd>;
-
-std::shared_ptr<Model> bvh(const Mesh& m) {
-  auto model = std::make_shared<Model>();
-  std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
-  std::vector<fcl::Triangle> t;
-  for (const auto& tri : m.triangles) t.emplace_back(tri[0], tri[1], tri[2]);
-  model->beginModel();
-  model->addSubModel(v, t);
-  model->endModel();
-  return model;
-}
-
 // Boolean FCL checks at every pose and every `step` of travel (any point of the moving part)
 // along each lerp + slerp motion: the number of colliding checks.
 int dense_collisions(const NormalizedProblem& n, const std::vector<Pose>& poses, double step) {
-  const auto fixed = bvh(n.static_part), moving = bvh(n.moving_part);
+  const auto fixed = fcl_bvh(n.static_part), moving = fcl_bvh(n.moving_part);
   double radius = 0;
   for (const auto& v : n.moving_part.vertices) radius = std::max(radius, v.norm());
   auto collides = [&](const Pose& p) {
