@@ -16,14 +16,16 @@ foreach(format obj stl ply off)
   cmg_fuzz_target(mesh_${format} fuzz_mesh.cpp cmg_models)
   target_compile_definitions(fuzz_mesh_${format} PRIVATE CMG_FUZZ_MESH_EXTENSION=".${format}")
 endforeach()
+# Problem files: instance.json and scene files, and OMPL.app problem files (.cfg) through the
+# same load_problem (it dispatches on the extension).
 cmg_fuzz_target(problem fuzz_problem.cpp cmg_models)
+cmg_fuzz_target(cfg fuzz_problem.cpp cmg_models)
+target_compile_definitions(fuzz_cfg PRIVATE CMG_FUZZ_PROBLEM_FILE="problem.cfg")
 cmg_fuzz_target(path fuzz_path.cpp cmg_models)
 # The sidecar's "setup" reader (sim::setup_from_json) is not in it: sim/replay_report.cpp needs
 # sim/convex_decomposition.cpp and qhull (docs/reliability.md).
 cmg_fuzz_target(sidecar fuzz_sidecar.cpp cmg_models)
 cmg_fuzz_target(bench_spec fuzz_bench_spec.cpp cmg_bench)
-# OMPL.app problem files (.cfg), through the same load_problem.
-cmg_fuzz_target(cfg fuzz_cfg.cpp cmg_models)
 
 # scripts/fuzz.sh reads the list of targets from this file.
 get_property(targets GLOBAL PROPERTY CMG_FUZZ_TARGETS)
