@@ -397,6 +397,9 @@ int run_plan(PlanOptions& o) {
     rc.goal_test = pc.goal_test;
     rc.strict = o.strict;  // a strict plan is proved strictly
     rc.certify = o.certify;
+    // The proof judges the parts' own surfaces, as `cmg replay` does: strict planning's offset
+    // (its margin) belongs to the search, and read through it every pose looked 0.007 deeper.
+    p.oracle->set_offset(0.0);
     const sim::ReplayReport rr =
         sim::replay_path(p, read_path(path_file, p.problem.path_frame), rc, interrupt.flag());
     const auto replay_file = out_dir / (stem + ".replay.json");

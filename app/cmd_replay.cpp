@@ -32,6 +32,7 @@ struct ReplayOptions {
   bool json_output = false;
   int sdf_resolution = 0;
   std::string narrowphase = "epa";
+  std::string goal_test;  ///< given: overrides the sidecar's parameters.goal_test
   bool strict = false, no_strict = false;  ///< given: override the sidecar's parameters.strict
   sim::ReplayConfig config;
   ExactPathConfig exact;           ///< exact point depth at the path's deep poses
@@ -130,6 +131,11 @@ int run_replay(ReplayOptions o) {
     c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
   if (!is_goal_test(c.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
+  if (!o.goal_test.empty()) {
+    if (!is_replay_goal_test(o.goal_test))
+      throw InputError("--goal-test " + o.goal_test + ": expected pose, disassembled or none");
+    c.goal_test = o.goal_test;
+  }
   // A strict plan replays strictly unless --no-strict says otherwise.
   if (o.strict && o.no_strict) throw InputError("--strict and --no-strict exclude each other");
   c.strict = o.strict;
@@ -177,6 +183,7 @@ int run_replay(ReplayOptions o) {
                         {"point_check_below", c.point_check_below},
                         {"point_refine_steps", c.point_refine_steps},
                         {"point_refine_above", c.point_refine_above},
+                        {"goal_test", c.goal_test},
                         {"strict", c.strict},
                         {"certify_resolution", c.certify.resolution},
                         {"decomposition", json(c.decomposition)}};
@@ -216,6 +223,10 @@ Runner register_replay(CLI::App& root) {
                   "problem file (instance.json, scene or OMPL.app .cfg) instead of the sidecar's; "
                   "the sidecar is then optional")
       ->check(CLI::ExistingFile);
+  sub->add_option("--goal-test", o->goal_test,
+                  "how the path's end is judged: pose (reach the problem's goal pose), "
+                  "disassembled, or none (judge the motion only; start and end against the "
+                  "problem's are warnings); default: the sidecar's, else pose");
   sub->add_flag("--dynamic", c.dynamic,
                 "also drag the part along the path through a weld in a dynamic MuJoCo run");
   sub->add_option("--report", o->report_file, "write the JSON report to this file");

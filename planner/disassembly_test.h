@@ -15,6 +15,10 @@ namespace cmg {
 inline bool is_goal_test(const std::string& name) {
   return name == "pose" || name == "disassembled";
 }
+/// A replay also accepts "none": the motion alone is judged (sim/replay.h).
+inline bool is_replay_goal_test(const std::string& name) {
+  return is_goal_test(name) || name == "none";
+}
 
 class DisassemblyTest {
  public:

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <ctime>
 #include <exception>
+#include <stdexcept>
+#include <string>
 #include <unordered_map>
 
 #include "models/atomic_file.h"
@@ -173,7 +175,12 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
   const Pose& last = r.poses.back().pose;
   const double end_error = (last.position - goal.position).norm();
   const double end_rotation = last.orientation.angularDistance(goal.orientation);
-  if (c.goal_test == "disassembled") {
+  if (c.goal_test == "none") {
+    if (end_error > c.dynamic_config.goal_tolerance ||
+        end_rotation > c.dynamic_config.goal_rotation_tolerance)
+      r.warnings.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
+                           " rad) from the problem's goal (not judged: --goal-test none)");
+  } else if (c.goal_test == "disassembled") {
     if (!DisassemblyTest(p.normalized.static_part, p.normalized.moving_part)
              .disassembled(last.isometry()))
       r.failures.push_back(
@@ -448,9 +455,16 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                          const std::atomic<bool>* interrupt) {
   // Checked here, not only by the CLI: a library caller's typo must not silently judge the
   // path's end against the goal pose.
-  if (!is_goal_test(c.goal_test))
+  if (!is_replay_goal_test(c.goal_test))
     throw InputError("replay: unknown goal_test '" + c.goal_test +
-                     "' (expected 'pose' or 'disassembled')");
+                     "' (expected 'pose', 'disassembled' or 'none')");
+  // The checkers judge the parts' surfaces: an oracle raised by strict planning's offset would
+  // read every pose deeper than it is (and the point-depth review would go looking for depths
+  // that are not there).
+  if (p.oracle && p.oracle->config().offset != 0.0)
+    throw std::invalid_argument("replay_path: the oracle's offset must be 0 (it is " +
+                                std::to_string(p.oracle->config().offset) +
+                                "); a strict plan's margin is not part of the proof");
   ReplayReport r;
   r.poses = poses_to_check(p, path, c);
   if (c.dynamic) {
@@ -588,7 +602,7 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
     dyn.margin = c.dynamic_config.margin;
     const MjcfScene scene = make_mjcf(ds.pieces, dm.pieces, r.poses.front().pose, radius, dyn, "");
     r.dynamic = run_dynamic(scene.xml, r.poses,
-                            c.goal_test == "disassembled" ? r.poses.back().pose : p.normalized.goal,
+                            c.goal_test != "pose" ? r.poses.back().pose : p.normalized.goal,
                             c.dynamic_config, interrupt);
     if (r.dynamic.interrupted) {
       char at[96];

@@ -54,7 +54,10 @@ struct ReplayConfig {
   double near = 0.02;               ///< values above are "clear" and compare equal (<= margin)
   int threads = 0;                  ///< 0: all cores
   /// The path's end must be the problem's goal pose ("pose") or pass Assemble-Them-All's test
-  /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end).
+  /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end),
+  /// or "none": the motion alone is judged and where the path begins and ends against the
+  /// problem's start and goal is a warning (a path planned for another goal, such as OMPL.app's
+  /// shipped Twistycool path).
   std::string goal_test = "pose";
   /// Strict mode: also certify the path's poses and motions with FCL on the raw meshes
   /// (planner/path_certifier.h, the same function `cmg plan --strict` calls); any contact fails.

@@ -36,8 +36,9 @@ inline int run_cmg_logged(const std::string& args, const std::filesystem::path& 
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-/// Writes the tight peg scene into `dir` and plans it with `cmg plan --strict` (seed 1).
-inline StrictPlan plan_tight_peg(const std::filesystem::path& dir) {
+/// Writes the tight peg scene into `dir` and plans it with `cmg plan --strict` (seed 1) and
+/// `extra` options.
+inline StrictPlan plan_tight_peg(const std::filesystem::path& dir, const std::string& extra = "") {
   StrictPlan p;
   p.problem = dir / "tight_peg.json";
   std::ofstream(p.problem) << nlohmann::json{{"name", "tight_peg"},
@@ -49,7 +50,7 @@ inline StrictPlan plan_tight_peg(const std::filesystem::path& dir) {
   const auto log = dir / "plan.log";
   p.exit_code =
       run_cmg_logged("plan " + p.problem.string() + " --strict --seed 1 --threads 2 --out " +
-                         dir.string() + " --no-cache --time-limit 120",
+                         dir.string() + " --no-cache --time-limit 120" + extra,
                      log);
   p.log = read_text(log);
   p.path_file = dir / "tight_peg.path";

@@ -219,6 +219,21 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   ASSERT_EQ(j["failures"].size(), 1u) << j["failures"].dump();
   EXPECT_NE(j["failures"][0].get<std::string>().find("from the problem's goal"), std::string::npos);
 
+  // Judged on its motion alone (the path was planned for a goal turned a half-turn from the
+  // cfg's), it passes: the end is then a warning.
+  const test::CmgRun motion = test::run_cmg("replay " + (kDir / "Twistycool.path").string() +
+                                                problem + " --strict --goal-test none --json" +
+                                                " --threads 2" + cache_option(),
+                                            dir);
+  ASSERT_EQ(motion.code, 0) << motion.out << motion.err;
+  const json m = json::parse(motion.out);
+  EXPECT_EQ(m["verdict"], "pass");
+  EXPECT_TRUE(m["failures"].empty()) << m["failures"].dump();
+  bool end_warned = false;
+  for (const auto& w : m["warnings"])
+    end_warned |= w.get<std::string>().find("not judged: --goal-test none") != std::string::npos;
+  EXPECT_TRUE(end_warned) << m["warnings"].dump();
+
   // The tightest pose (the window passage) moved 30 units sideways, into the wall: strict fails.
   const int tight = cert["min_distance_pose"].get<int>();
   ASSERT_GT(tight, 0);
@@ -235,6 +250,15 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   EXPECT_GT(b["failures"].size(), 1u);  // the goal, and now the strict certificate
   EXPECT_FALSE(b["strict_certificate"]["certified"].get<bool>());
   EXPECT_EQ(b["strict_certificate"]["first_colliding_pose"].get<int>(), tight);
+  // and judged on its motion alone it still fails: the certificate, not the goal, decides.
+  const test::CmgRun bad_motion =
+      test::run_cmg("replay " + moved_file.string() + problem +
+                        " --strict --goal-test none --json --threads 2" + cache_option(),
+                    dir);
+  EXPECT_EQ(bad_motion.code, 1) << bad_motion.err;
+  const json bm = json::parse(bad_motion.out);
+  EXPECT_FALSE(bm["strict_certificate"]["certified"].get<bool>());
+  EXPECT_FALSE(bm["failures"].empty());
 }
 
 }  // namespace

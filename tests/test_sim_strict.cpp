@@ -58,5 +58,34 @@ TEST(SimStrict, ReplayPassesTheCertifiedPathAndFailsAPosePushedIntoTheWall) {
       << test::read_text(log);
 }
 
+// `plan --strict --verify` proves the path as `cmg replay` does: against the parts' surfaces,
+// not through the planner's raised level set (read through it, every pose looked deeper by the
+// offset, and on the alpha puzzle the point-depth review then failed certified paths).
+TEST(SimStrict, PlanVerifyReadsTheSurfacesAsReplayDoes) {
+  const auto dir = test::scratch_dir("sim_strict_verify");
+  const test::StrictPlan plan = test::plan_tight_peg(dir, " --verify");
+  ASSERT_EQ(plan.exit_code, 0) << plan.log;
+  const auto verified = nlohmann::json::parse(test::read_text(dir / "tight_peg.replay.json"));
+  const auto report_file = dir / "replay.json";
+  const auto log = dir / "replay.log";
+  ASSERT_EQ(test::run_cmg_logged("replay " + plan.path_file.string() +
+                                     " --threads 2 --no-cache --report " + report_file.string(),
+                                 log),
+            0)
+      << test::read_text(log);
+  const auto replay = nlohmann::json::parse(test::read_text(report_file));
+  EXPECT_EQ(verified["verdict"], "pass");
+  EXPECT_EQ(verified["max_penetration_sdf"], replay["max_penetration_sdf"]);
+  const auto sdf_fcl = [](const nlohmann::json& r) {
+    for (const auto& a : r["agreement"])
+      if (a["pair"] == "sdf-fcl") return a;
+    return nlohmann::json();
+  };
+  ASSERT_TRUE(sdf_fcl(replay).is_object());
+  EXPECT_EQ(sdf_fcl(verified)["compared"], sdf_fcl(replay)["compared"]);
+  EXPECT_NEAR(sdf_fcl(verified)["mean_difference"].get<double>(),
+              sdf_fcl(replay)["mean_difference"].get<double>(), 1e-12);
+}
+
 }  // namespace
 }  // namespace cmg
