@@ -126,7 +126,10 @@ class Reader {
       check_known(section, key, number);
       auto [it, inserted] =
           entries_[section].emplace(key, Entry{trim(line.substr(eq + 1)), number});
-      if (!inserted)
+      // OMPL.app names a planner once per configuration of it ("aps=", "aps.name=APS1", ...,
+      // "aps=", "aps.name=APS4"): repeats there are its format, and all of it is ignored.
+      if (!inserted && section == "planner") it->second = Entry{trim(line.substr(eq + 1)), number};
+      else if (!inserted)
         fail(number, "duplicate key \"" + key + "\" in [" + section + "] (first on line " +
                          std::to_string(it->second.line) + ")");
       if (section == "planner" || contains(kIgnoredProblemKeys, key) ||
@@ -185,6 +188,13 @@ class Reader {
 
 Pose read_state(const Reader& r, const std::string& which) {
   const std::string p = which + ".";
+  // OMPL.app's planar problems (resources/2D) give x, y and theta only: an SE(2) state.
+  if (!r.find("problem", p + "z") && r.find("problem", p + "x") && r.find("problem", p + "y") &&
+      r.find("problem", p + "theta") && !r.find("problem", p + "axis.x"))
+    r.fail(r.require("problem", p + "theta").line,
+           "[problem] " + which + " is a planar (SE(2)) state: x, y and theta, no z or axis; "
+           "cmg plans rigid bodies in SE(3) (give " + p + "z and " + p +
+           "axis.x/y/z for a 3-D problem)");
   Pose pose;
   pose.position = {r.number("problem", p + "x"), r.number("problem", p + "y"),
                    r.number("problem", p + "z")};

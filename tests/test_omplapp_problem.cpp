@@ -161,6 +161,42 @@ TEST(OmplAppConfig, MissingKeyBadNumberAndMalformedLines) {
             std::string::npos);
 }
 
+// OMPL.app's own files name a planner once per configuration of it (cubicles_opt.cfg lists
+// "aps=" and "rrtstar=" twice) and keep comments and optimization keys in [problem].
+TEST(OmplAppConfig, RepeatedPlannerEntriesAndOptimizationKeysAreAccepted) {
+  const std::string text = replaced(good_cfg(), "[planner]",
+                                    "[planner]\naps=\naps.name=APS1\naps.num_planners=1\naps=\n"
+                                    "aps.name=APS4 # four of them\naps.num_planners=4") +
+                           "\n";
+  const OmplAppConfig c = parse_omplapp_config(
+      replaced(text, "[benchmark]",
+               "objective = length\n# make PRM act like an optimizing planner:\n"
+               "objective.threshold = 0\n\n[benchmark]"),
+      "p.cfg");
+  int aps = 0;
+  for (const auto& k : c.ignored_keys) aps += k.rfind("[planner] aps", 0) == 0;
+  EXPECT_EQ(aps, 6);
+  // Repeats stay an error where they mean two values for one thing.
+  EXPECT_NE(error_of(replaced(good_cfg(), "time_limit=7.5", "time_limit=7.5\ntime_limit=8"))
+                .find("duplicate key \"time_limit\" in [benchmark]"),
+            std::string::npos);
+}
+
+// OMPL.app's planar problems (resources/2D) are SE(2): refused by name, not as a missing key.
+TEST(OmplAppConfig, PlanarProblemIsRefusedAsSE2) {
+  std::string planar = good_cfg();
+  for (const char* which : {"start", "goal"})
+    for (const char* k : {".z", ".axis.x", ".axis.y", ".axis.z"}) {
+      const std::string key = std::string(which) + k + " = ";
+      const auto at = planar.find(key);
+      ASSERT_NE(at, std::string::npos) << key;
+      planar.erase(at, planar.find('\n', at) + 1 - at);
+    }
+  const std::string e = error_of(planar);
+  EXPECT_NE(e.find("start is a planar (SE(2)) state"), std::string::npos) << e;
+  EXPECT_NE(e.find("SE(3)"), std::string::npos) << e;
+}
+
 TEST(OmplAppProblem, VertexMeanFrameAndStartPose) {
   const test::OmplAppFiles g = test::write_omplapp_problem("frame");
   const Problem p = load_problem(g.cfg);
