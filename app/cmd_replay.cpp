@@ -13,9 +13,9 @@
 #include "models/error.h"
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/disassembly_test.h"
 #include "planner/planner_json.h"
 #include "sim/replay.h"
+#include "sim/replay_input.h"
 
 namespace cmg::app {
 namespace {
@@ -98,47 +98,28 @@ int run_replay(ReplayOptions o) {
   auto& c = o.config;
   validate(c);
   check_dynamic_options(o);
-  app::validate(o.exact);
-  // With --problem the sidecar is optional (OMPL.app's shipped .path files have none).
-  json sidecar = json::object();
-  const bool has_sidecar = std::filesystem::exists(sidecar_file(o.path_file));
-  if (!has_sidecar && o.problem_file.empty())
-    throw InputError("path sidecar not found: " + sidecar_file(o.path_file).string() +
-                     " (it names the problem; written by `cmg plan`); or give the problem with "
-                     "--problem FILE");
-  if (has_sidecar) sidecar = read_sidecar(o.path_file);
-  const std::filesystem::path problem_file =
-      o.problem_file.empty() ? sidecar_problem_file(sidecar, o.path_file, "; or pass --problem")
-                             : std::filesystem::path(o.problem_file);
-  Problem problem = load_problem(problem_file);
-  check_closed_meshes(problem);
-  const PathFrame frame = sidecar_path_frame(sidecar, problem.path_frame);
-  const Path path = read_path(o.path_file, frame);
-
-  SetupConfig setup = sim::setup_from_json(sidecar.value("setup", json()));
-  if (o.sdf_resolution > 0) setup.sdf.resolution = o.sdf_resolution;
-  setup.sdf.threads = c.threads;
-  setup.cache_dir = o.no_cache            ? std::filesystem::path()
-                    : o.cache_dir.empty() ? default_cache_dir()
-                                          : std::filesystem::path(o.cache_dir);
+  cmg::validate(o.exact);
+  sim::ReplayInputOptions ro;
+  ro.problem_file = o.problem_file;
+  ro.sdf_resolution = o.sdf_resolution;
+  ro.threads = c.threads;
+  ro.no_cache = o.no_cache;
+  ro.cache_dir = o.cache_dir;
+  ro.strict = o.strict;
+  ro.no_strict = o.no_strict;
+  ro.loaded = [](const Problem& problem) { check_closed_meshes(problem); };
+  sim::ReplayInput in = sim::read_replay_input(o.path_file, ro);
+  const json& sidecar = in.sidecar;
+  const std::filesystem::path& problem_file = in.problem_file;
+  const PathFrame& frame = in.frame;
+  const Path& path = in.path;
+  const SetupConfig& setup = in.setup;
+  const PreparedProblem& prepared = *in.prepared;
   c.cache_dir = setup.cache_dir;
   c.mjcf_file = o.mjcf_file;
   c.narrowphase = o.narrowphase == "mpr" ? sim::Narrowphase::kMpr : sim::Narrowphase::kEpa;
-  const PreparedProblem prepared = prepare_problem(std::move(problem), setup);
-
-  if (sidecar.contains("parameters") && sidecar["parameters"].is_object())
-    c.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
-  if (!is_goal_test(c.goal_test))
-    throw InputError("path sidecar: unknown parameters.goal_test \"" + c.goal_test + "\"");
-  // A strict plan replays strictly unless --no-strict says otherwise.
-  if (o.strict && o.no_strict) throw InputError("--strict and --no-strict exclude each other");
-  c.strict = o.strict;
-  if (!o.strict && !o.no_strict && sidecar.contains("parameters") &&
-      sidecar["parameters"].is_object() && sidecar["parameters"].contains("strict")) {
-    const json& s = sidecar["parameters"]["strict"];
-    if (!s.is_boolean()) throw InputError("path sidecar: parameters.strict must be true or false");
-    c.strict = s.get<bool>();
-  }
+  c.goal_test = in.goal_test;
+  c.strict = in.strict;
   const InterruptScope interrupt;  // Ctrl-C: stop the checks, still write the report
   std::fprintf(stderr, "replay: checking %s (%zu path poses, densified) with SDF, MuJoCo and FCL\n",
                o.path_file.c_str(), path.poses.size());

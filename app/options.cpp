@@ -132,16 +132,6 @@ void warn_if_rescaled(const nlohmann::json& sidecar, const Normalization& normal
                  "scale differs); is --problem / problem_file the right one?\n";
 }
 
-SetupConfig resolve(const SetupOptions& o) {
-  SetupConfig c = o.config;
-  if (o.no_cache)
-    c.cache_dir.clear();
-  else
-    c.cache_dir = o.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(o.cache_dir);
-  validate(c, true);
-  return c;
-}
-
 void add_exact_check_options(CLI::App& app, ExactPathConfig& c) {
   app.add_option("--exact-samples", c.area_samples,
                  "exact check of the path: area samples per part (plus every vertex) whose exact "
@@ -154,59 +144,11 @@ void add_exact_check_options(CLI::App& app, ExactPathConfig& c) {
       ->group("Exact check");
 }
 
-void validate(const ExactPathConfig& c) {
-  if (c.area_samples < 0 || c.area_samples > 10000000)  // as --samples; 1e9 ran out of memory
-    throw InputError("--exact-samples must be in [0, 10000000] (0 = no exact check), got " +
-                     std::to_string(c.area_samples));
-  if (!(c.check_below >= 0 && c.check_below < 1))
-    throw InputError("--exact-below must be in [0, 1), got " + std::to_string(c.check_below));
-}
-
 std::vector<std::string> given_options(const CLI::App& app) {
   std::vector<std::string> names;
   for (const CLI::Option* opt : app.get_options())
     if (opt->count() > 0) names.push_back(opt->get_name());
   return names;
-}
-
-nlohmann::json repair_json(const MeshRepairReport& r) {
-  return {{"changed", r.changed},
-          {"open_edges_before", r.open_edges_before},
-          {"nonmanifold_edges_before", r.nonmanifold_edges_before},
-          {"misoriented_edges_before", r.misoriented_edges_before},
-          {"components", r.components},
-          {"closed_components", r.closed_components},
-          {"reoriented_triangles", r.reoriented_triangles},
-          {"snapped_vertices", r.snapped_vertices},
-          {"snap_tolerance", r.snap_tolerance},
-          {"stitched_edges", r.stitched_edges},
-          {"degenerate_triangles", r.degenerate_triangles},
-          {"filled_holes", r.filled_holes},
-          {"hole_triangles", r.hole_triangles},
-          {"merged_shells", r.merged_shells},
-          {"failed_unions", r.failed_unions},
-          {"enclosed_share", r.enclosed_share},
-          {"seconds", r.seconds}};
-}
-
-nlohmann::json mesh_json(const MeshReport& r) {
-  return {{"source", r.source},
-          {"triangles", r.triangles},
-          {"vertices", r.vertices},
-          {"input_triangles", r.input_triangles},
-          {"welded_vertices", r.welded_vertices},
-          {"degenerate_triangles", r.degenerate_triangles},
-          {"duplicate_triangles", r.duplicate_triangles},
-          {"twin_triangles", r.twin_triangles},
-          {"open_edges", r.open_edges},
-          {"nonmanifold_edges", r.nonmanifold_edges},
-          {"misoriented_edges", r.misoriented_edges},
-          {"watertight", r.watertight()},
-          {"closed", r.closed()},
-          {"sign", to_string(r.sign)},
-          {"repair", repair_json(r.repair)},
-          {"area", r.area},
-          {"volume", r.volume}};
 }
 
 void check_closed_meshes(const Problem& problem) {

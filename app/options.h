@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "planner/exact_depth.h"
+#include "planner/plan_options.h"
+#include "planner/planner_json.h"
 #include "planner/problem_setup.h"
 
 namespace cmg::app {
@@ -17,12 +19,6 @@ enum ExitCode : int {
   kFailed = 1,      ///< ran, but the outcome is negative (no path, verification failed)
   kInputError = 2,  ///< bad input, parameters or usage
   kInterrupted = 130,
-};
-
-struct SetupOptions {
-  SetupConfig config;
-  bool no_cache = false;
-  std::string cache_dir;
 };
 
 /// Adds the SDF, sampling and oracle options to a subcommand.
@@ -40,9 +36,6 @@ PathSource path_source(const std::string& path_file, const std::string& problem_
 /// Warns on stderr when the sidecar's normalization scale is not the loaded problem's.
 void warn_if_rescaled(const nlohmann::json& sidecar, const Normalization& normalization);
 
-/// Resolves SetupOptions into a SetupConfig (cache folder default, validation).
-SetupConfig resolve(const SetupOptions& options);
-
 /// For unsigned options (seeds): CLI11 would otherwise read "-1" as 2^64 - 1.
 extern const CLI::Validator kNonNegativeInteger;
 /// For bool options that take a value: CLI11 would otherwise read "-1" or "2" as a bool.
@@ -50,16 +43,10 @@ extern const CLI::Validator kBooleanWord;
 
 /// Adds --exact-samples and --exact-below (the exact check of a path, planner/exact_depth.h).
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
-/// InputError for values outside their ranges.
-void validate(const ExactPathConfig& config);
 
 /// The names of the options of `app` given on its command line (after parsing), e.g. "--eta".
 std::vector<std::string> given_options(const CLI::App& app);
 
-/// A mesh's welding and defect counts, as `cmg inspect --json` and the plan report print them.
-nlohmann::json mesh_json(const MeshReport& report);
-/// What repair_mesh did, as mesh_json nests it under "repair".
-nlohmann::json repair_json(const MeshRepairReport& report);
 /// Says on stderr what repair did to the problem's meshes and which are not closed surfaces
 /// (planning goes on, inside by the winding number, depths near open edges less certain);
 /// throws InputError naming the file for a mesh without an inside (require_inside).

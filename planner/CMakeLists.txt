@@ -2,6 +2,11 @@
 file(GLOB CMG_PLANNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # The OMPL baselines are the separate library cmg_ompl below: cmg_planner builds without OMPL.
 list(REMOVE_ITEM CMG_PLANNER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ompl_baselines.cpp)
+# The plan pipeline (plan_*.cpp) is the separate library cmg_pipeline below: it runs the OMPL
+# baselines too when they are built.
+set(CMG_PIPELINE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/plan_options.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/plan_pipeline.cpp ${CMAKE_CURRENT_SOURCE_DIR}/plan_postprocess.cpp)
+list(REMOVE_ITEM CMG_PLANNER_SOURCES ${CMG_PIPELINE_SOURCES})
 add_library(cmg_planner STATIC ${CMG_PLANNER_SOURCES})
 # libccd: GJK for the disassembled goal test (planner/disassembly_test.cpp).
 find_package(ccd REQUIRED)
@@ -19,4 +24,13 @@ if(CMG_BUILD_OMPL)
   # itself includes no OMPL header.
   target_include_directories(cmg_ompl SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
   target_link_libraries(cmg_ompl PUBLIC cmg_planner PRIVATE ${OMPL_LIBRARIES})
+endif()
+
+# The plan pipeline (planner/plan_pipeline.h): what `cmg plan`, the Python package and C++
+# callers run after loading a problem.
+add_library(cmg_pipeline STATIC ${CMG_PIPELINE_SOURCES})
+target_link_libraries(cmg_pipeline PUBLIC cmg_planner)
+if(TARGET cmg_ompl)
+  target_link_libraries(cmg_pipeline PUBLIC cmg_ompl)
+  target_compile_definitions(cmg_pipeline PRIVATE CMG_HAVE_OMPL)
 endif()

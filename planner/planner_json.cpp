@@ -177,4 +177,44 @@ nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& confi
           {"seconds", s.seconds}};
 }
 
+nlohmann::json repair_json(const MeshRepairReport& r) {
+  return {{"changed", r.changed},
+          {"open_edges_before", r.open_edges_before},
+          {"nonmanifold_edges_before", r.nonmanifold_edges_before},
+          {"misoriented_edges_before", r.misoriented_edges_before},
+          {"components", r.components},
+          {"closed_components", r.closed_components},
+          {"reoriented_triangles", r.reoriented_triangles},
+          {"snapped_vertices", r.snapped_vertices},
+          {"snap_tolerance", r.snap_tolerance},
+          {"stitched_edges", r.stitched_edges},
+          {"degenerate_triangles", r.degenerate_triangles},
+          {"filled_holes", r.filled_holes},
+          {"hole_triangles", r.hole_triangles},
+          {"merged_shells", r.merged_shells},
+          {"failed_unions", r.failed_unions},
+          {"enclosed_share", r.enclosed_share},
+          {"seconds", r.seconds}};
+}
+
+nlohmann::json mesh_json(const MeshReport& r) {
+  return {{"source", r.source},
+          {"triangles", r.triangles},
+          {"vertices", r.vertices},
+          {"input_triangles", r.input_triangles},
+          {"welded_vertices", r.welded_vertices},
+          {"degenerate_triangles", r.degenerate_triangles},
+          {"duplicate_triangles", r.duplicate_triangles},
+          {"twin_triangles", r.twin_triangles},
+          {"open_edges", r.open_edges},
+          {"nonmanifold_edges", r.nonmanifold_edges},
+          {"misoriented_edges", r.misoriented_edges},
+          {"watertight", r.watertight()},
+          {"closed", r.closed()},
+          {"sign", to_string(r.sign)},
+          {"repair", repair_json(r.repair)},
+          {"area", r.area},
+          {"volume", r.volume}};
+}
+
 }  // namespace cmg

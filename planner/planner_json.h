@@ -2,6 +2,7 @@
 // JSON mapping of the planner's configuration and statistics (one place, used by every command).
 #include <nlohmann/json.hpp>
 
+#include "models/mesh.h"
 #include "planner/exact_depth.h"
 #include "planner/exact_repair.h"
 #include "planner/rrt_planner.h"
@@ -20,5 +21,9 @@ nlohmann::json to_json(const ExactPathCheck& c, const ExactPathConfig& config, d
                        double scale);
 /// The "exact_repair" object of the plan report (depths in input units).
 nlohmann::json to_json(const ExactRepairStats& s, const ExactRepairConfig& config, double scale);
+/// A mesh's welding and defect counts, as `cmg inspect --json` and the plan report print them.
+nlohmann::json mesh_json(const MeshReport& report);
+/// What repair_mesh did, as mesh_json nests it under "repair".
+nlohmann::json repair_json(const MeshRepairReport& report);
 
 }  // namespace cmg

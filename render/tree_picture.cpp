@@ -130,4 +130,14 @@ RgbImage draw_tree_picture(const Mesh& static_world, const Mesh& moving,
   return img;
 }
 
+void write_tree_picture(const Problem& problem, const Normalization& norm,
+                        const std::vector<Config>& tree, const std::filesystem::path& file) {
+  std::vector<Pose> nodes;
+  nodes.reserve(tree.size());
+  for (const auto& q : tree) nodes.push_back(norm.to_world(config_to_pose(q)));
+  write_png(draw_tree_picture(problem.static_mesh.transformed(problem.static_pose.isometry()),
+                              problem.moving_mesh, nodes, problem.goal),
+            file);
+}
+
 }  // namespace cmg

@@ -9,6 +9,8 @@
 
 #include "models/mesh.h"
 #include "models/pose.h"
+#include "models/problem.h"
+#include "planner/configuration.h"
 #include "render/image.h"
 
 namespace cmg {
@@ -23,5 +25,10 @@ struct TreePictureConfig {
 RgbImage draw_tree_picture(const Mesh& static_world, const Mesh& moving,
                            const std::vector<Pose>& nodes, const Pose& goal,
                            const TreePictureConfig& config = {});
+
+/// The picture of a search tree (nodes: normalized chart configurations, as PlanResult::tree
+/// holds them) of `problem`, written as PNG.
+void write_tree_picture(const Problem& problem, const Normalization& normalization,
+                        const std::vector<Config>& tree, const std::filesystem::path& file);
 
 }  // namespace cmg

@@ -1,17 +1,18 @@
 #pragma once
-// What `cmg plan` does with one search's path: shortcut, densify, exact repair, the independent
-// dense re-validation and the exact check, and the report entries of each.
+// What the plan pipeline (planner/plan_pipeline.h) does with one search's path: shortcut,
+// densify, exact repair, the independent dense re-validation and the exact check, and the report
+// entries of each.
 #include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "app/plan_options.h"
 #include "models/path.h"
 #include "planner/path_tools.h"
+#include "planner/plan_options.h"
 #include "planner/problem_setup.h"
 
-namespace cmg::app {
+namespace cmg {
 
 /// One search's post-processed path and its checks (cmg plan's report keys).
 struct Processed {
@@ -55,4 +56,4 @@ nlohmann::json attempt_json(std::uint64_t seed, const PlanResult& result, const 
 std::string tree_text(const PlanResult& result, const Normalization& normalization,
                       const PathFrame& frame);
 
-}  // namespace cmg::app
+}  // namespace cmg

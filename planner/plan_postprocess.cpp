@@ -1,5 +1,5 @@
 // `cmg plan`'s post-processing and checks of one search's path.
-#include "app/plan_postprocess.h"
+#include "planner/plan_postprocess.h"
 
 #include <chrono>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include "planner/exact_repair.h"
 #include "planner/planner_json.h"
 
-namespace cmg::app {
+namespace cmg {
 
 using nlohmann::json;
 
@@ -146,4 +146,4 @@ std::string tree_text(const PlanResult& result, const Normalization& norm, const
   return text;
 }
 
-}  // namespace cmg::app
+}  // namespace cmg

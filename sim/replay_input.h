@@ -1,0 +1,44 @@
+#pragma once
+// What `cmg replay` reads for a path file (the command line and the Python package share it):
+// the sidecar, the problem it names, the file's pose frame, the poses, the set-up the path was
+// planned with, and the goal test and strictness the sidecar records.
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "models/path.h"
+#include "models/problem.h"
+#include "planner/problem_setup.h"
+
+namespace cmg::sim {
+
+struct ReplayInputOptions {
+  std::string problem_file;  ///< overrides the sidecar's; the sidecar is then optional
+  int sdf_resolution = 0;    ///< > 0: overrides the sidecar's
+  int threads = 0;
+  bool no_cache = false;
+  std::string cache_dir;                   ///< empty: default_cache_dir()
+  bool strict = false, no_strict = false;  ///< override the sidecar's parameters.strict
+  /// Called with the problem as loaded, before the grids are built (the command line's mesh
+  /// warnings).
+  std::function<void(const Problem&)> loaded;
+};
+
+struct ReplayInput {
+  nlohmann::json sidecar;  ///< an empty object without a sidecar
+  std::filesystem::path problem_file;
+  PathFrame frame;
+  Path path;
+  SetupConfig setup;
+  std::shared_ptr<PreparedProblem> prepared;
+  std::string goal_test = "pose";
+  bool strict = false;
+};
+
+/// Reads it all; InputError for a missing sidecar without `problem_file`, or a bad sidecar key.
+ReplayInput read_replay_input(const std::filesystem::path& path_file,
+                              const ReplayInputOptions& options);
+
+}  // namespace cmg::sim
