@@ -71,6 +71,21 @@ endforeach()
 # The benchmark harness (cmg bench) is part of the CLI, independent of CMG_BUILD_BENCH.
 add_subdirectory(bench/harness)
 add_subdirectory(app)
+# The Python package (python/, docs/python.md): a pybind11 module for Debian's python3, built
+# when pybind11 and NumPy are installed.
+option(CMG_BUILD_PYTHON "Build the Python package (pybind11, NumPy)" ON)
+if(CMG_BUILD_PYTHON)
+  # The module is a shared object: the libraries it links are compiled position independent,
+  # without semantic interposition (calls between them stay direct, as in the executables).
+  foreach(lib cmg_models cmg_mesh_repair cmg_planner cmg_ompl cmg_pipeline cmg_options cmg_sim
+              cmg_render)
+    if(TARGET ${lib})
+      set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+      target_compile_options(${lib} PRIVATE -fno-semantic-interposition)
+    endif()
+  endforeach()
+  add_subdirectory(python)
+endif()
 
 if(CMG_BUILD_TESTS)
   enable_testing()

@@ -12,6 +12,7 @@ PACKAGES=(
   libpng-dev libstb-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libbenchmark-dev libbullet-extras-dev ffmpeg parallel
   libcgal-dev libgmp-dev libmpfr-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
   chromium
 )
 # Node.js and npm for the viewer: Debian's, unless node and npm are already there (another build
