@@ -55,3 +55,18 @@ else()
   add_test(NAME viewer_browser COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node is not installed")
   set_tests_properties(viewer_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIP:")
 endif()
+
+# The Python package (python/, docs/python.md): pytest files under tests/python and the quick
+# start example, against the module in the build tree.
+if(TARGET cmg_python)
+  set(CMG_PYTHON_ENV PYTHONPATH=${PROJECT_BINARY_DIR}/python CMG_EXE=$<TARGET_FILE:cmg>
+                     CMG_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+  add_test(NAME python_pytest
+           COMMAND ${CMAKE_COMMAND} -E env ${CMG_PYTHON_ENV} ${Python_EXECUTABLE} -m pytest -q
+                   -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+  add_test(NAME python_quickstart
+           COMMAND ${CMAKE_COMMAND} -E env ${CMG_PYTHON_ENV} ${Python_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR}/examples/quickstart.py
+                   ${PROJECT_BINARY_DIR}/test-scratch/python_quickstart)
+  set_tests_properties(python_pytest python_quickstart PROPERTIES TIMEOUT 900)
+endif()
