@@ -1,5 +1,5 @@
 add_executable(bench_oracle bench_oracle.cpp)
-target_link_libraries(bench_oracle PRIVATE cmg_planner fcl ccd)
+target_link_libraries(bench_oracle PRIVATE cmg_pipeline cmg_planner fcl ccd)
 if(TARGET cmg_render)
   add_executable(bench_render bench_render.cpp)
   target_link_libraries(bench_render PRIVATE cmg_render)

@@ -4,6 +4,9 @@
 //  2. oracle query speed on configurations near contact (start perturbed) and uniform ones,
 //     side by side with FCL 0.7 mesh-mesh collide on the same configurations, with verdict
 //     agreement.
+//  3. with --poses FILE --problem FILE: the batch clearance of the poses in FILE (rows x y z qx qy
+//     qz qw, the .path layout) on the problem's default set-up, as the Python package's
+//     Problem.clearance computes it (planner/pose_clearance.h), --repeats times (docs/python.md).
 // Usage: bench_oracle [--dataset DIR] [--resolution N] [--points N] [--queries N] [items...]
 //   item = <instance>:<static|moving>   (default: 09301:static abc_light:static az:moving)
 #include <fcl/fcl.h>
@@ -20,6 +23,8 @@
 #include "models/problem.h"
 #include "models/surface_sampler.h"
 #include "planner/clearance_oracle.h"
+#include "planner/plan_options.h"
+#include "planner/pose_clearance.h"
 #include "planner/sdf_grid.h"
 
 namespace {
@@ -239,12 +244,40 @@ void bench_queries(const Args& a, const std::string& instance) {
   }
 }
 
+// Part 3: Problem.clearance's C++ side on the same poses as a Python run.
+void bench_pose_file(const std::string& problem_file, const std::string& pose_file, int repeats) {
+  const PreparedProblem p = prepare_problem(load_problem(problem_file), resolve(SetupOptions{}));
+  std::vector<double> poses;
+  std::FILE* f = std::fopen(pose_file.c_str(), "r");
+  if (!f) throw std::runtime_error("cannot open " + pose_file);
+  double v;
+  while (std::fscanf(f, "%lf", &v) == 1) poses.push_back(v);
+  std::fclose(f);
+  if (poses.empty() || poses.size() % 7 != 0)
+    throw std::runtime_error(pose_file + ": expected rows of 7 numbers");
+  const std::size_t n = poses.size() / 7;
+  std::vector<double> out(n);
+  std::vector<double> times;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = clock_type::now();
+    clearance_of_poses(p, poses.data(), n, out.data());
+    times.push_back(seconds_since(t0));
+    std::printf("run %d: %zu poses in %.4f s\n", r, n, times.back());
+  }
+  double sum = 0;
+  for (double c : out) sum += c;
+  std::printf("poses %zu  median %.4f s  min %.4f s  (checksum %.17g)\n", n, median(times),
+              *std::min_element(times.begin(), times.end()), sum);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Args a;
   bool queries_only = false, sdf_only = false;
   std::vector<std::string> query_instances;
+  std::string pose_file, problem_file;
+  int repeats = 7;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto next = [&]() -> std::string {
@@ -268,15 +301,30 @@ int main(int argc, char** argv) {
       queries_only = true;
     else if (s == "--sdf-only")
       sdf_only = true;
+    else if (s == "--poses")
+      pose_file = next();
+    else if (s == "--problem")
+      problem_file = next();
+    else if (s == "--repeats")
+      repeats = std::stoi(next());
     else if (s == "--help" || s == "-h") {
       std::printf(
           "bench_oracle [--dataset DIR (../shared/datasets/rotational)] [--resolution N (240)]\n"
           "             [--points N (10000)] [--queries N (100000)] [--query-instance NAME]...\n"
-          "             [--sdf-only | --queries-only] [instance:static|moving ...]\n");
+          "             [--sdf-only | --queries-only] [instance:static|moving ...]\n"
+          "bench_oracle --poses FILE --problem FILE [--repeats N (7)]\n");
       return 0;
     } else
       a.items.push_back(s);
   }
+  if (!pose_file.empty()) try {
+      std::printf("# threads %d\n", omp_get_max_threads());
+      bench_pose_file(problem_file, pose_file, repeats);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
   if (a.items.empty()) a.items = {"09301:static", "abc_light:static", "az:moving"};
   if (query_instances.empty()) query_instances = {"09301", "abc_light", "az", "alpha"};
   std::printf("# threads %d, resolution %d\n", omp_get_max_threads(), a.resolution);
