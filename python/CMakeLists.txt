@@ -27,13 +27,12 @@ add_custom_command(TARGET cmg_python POST_BUILD
           ${CMAKE_CURRENT_BINARY_DIR}/cmg.pyi
   COMMENT "Writing python/cmg.pyi from the option table" VERBATIM)
 
-# site-packages of that Python under the install prefix (Debian: lib/python3/dist-packages
-# under /usr, lib/python3.X/dist-packages under /usr/local).
+# site-packages of that Python, relative to the install prefix (site_packages.py), so that
+# --prefix moves it too.
 execute_process(
-  COMMAND ${Python_EXECUTABLE} -c
-          "import sysconfig, sys; print(sysconfig.get_path('platlib', vars={'platbase': sys.argv[1], 'base': sys.argv[1]}))"
-          ${CMAKE_INSTALL_PREFIX}
+  COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/site_packages.py ${CMAKE_INSTALL_PREFIX}
   OUTPUT_VARIABLE CMG_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
-set(CMG_PYTHON_INSTALL_DIR ${CMG_PYTHON_SITE} CACHE PATH "Where cmake --install puts the package")
+set(CMG_PYTHON_INSTALL_DIR ${CMG_PYTHON_SITE} CACHE PATH
+    "Where cmake --install puts the package (relative: under the install prefix)")
 install(TARGETS cmg_python LIBRARY DESTINATION ${CMG_PYTHON_INSTALL_DIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cmg.pyi DESTINATION ${CMG_PYTHON_INSTALL_DIR})
