@@ -12,14 +12,13 @@ namespace cmg::app {
 namespace {
 
 const char* const kPageFiles[] = {"viewer.html", "viewer.css", "viewer.js"};
-const char* const kThreeCore = "node_modules/three/build/three.core.js";
-const char* const kThreeModule = "node_modules/three/build/three.module.js";
+// The part of three.js the page uses, bundled by scripts/install-deps.sh (viewer/three-imports.js).
+const char* const kThreeBundle = "build/three.bundle.js";
 
 bool complete(const std::filesystem::path& dir) {
   for (const char* f : kPageFiles)
     if (!std::filesystem::is_regular_file(dir / f)) return false;
-  return std::filesystem::is_regular_file(dir / kThreeCore) &&
-         std::filesystem::is_regular_file(dir / kThreeModule);
+  return std::filesystem::is_regular_file(dir / kThreeBundle);
 }
 
 std::filesystem::path executable_dir() {
@@ -76,8 +75,9 @@ std::filesystem::path find_viewer_dir() {
   throw InputError(
       std::string("view: the viewer's page code or three.js is missing (looked for viewer.js "
                   "and ") +
-      kThreeModule + " in " + looked +
-      "): run scripts/install-deps.sh (npm ci in viewer/) or set CMG_VIEWER_DIR");
+      kThreeBundle + " in " + looked +
+      "): run scripts/install-deps.sh (npm ci and the three.js bundle in viewer/) or set "
+      "CMG_VIEWER_DIR");
 }
 
 std::string viewer_page(const std::filesystem::path& dir, const nlohmann::json& data,
@@ -87,9 +87,7 @@ std::string viewer_page(const std::filesystem::path& dir, const nlohmann::json& 
   replace_marker(page, from, "{{TITLE}}", html_text(title));
   replace_marker(page, from, "{{CSS}}", escape_closing_tags(read_file(dir / "viewer.css")));
   replace_marker(page, from, "{{DATA}}", escape_closing_tags(data.dump()));
-  replace_marker(page, from, "{{THREE_CORE}}", escape_closing_tags(read_file(dir / kThreeCore)));
-  replace_marker(page, from, "{{THREE_MODULE}}",
-                 escape_closing_tags(read_file(dir / kThreeModule)));
+  replace_marker(page, from, "{{THREE}}", escape_closing_tags(read_file(dir / kThreeBundle)));
   replace_marker(page, from, "{{SCRIPT}}", escape_closing_tags(read_file(dir / "viewer.js")));
   return page;
 }

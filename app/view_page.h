@@ -1,6 +1,6 @@
 #pragma once
 // The self-contained HTML page of `cmg view`: the page code (viewer/*.html, *.js, *.css) and
-// three.js (viewer/node_modules/three, installed by scripts/install-deps.sh) read at run time
+// three.js (viewer/build/three.bundle.js, made by scripts/install-deps.sh) read at run time
 // and inlined with the data, so the file opens from disk with no network and no server.
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -10,7 +10,7 @@ namespace cmg::app {
 
 /// The viewer folder: $CMG_VIEWER_DIR, else <executable's folder>/../viewer, else the source
 /// tree's viewer/ (compiled in). InputError naming the places looked in, and how to install
-/// three.js, when none holds the page code and three's module files.
+/// three.js, when none holds the page code and the three.js bundle.
 std::filesystem::path find_viewer_dir();
 
 /// The page: viewer.html with its CSS, three.js, the page script and `data` inlined (every

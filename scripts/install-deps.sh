@@ -12,7 +12,7 @@ PACKAGES=(
   libpng-dev libstb-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libbenchmark-dev libbullet-extras-dev ffmpeg parallel
   libcgal-dev libgmp-dev libmpfr-dev
-  chromium
+  chromium esbuild
 )
 # Node.js and npm for the viewer: Debian's, unless node and npm are already there (another build
 # of Node, e.g. nodesource's, bundles npm and conflicts with Debian's npm package).
@@ -50,4 +50,21 @@ if ! node -e '
   (cd "$VIEWER" && npm ci --no-audit --no-fund)
 else
   echo "install-deps: viewer/node_modules matches viewer/package-lock.json"
+fi
+
+# The page inlines only the part of three.js it uses: viewer/three-imports.js bundled by Debian's
+# esbuild (tree-shaken and minified: 0.55 MB of three's 2.1 MB, docs/viewer.md) into
+# viewer/build/three.bundle.js; rebuilt when missing or older than the entry, the lock file or
+# the installed three.
+BUNDLE="$VIEWER/build/three.bundle.js"
+if [ ! -f "$BUNDLE" ] || [ "$VIEWER/three-imports.js" -nt "$BUNDLE" ] ||
+   [ "$VIEWER/package-lock.json" -nt "$BUNDLE" ] ||
+   [ "$VIEWER/node_modules/three/package.json" -nt "$BUNDLE" ]; then
+  echo "install-deps: bundling three.js into $BUNDLE"
+  mkdir -p "$VIEWER/build"
+  esbuild "$VIEWER/three-imports.js" --bundle --format=esm --minify --target=es2020 \
+    --legal-comments=eof --log-level=warning --outfile="$BUNDLE.tmp"
+  mv "$BUNDLE.tmp" "$BUNDLE"
+else
+  echo "install-deps: $BUNDLE is current"
 fi

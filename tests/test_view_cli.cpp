@@ -68,7 +68,7 @@ TEST(ViewCli, PathPageIsSelfContained) {
                                           "peg.path.html.json"}));
   const std::string page = read_file(html);
   EXPECT_LT(page.size(), 5'000'000u);
-  EXPECT_GT(page.size(), 1'000'000u);  // three.js is inlined
+  EXPECT_GT(page.size(), 400'000u);  // three.js (its bundle, 0.54 MB) is inlined
   // No element loads anything: no src or href at all, no http(s) URL in a script or link.
   EXPECT_FALSE(std::regex_search(page, std::regex(R"(<(script|link|img)[^>]*\s(src|href)\s*=)")));
   EXPECT_FALSE(std::regex_search(page, std::regex(R"((src|href)\s*=\s*["']?https?:)")));

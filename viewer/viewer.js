@@ -1,66 +1,90 @@
 // The page of `cmg view` (docs/viewer.md): the scene (three.js), the timeline and, when the
 // replay report was found, the clearance plot. Data: the JSON of <script id="cmg-data">.
-import * as THREE from 'three';
+import {
+  Box3, BufferAttribute, BufferGeometry, Color, DoubleSide, Group, Line, LineBasicMaterial, LineSegments,
+  MathUtils, Matrix4, Mesh, PerspectiveCamera, Points, PointsMaterial, Quaternion, RawShaderMaterial,
+  Scene, Sphere, Vector3, WebGLRenderer,
+} from 'three';  // viewer/three-imports.js exports these
 
 const timings = { module_start: performance.now() };
 const data = JSON.parse(document.getElementById('cmg-data').textContent);
 timings.data_parsed = performance.now();
 const $ = (id) => document.getElementById(id);
 
-function decode(base64, Type) {
-  const bytes = Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+function decode(base64, Type) {  // little-endian binary, base64 (app/cmd_view.cpp)
+  const text = atob(base64), bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; ++i) bytes[i] = text.charCodeAt(i);
   return new Type(bytes.buffer);
 }
 const fmt = (v, d = 4) => (v === null || v === undefined ? '-' : Number(v).toFixed(d));
-const poseMatrix = (p) => new THREE.Matrix4().compose(
-  new THREE.Vector3(p[0], p[1], p[2]), new THREE.Quaternion(p[3], p[4], p[5], p[6]),
-  new THREE.Vector3(1, 1, 1));
+const poseMatrix = (p) => new Matrix4().compose(
+  new Vector3(p[0], p[1], p[2]), new Quaternion(p[3], p[4], p[5], p[6]),
+  new Vector3(1, 1, 1));
 
 // Lerp of position and slerp of orientation, as models/pose.h `interpolate`.
 function poseAt(poses, s) {
   const i = Math.max(0, Math.min(poses.length - 1, Math.floor(s)));
   const j = Math.min(poses.length - 1, i + 1), t = Math.min(1, Math.max(0, s - i));
   const a = poses[i], b = poses[j];
-  const q = new THREE.Quaternion(a[3], a[4], a[5], a[6]).slerp(new THREE.Quaternion(b[3], b[4], b[5], b[6]), t);
+  const q = new Quaternion(a[3], a[4], a[5], a[6]).slerp(new Quaternion(b[3], b[4], b[5], b[6]), t);
   return [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]), q.x, q.y, q.z, q.w];
 }
 
 // ---- scene
 const host = $('scene');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+const renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio || 1);
 host.appendChild(renderer.domElement);
-const scene = new THREE.Scene();
-scene.background = new THREE.Color(0x1d2127);
-scene.add(new THREE.AmbientLight(0xffffff, 0.9));
-const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-scene.add(sun);
-const camera = new THREE.PerspectiveCamera(35, 1, 1e-3, 1e3);
+const scene = new Scene();
+scene.background = new Color(0x1d2127);
+const camera = new PerspectiveCamera(35, 1, 1e-3, 1e3);
 
 function meshGeometry(m) {
-  const g = new THREE.BufferGeometry();
-  g.setAttribute('position', new THREE.BufferAttribute(decode(m.positions, Float32Array), 3));
-  g.setIndex(new THREE.BufferAttribute(decode(m.indices, Uint32Array), 1));
+  const g = new BufferGeometry();
+  g.setAttribute('position', new BufferAttribute(decode(m.positions, Float32Array), 3));
+  g.setIndex(new BufferAttribute(decode(m.indices, Uint32Array), 1));
   g.computeVertexNormals();
   return g;
 }
-const staticMesh = new THREE.Mesh(meshGeometry(data.static), new THREE.MeshLambertMaterial({
-  color: 0x8ca1bf, side: THREE.DoubleSide, transparent: true, opacity: 0.85 }));
-const movingMesh = new THREE.Mesh(meshGeometry(data.moving), new THREE.MeshLambertMaterial({
-  color: 0xf2801f, side: THREE.DoubleSide }));
+// One small shader program for both parts, in place of three's lit materials (no lights to set
+// up, a short program to compile): the sRGB colour lit by a light beside the camera, both faces
+// alike.
+const surfaceVertex = `precision highp float;
+uniform mat4 modelViewMatrix, projectionMatrix;
+uniform mat3 normalMatrix;
+attribute vec3 position, normal;
+varying vec3 viewNormal;
+void main() {
+  viewNormal = normalMatrix * normal;
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+const surfaceFragment = `precision highp float;
+uniform vec3 colour;
+uniform float opacity;
+varying vec3 viewNormal;
+void main() {
+  vec3 n = normalize(gl_FrontFacing ? viewNormal : -viewNormal);
+  float lit = 0.45 + 0.6 * max(0.0, dot(n, normalize(vec3(0.35, 0.55, 1.0))));
+  gl_FragColor = vec4(colour * min(lit, 1.0), opacity);
+}`;
+const surface = (hex, opacity) => new RawShaderMaterial({
+  vertexShader: surfaceVertex, fragmentShader: surfaceFragment, side: DoubleSide, transparent: opacity < 1,
+  uniforms: { colour: { value: [(hex >> 16) / 255, ((hex >> 8) & 255) / 255, (hex & 255) / 255] }, opacity: { value: opacity } } });
+const staticMesh = new Mesh(meshGeometry(data.static), surface(0x8ca1bf, 0.85));
+const movingMesh = new Mesh(meshGeometry(data.moving), surface(0xf2801f, 1));
 movingMesh.matrixAutoUpdate = false;
 scene.add(staticMesh, movingMesh);
-const centroidLocal = new THREE.Vector3(...data.moving_centroid);
+const centroidLocal = new Vector3(...data.moving_centroid);
 const centroidAt = (p) => centroidLocal.clone().applyMatrix4(poseMatrix(p));
 
 const path = data.path;  // poses, x y z qx qy qz qw (input units), or null
 const tree = data.tree;  // {parents, poses} or undefined
-const trace = new THREE.Group();
+const trace = new Group();
 scene.add(trace);
 if (path) {
   const pts = path.map(centroidAt);
-  trace.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts),
-    new THREE.LineBasicMaterial({ color: 0xffe27a })));
+  trace.add(new Line(new BufferGeometry().setFromPoints(pts),
+    new LineBasicMaterial({ color: 0xffe27a })));
 }
 
 // Tree: every node's moving-part centroid, coloured by insertion order or depth.
@@ -74,10 +98,10 @@ function colourTree(byDepth) {
   const n = tree.parents.length, maxDepth = Math.max(1, ...depth);
   const colours = new Float32Array(3 * n);
   for (let i = 0; i < n; ++i) colours.set(ramp(byDepth ? depth[i] / maxDepth : i / Math.max(1, n - 1)), 3 * i);
-  treePoints.geometry.setAttribute('color', new THREE.BufferAttribute(colours, 3));
+  treePoints.geometry.setAttribute('color', new BufferAttribute(colours, 3));
   const edgeColours = new Float32Array(6 * n);
   for (let i = 0; i < n; ++i) { edgeColours.set(colours.subarray(3 * i, 3 * i + 3), 6 * i); edgeColours.set(colours.subarray(3 * i, 3 * i + 3), 6 * i + 3); }
-  treeEdges.geometry.setAttribute('color', new THREE.BufferAttribute(edgeColours, 3));
+  treeEdges.geometry.setAttribute('color', new BufferAttribute(edgeColours, 3));
 }
 if (tree) {
   const n = tree.parents.length;
@@ -90,14 +114,14 @@ if (tree) {
     const a = centres[i], b = centres[p < 0 ? i : p];
     edge.set([b.x, b.y, b.z, a.x, a.y, a.z], 6 * i);
   }
-  treePoints = new THREE.Points(new THREE.BufferGeometry().setFromPoints(centres),
-    new THREE.PointsMaterial({ size: 4, sizeAttenuation: false, vertexColors: true, depthTest: false }));
+  treePoints = new Points(new BufferGeometry().setFromPoints(centres),
+    new PointsMaterial({ size: 4, sizeAttenuation: false, vertexColors: true, depthTest: false }));
   treePoints.renderOrder = 2;  // drawn over the parts: the nodes of a tight search lie inside them
-  const eg = new THREE.BufferGeometry();
-  eg.setAttribute('position', new THREE.BufferAttribute(edge, 3));
-  treeEdges = new THREE.LineSegments(eg, new THREE.LineBasicMaterial({ vertexColors: true, transparent: true, opacity: 0.45, depthTest: false }));
+  const eg = new BufferGeometry();
+  eg.setAttribute('position', new BufferAttribute(edge, 3));
+  treeEdges = new LineSegments(eg, new LineBasicMaterial({ vertexColors: true, transparent: true, opacity: 0.45, depthTest: false }));
   treeEdges.renderOrder = 1;
-  staticMesh.material.opacity = 0.5;
+  staticMesh.material.uniforms.opacity.value = 0.5;
   colourTree(false);
   scene.add(treePoints, treeEdges);
 }
@@ -105,32 +129,31 @@ if (tree) {
 // Contact points at the path pose nearest the slider (from the oracle, docs/viewer.md).
 const contacts = data.contacts;
 const contactPoints = contacts ? decode(contacts.points, Float32Array) : null;
-const contactCloud = new THREE.Points(new THREE.BufferGeometry(),
-  new THREE.PointsMaterial({ color: 0xff1a1a, size: 6, sizeAttenuation: false, depthTest: false }));
+const contactCloud = new Points(new BufferGeometry(),
+  new PointsMaterial({ color: 0xff1a1a, size: 6, sizeAttenuation: false, depthTest: false }));
 contactCloud.renderOrder = 2;
 scene.add(contactCloud);
 
 // ---- camera: fitted to the static part and the motion; own orbit / pan / zoom
-const box = new THREE.Box3().setFromObject(staticMesh);
+const box = new Box3().setFromObject(staticMesh);
 movingMesh.geometry.computeBoundingSphere();
 const movingRadius = movingMesh.geometry.boundingSphere.center.distanceTo(centroidLocal) + movingMesh.geometry.boundingSphere.radius;
 for (const p of [data.start, data.goal, ...(path || []), ...(tree ? tree.poses : [])]) box.expandByPoint(centroidAt(p));
 const reach = box.clone();  // the whole moving part at the first and last poses, not only its centroid
 for (const p of [data.start, data.goal, ...(path ? [path[0], path[path.length - 1]] : [])])
-  reach.union(new THREE.Box3().setFromCenterAndSize(centroidAt(p), new THREE.Vector3().setScalar(2 * movingRadius)));
+  reach.union(new Box3().setFromCenterAndSize(centroidAt(p), new Vector3().setScalar(2 * movingRadius)));
 box.copy(reach);
-const sphere = box.getBoundingSphere(new THREE.Sphere());
-const view = { target: sphere.center.clone(), radius: sphere.radius / Math.sin(THREE.MathUtils.degToRad(17.5)) * 1.05,
-  azimuth: THREE.MathUtils.degToRad(35), elevation: THREE.MathUtils.degToRad(25) };
+const sphere = box.getBoundingSphere(new Sphere());
+const view = { target: sphere.center.clone(), radius: sphere.radius / Math.sin(MathUtils.degToRad(17.5)) * 1.05,
+  azimuth: MathUtils.degToRad(35), elevation: MathUtils.degToRad(25) };
 function placeCamera() {
   const ce = Math.cos(view.elevation);
-  const dir = new THREE.Vector3(ce * Math.cos(view.azimuth), ce * Math.sin(view.azimuth), Math.sin(view.elevation));
+  const dir = new Vector3(ce * Math.cos(view.azimuth), ce * Math.sin(view.azimuth), Math.sin(view.elevation));
   camera.up.set(0, 0, 1);
   camera.position.copy(view.target).addScaledVector(dir, view.radius);
   camera.near = view.radius / 100; camera.far = view.radius * 100;
   camera.lookAt(view.target);
   camera.updateProjectionMatrix(); camera.updateMatrixWorld();
-  sun.position.copy(camera.position).add(new THREE.Vector3(0, 0, view.radius));
 }
 let drag = null;
 renderer.domElement.addEventListener('contextmenu', (e) => e.preventDefault());
@@ -144,9 +167,9 @@ renderer.domElement.addEventListener('pointermove', (e) => {
   const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
   drag.x = e.clientX; drag.y = e.clientY;
   if (drag.pan) {
-    const scale = 2 * view.radius * Math.tan(THREE.MathUtils.degToRad(camera.fov / 2)) / host.clientHeight;
-    const right = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 0);
-    const up = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 1);
+    const scale = 2 * view.radius * Math.tan(MathUtils.degToRad(camera.fov / 2)) / host.clientHeight;
+    const right = new Vector3().setFromMatrixColumn(camera.matrixWorld, 0);
+    const up = new Vector3().setFromMatrixColumn(camera.matrixWorld, 1);
     view.target.addScaledVector(right, -dx * scale).addScaledVector(up, dy * scale);
   } else {
     view.azimuth -= dx * 0.008;
@@ -174,11 +197,11 @@ if (!replay) document.body.classList.add('no-plot');
 function showPose(p) {
   movingMesh.matrix.copy(poseMatrix(p));
   movingMesh.matrixWorldNeedsUpdate = true;
-  const q = new THREE.Quaternion(p[3], p[4], p[5], p[6]);
+  const q = new Quaternion(p[3], p[4], p[5], p[6]);
   const angle = 2 * Math.acos(Math.min(1, Math.abs(q.w)));
   $('pose').textContent =
     `position   ${fmt(p[0], 5)} ${fmt(p[1], 5)} ${fmt(p[2], 5)}  ${data.units || ''}\n` +
-    `quaternion ${fmt(p[3], 5)} ${fmt(p[4], 5)} ${fmt(p[5], 5)} ${fmt(p[6], 5)}  (x y z w; ${fmt(THREE.MathUtils.radToDeg(angle), 2)} deg)`;
+    `quaternion ${fmt(p[3], 5)} ${fmt(p[4], 5)} ${fmt(p[5], 5)} ${fmt(p[6], 5)}  (x y z w; ${fmt(MathUtils.radToDeg(angle), 2)} deg)`;
 }
 
 function nearestReplay(s) {  // index of the replay pose nearest path parameter s
@@ -208,8 +231,8 @@ function update() {
     }
     if (contacts) {
       const a = contacts.first[near], b = contacts.first[near + 1];
-      const g = new THREE.BufferGeometry();
-      g.setAttribute('position', new THREE.BufferAttribute(contactPoints.slice(3 * a, 3 * b), 3));
+      const g = new BufferGeometry();
+      g.setAttribute('position', new BufferAttribute(contactPoints.slice(3 * a, 3 * b), 3));
       contactCloud.geometry.dispose();
       contactCloud.geometry = g;
       values += `contacts   ${b - a} shown at path pose ${near} (at most ${contacts.per_pose_limit} a pose)`;
@@ -331,17 +354,30 @@ if (tree) {
   $('controls').insertBefore(pick, $('where'));
 }
 function draw() { renderer.render(scene, camera); }
-function resize() {
+function layoutScene() {
   renderer.setSize(host.clientWidth, host.clientHeight);
   camera.aspect = host.clientWidth / Math.max(1, host.clientHeight);
   placeCamera();
-  if (replay) { drawPlot(); cursor.style.left = `${plotX(param)}px`; }
-  draw();
 }
-window.addEventListener('resize', resize);
-resize();
+function layoutPlot() {
+  if (!replay) return;
+  drawPlot();
+  cursor.style.left = `${plotX(param)}px`;
+}
+window.addEventListener('resize', () => { layoutScene(); layoutPlot(); draw(); });
+// The first frame is the scene alone (update() draws it); the plot is drawn right after.
+layoutScene();
 update();
+{  // a pixel read waits until the frame is drawn, so the timing covers the GPU's work too
+  const gl = renderer.getContext();
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+}
 timings.first_frame = performance.now();
+setTimeout(() => {
+  layoutPlot();
+  timings.plot_drawn = performance.now();
+  window.cmgViewer.ready = true;
+});
 
 // For tests and scripting: set the timeline, project points, read the plot's cursor.
 window.cmgViewer = {
@@ -349,11 +385,11 @@ window.cmgViewer = {
   setParam(v) { param = v; pause(); slider.value = String(Math.round(v / Math.max(1e-12, tree ? nodes - 1 : count - 1) * steps)); update(); },
   poseAt: (s) => poseAt(path, s),
   // A world point -> CSS pixels in the scene canvas, and the camera's matrices.
-  project(p) { const v = new THREE.Vector3(...p).project(camera); return [(v.x + 1) / 2 * host.clientWidth, (1 - v.y) / 2 * host.clientHeight]; },
+  project(p) { const v = new Vector3(...p).project(camera); return [(v.x + 1) / 2 * host.clientWidth, (1 - v.y) / 2 * host.clientHeight]; },
   cursorX: () => parseFloat(cursor.style.left),
   plotRange: () => [plotX(0), plotX(count - 1)],
   shownNodes: () => (treePoints ? treePoints.geometry.drawRange.count : 0),
   show(parts) { for (const [k, o] of Object.entries({ trace, contacts: contactCloud, tree: treePoints, edges: treeEdges, static: staticMesh })) if (k in parts && o) o.visible = parts[k]; draw(); },
   timings,  // ms since navigation: the page script started, its data parsed, the first frame drawn
-  ready: true,
+  ready: false,  // true once the first frame and the plot are drawn
 };
