@@ -115,6 +115,31 @@ TEST(ViewCli, TreePageShowsNodes) {
   EXPECT_TRUE(data["path"].is_null());
 }
 
+TEST(ViewCli, TreePageDrawsItsSolvedPath) {
+  // plan --tree beside a solved plan: <name>.tree, the report <name>.path.json and <name>.path.
+  const auto dir = test::scratch_dir("view_cli_tree_path");
+  const auto path = write_peg_path(dir);  // peg.path with its sidecar
+  write_file_atomic(
+      dir / "peg.path.json",
+      nlohmann::json{{"format", "cmg-path-1"}, {"problem_file", kScene}, {"solved", true}}.dump());
+  write_file_atomic(dir / "peg.tree", "-1 0 0 1 0 0 0 1\n0 0 0 1.5 0 0 0 1\n");
+  const auto [code, out] =
+      cmg_view((dir / "peg.tree").string() + " --out " + (dir / "t.html").string());
+  ASSERT_EQ(code, 0) << out;
+  const auto data = page_data(read_file(dir / "t.html"));
+  EXPECT_EQ(data["kind"], "tree");
+  EXPECT_EQ(data["tree"]["parents"].size(), 2u);
+  ASSERT_TRUE(data["path"].is_array());
+  EXPECT_EQ(data["path"].size(), read_path(path).poses.size());
+  EXPECT_FALSE(data.contains("replay"));  // a tree's page has no plot
+  // An unsolved plan's path file (an older run's) is not drawn.
+  write_file_atomic(
+      dir / "peg.path.json",
+      nlohmann::json{{"format", "cmg-path-1"}, {"problem_file", kScene}, {"solved", false}}.dump());
+  ASSERT_EQ(cmg_view((dir / "peg.tree").string() + " --out " + (dir / "t.html").string()).first, 0);
+  EXPECT_TRUE(page_data(read_file(dir / "t.html"))["path"].is_null());
+}
+
 TEST(ViewCli, BadInputsExitWithCodeTwo) {
   const auto dir = test::scratch_dir("view_cli_bad");
   const auto path = write_peg_path(dir).string();

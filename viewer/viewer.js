@@ -32,9 +32,18 @@ function poseAt(poses, s) {
 
 // ---- scene
 const host = $('scene');
-const renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(window.devicePixelRatio || 1);
-host.appendChild(renderer.domElement);
+// The canvas has its final size before the context exists: resizing it later reallocates the
+// (multisampled) drawing buffer.
+const canvas = document.createElement('canvas');
+const sizeCanvas = () => {
+  const ratio = window.devicePixelRatio || 1;
+  canvas.style.width = `${host.clientWidth}px`; canvas.style.height = `${host.clientHeight}px`;
+  if (canvas.width !== Math.floor(host.clientWidth * ratio)) canvas.width = Math.floor(host.clientWidth * ratio);
+  if (canvas.height !== Math.floor(host.clientHeight * ratio)) canvas.height = Math.floor(host.clientHeight * ratio);
+};
+sizeCanvas();
+host.appendChild(canvas);
+const renderer = new WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
 const scene = new Scene();
 scene.background = new Color(0x1d2127);
 const camera = new PerspectiveCamera(35, 1, 1e-3, 1e3);
@@ -115,7 +124,7 @@ if (tree) {
     edge.set([b.x, b.y, b.z, a.x, a.y, a.z], 6 * i);
   }
   treePoints = new Points(new BufferGeometry().setFromPoints(centres),
-    new PointsMaterial({ size: 4, sizeAttenuation: false, vertexColors: true, depthTest: false }));
+    new PointsMaterial({ size: 4 * (window.devicePixelRatio || 1), sizeAttenuation: false, vertexColors: true, depthTest: false }));
   treePoints.renderOrder = 2;  // drawn over the parts: the nodes of a tight search lie inside them
   const eg = new BufferGeometry();
   eg.setAttribute('position', new BufferAttribute(edge, 3));
@@ -130,7 +139,7 @@ if (tree) {
 const contacts = data.contacts;
 const contactPoints = contacts ? decode(contacts.points, Float32Array) : null;
 const contactCloud = new Points(new BufferGeometry(),
-  new PointsMaterial({ color: 0xff1a1a, size: 6, sizeAttenuation: false, depthTest: false }));
+  new PointsMaterial({ color: 0xff1a1a, size: 6 * (window.devicePixelRatio || 1), sizeAttenuation: false, depthTest: false }));
 contactCloud.renderOrder = 2;
 scene.add(contactCloud);
 
@@ -355,7 +364,8 @@ if (tree) {
 }
 function draw() { renderer.render(scene, camera); }
 function layoutScene() {
-  renderer.setSize(host.clientWidth, host.clientHeight);
+  sizeCanvas();
+  renderer.setViewport(0, 0, canvas.width, canvas.height);  // device pixels: three's pixel ratio stays 1
   camera.aspect = host.clientWidth / Math.max(1, host.clientHeight);
   placeCamera();
 }

@@ -1,8 +1,9 @@
 // Browser test of `cmg view` (registered in CTest as viewer_browser): headless Chromium opens
 // the written pages from disk. Checks: no console error, no network request; moving the
 // slider from start to goal moves the moving part's pixels as the path moves it; the plot's
-// cursor follows; a tree file shows its nodes. Exit 77 (CTest: skipped) without chromium or
-// playwright-core.
+// cursor follows; the pose panel's numbers; contact points drawn at the poses that have them;
+// play and pause; orbit, zoom and pan; a tree file shows its nodes. Exit 77 (CTest: skipped)
+// without chromium or playwright-core.
 // Usage: node viewer_test.mjs CMG_EXECUTABLE SOURCE_DIR WORK_DIR
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -32,9 +33,11 @@ fs.writeFileSync(path.join(work, 'probe.path'), '0 0 0 0 0 0 1\n');
 run(['view', path.join(work, 'probe.path'), '--problem', scene, '--contacts', '0', '--out', path.join(work, 'probe.html')]);
 const pageData = (file) => JSON.parse(fs.readFileSync(file, 'utf8').match(/<script type="application\/json" id="cmg-data">(.*?)<\/script>/s)[1]);
 const { start, goal } = pageData(path.join(work, 'probe.html'));
-// Pull the peg out, swing it sideways turned 30 degrees about x, go to the goal (as the render tests).
+// Lower the peg within delta of the hole's bottom (0.008 below the start: contact points), pull it
+// out, swing it sideways turned 30 degrees about x, go to the goal (as the render tests).
 const s15 = Math.sin(Math.PI / 12), c15 = Math.cos(Math.PI / 12);
-const poses = [start, [start[0], start[1], 1.9, ...start.slice(3)], [1.2, 0.8, 2.4, s15, 0, 0, c15], goal];
+const poses = [start, [start[0], start[1], start[2] - 0.007, ...start.slice(3)], [start[0], start[1], 1.9, ...start.slice(3)],
+  [1.2, 0.8, 2.4, s15, 0, 0, c15], goal];
 const pathFile = path.join(work, 'peg.path');
 fs.writeFileSync(pathFile, poses.map(line).join('\n') + '\n');
 fs.writeFileSync(pathFile + '.json', JSON.stringify({ format: 'cmg-path-1', problem_file: scene,
@@ -111,6 +114,60 @@ function centroidWorld(c, p) {
   await page.keyboard.press('End');
   const end = await orangeCentroid(page);
   check(Math.hypot(end.x - c.blob.x, end.y - c.blob.y) < 2, 'the slider at its end shows the goal pose');
+  // The pose panel shows the goal's numbers, as the path file has them.
+  const goalPose = data.path[data.path.length - 1];
+  const poseText = await page.locator('#pose').textContent();
+  check([0, 1, 2, 6].every((k) => poseText.includes(goalPose[k].toFixed(5))), `pose panel at the goal: ${poseText.split('\n')[0]}`);
+  // Contact points (red, drawn over the parts) at the path poses that have some, and only there.
+  await page.evaluate(() => window.cmgViewer.show({ contacts: true }));
+  const redPixels = async () => {
+    const im = decodePng(await page.locator('#scene canvas').screenshot());
+    let n = 0;
+    for (let i = 0; i < im.pixels.length; i += 4) if (im.pixels[i] > 200 && im.pixels[i + 1] < 80 && im.pixels[i + 2] < 80) ++n;
+    return n;
+  };
+  const contactsAt = (k) => data.contacts.first[k + 1] - data.contacts.first[k];
+  const red = [];
+  for (let k = 0; k < poses.length; ++k) { await page.evaluate((v) => window.cmgViewer.setParam(v), k); red.push(await redPixels()); }
+  check(contactsAt(1) > 0 && red.every((n, k) => (n > 0) === (contactsAt(k) > 0)),
+    `contact points: ${poses.map((_, k) => contactsAt(k)).join(', ')} a pose, red pixels ${red.join(', ')}`);
+  await page.evaluate(() => window.cmgViewer.show({ contacts: false }));
+  // Play runs the timeline forward (4x), pause stops it.
+  await page.evaluate(() => window.cmgViewer.setParam(0));
+  await page.selectOption('#speed', '4');
+  await page.click('#play');
+  await page.waitForFunction(() => Number(document.getElementById('slider').value) > 0, null, { timeout: 20000 });
+  await page.click('#play');
+  const paused = await page.evaluate(() => [document.getElementById('slider').value, document.getElementById('play').textContent]);
+  await page.waitForTimeout(300);
+  const later = await page.evaluate(() => document.getElementById('slider').value);
+  check(Number(paused[0]) > 0 && later === paused[0] && paused[1] === 'play', `play then pause: slider at ${paused[0]}, then ${later}`);
+  // Orbit (drag), zoom (wheel) and pan (shift drag) move the camera; the part's pixels follow it.
+  await page.evaluate(() => window.cmgViewer.setParam(0));
+  const startWorld = centroidWorld(data.moving_centroid, poses[0]), goalWorld = centroidWorld(data.moving_centroid, poses[poses.length - 1]);
+  const projectEnds = () => page.evaluate(([a, b]) => [window.cmgViewer.project(a), window.cmgViewer.project(b)], [startWorld, goalWorld]);
+  const drag = async (dx, dy, shift) => {
+    if (shift) await page.keyboard.down('Shift');
+    await page.mouse.move(300, 300); await page.mouse.down(); await page.mouse.move(300 + dx, 300 + dy, { steps: 4 }); await page.mouse.up();
+    if (shift) await page.keyboard.up('Shift');
+  };
+  const spread = ([a, b]) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+  const before = await projectEnds();
+  await drag(120, 40, false);
+  const orbited = await projectEnds(), orbitBlob = await orangeCentroid(page);
+  await page.mouse.move(300, 300); await page.mouse.wheel(0, -400);
+  const zoomed = await projectEnds();
+  await drag(80, 0, true);
+  const panned = await projectEnds();
+  const screenMove = (p, q) => Math.hypot(p[0][0] - q[0][0], p[0][1] - q[0][1]);
+  check(screenMove(orbited, before) > 20 && Math.hypot(orbitBlob.x - orbited[0][0], orbitBlob.y - orbited[0][1]) < 0.01 * orbitBlob.height,
+    `orbit: the start moved ${screenMove(orbited, before).toFixed(1)} px on screen, the part's pixels with it`);
+  check(spread(zoomed) / spread(orbited) > 1.3, `zoom: start-goal distance on screen ${spread(orbited).toFixed(1)} -> ${spread(zoomed).toFixed(1)} px`);
+  // A sideways pan moves every point sideways only, by 80 px at the orbit's centre (more or less
+  // with the point's depth).
+  const shifts = [0, 1].map((k) => [panned[k][0] - zoomed[k][0], panned[k][1] - zoomed[k][1]]);
+  check(shifts.every(([x, y]) => x > 40 && x < 160 && Math.abs(y) < 1),
+    `pan: the start and goal moved ${shifts.map(([x, y]) => `${x.toFixed(1)}, ${y.toFixed(1)}`).join(' and ')} px with the 80 px drag`);
   check(errors.length === 0, `path page: no console error ${errors.join(' | ')}`);
   check(requests.length === 0, `path page: no network request ${requests.join(' ')}`);
   await page.close();
