@@ -400,6 +400,6 @@ window.cmgViewer = {
   plotRange: () => [plotX(0), plotX(count - 1)],
   shownNodes: () => (treePoints ? treePoints.geometry.drawRange.count : 0),
   show(parts) { for (const [k, o] of Object.entries({ trace, contacts: contactCloud, tree: treePoints, edges: treeEdges, static: staticMesh })) if (k in parts && o) o.visible = parts[k]; draw(); },
-  timings,  // ms since navigation: the page script started, its data parsed, the first frame drawn
+  timings,  // ms since navigation: the page script started, its data parsed, the first frame and the plot drawn
   ready: false,  // true once the first frame and the plot are drawn
 };
