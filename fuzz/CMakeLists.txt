@@ -12,7 +12,7 @@ function(cmg_fuzz_target name source)
   set_property(GLOBAL APPEND PROPERTY CMG_FUZZ_TARGETS ${name})
 endfunction()
 
-foreach(format obj stl ply off)
+foreach(format obj stl ply off dae)
   cmg_fuzz_target(mesh_${format} fuzz_mesh.cpp cmg_models)
   target_compile_definitions(fuzz_mesh_${format} PRIVATE CMG_FUZZ_MESH_EXTENSION=".${format}")
 endforeach()

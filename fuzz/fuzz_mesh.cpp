@@ -1,5 +1,5 @@
 // Fuzz target: mesh files through load_mesh. One binary per format: CMG_FUZZ_MESH_EXTENSION
-// (".obj", ".stl", ".ply", ".off") is the file name assimp sees, so each corpus stays one format.
+// (".obj", ".stl", ".ply", ".off", ".dae") is the file name assimp sees, so each corpus stays one format.
 #include "fuzz/fuzz_common.h"
 #include "fuzz/inputs.h"
 

@@ -14,7 +14,7 @@ void expect_both_outcomes(const CorpusOutcome& o, const std::string& target) {
 }
 
 TEST(FuzzCorpus, MeshFilesLoadOrRaiseInputError) {
-  for (const std::string format : {"obj", "stl", "ply", "off"}) {
+  for (const std::string format : {"obj", "stl", "ply", "off", "dae"}) {
     const auto dir = scratch_dir("fuzz_corpus_mesh_" + format);
     expect_both_outcomes(
         replay_corpus("mesh_" + format, dir, "input." + format, fuzz::load_mesh_input),
