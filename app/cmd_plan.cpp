@@ -33,8 +33,8 @@ using nlohmann::json;
 // early config.json, so a crash still leaves them in the output folder.
 class CliPlanSink : public StderrPlanSink {
  public:
-  CliPlanSink(const PlanOptions& o, std::string stem) : StderrPlanSink(o.quiet), o_(o),
-                                                        stem_(std::move(stem)) {}
+  CliPlanSink(const PlanOptions& o, std::string stem)
+      : StderrPlanSink(o.quiet), o_(o), stem_(std::move(stem)) {}
   std::filesystem::path out_dir, report_file;
 
   void preparing(const PlannerConfig& pc) override {

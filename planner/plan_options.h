@@ -47,7 +47,7 @@ struct PlanOptions {
   /// Strict mode (docs/planner.md "Strict mode"): valid means grid clearance > margin, and a
   /// path is solved only when the FCL certificate (planner/path_certifier.h) passes it.
   bool strict = false;
-  bool no_strict = false;  ///< --no-strict: delta's allowance even for an OMPL.app problem
+  bool no_strict = false;       ///< --no-strict: delta's allowance even for an OMPL.app problem
   std::string margin = "auto";  ///< "auto" (strict_margin) or a clearance, normalized
   CertifierConfig certify;      ///< the strict certificate's discrete step (threads: the setup's)
   std::string workspace = "auto";  ///< "auto" (auto_workspace) or a half-width, normalized

@@ -36,7 +36,9 @@ void StderrPlanSink::message(const std::string& line) {
   std::fprintf(stderr, "%s\n", line.c_str());
 }
 
-void StderrPlanSink::search_started() { last_line_ = -100; }
+void StderrPlanSink::search_started() {
+  last_line_ = -100;
+}
 
 void StderrPlanSink::progress(const PlanProgress& pr, const PlannerConfig& pc) {
   if (quiet_) return;
@@ -218,7 +220,8 @@ PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null
   StateValidity sv(*p.oracle);
   // Post-processing and the independent dense re-validation of one search's path.
   auto process = [&](const PlanResult& r, std::uint64_t seed) {
-    if (!o.quiet) sink.message("plan: post-processing the path (shortcut, exact repair, checks)...");
+    if (!o.quiet)
+      sink.message("plan: post-processing the path (shortcut, exact repair, checks)...");
     return postprocess(p, sv, o, r.path, seed, stop, certifier.get());
   };
 
@@ -338,12 +341,10 @@ PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null
     report["strict"]["margin_input_units"] = kept_margin / norm.scale;
     report["strict_certificate"] = best.certificate_json;
   }
-  report["times"] = {{"setup_s", setup_s},
-                     {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
-                     {"refine_s", refine_s},
-                     {"search_s", search_s},
-                     {"postprocess_s", post_s},
-                     {"total_s", since(t0)}};
+  report["times"] = {
+      {"setup_s", setup_s},      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
+      {"refine_s", refine_s},    {"search_s", search_s},
+      {"postprocess_s", post_s}, {"total_s", since(t0)}};
   report["counts"] = to_json(result.stats);
   report["memory"] = memory_json(result.stats);
   report["memory"]["limit_bytes"] = pc.memory_limit;

@@ -34,9 +34,9 @@ class MissingFile : public std::runtime_error {
 /// A loaded problem; the grids and samples (default set-up) are built on first use.
 struct PyProblem {
   std::shared_ptr<const Problem> problem;
-  std::string file;     ///< as given to load()
+  std::string file;  ///< as given to load()
   double load_seconds = 0.0;
-  SetupOptions setup;   ///< load()'s set-up options
+  SetupOptions setup;  ///< load()'s set-up options
   /// The set-up's grids, built by the first clearance() / contacts() call.
   const PreparedProblem& prepared();
 
@@ -64,7 +64,8 @@ py::object to_python(const nlohmann::json& value);
 /// for (it stops within a poll of its loop) and the signal's exception (KeyboardInterrupt) is
 /// raised. Exceptions of `work` are raised in the caller.
 template <class Work>
-auto run_interruptible(Work&& work) -> decltype(work(static_cast<const std::atomic<bool>*>(nullptr))) {
+auto run_interruptible(Work&& work)
+    -> decltype(work(static_cast<const std::atomic<bool>*>(nullptr))) {
   using Result = decltype(work(static_cast<const std::atomic<bool>*>(nullptr)));
   std::atomic<bool> stop{false};
   std::packaged_task<Result()> task([&] { return work(&stop); });

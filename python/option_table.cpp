@@ -23,8 +23,8 @@ std::vector<PyOption> option_table(const CLI::App& app, const std::vector<std::s
     p.is_flag = opt->get_items_expected_max() == 0;
     const std::string type = opt->get_type_name();
     auto starts = [&type](const char* prefix) { return type.rfind(prefix, 0) == 0; };
-    p.type = p.is_flag || starts("BOOLEAN")  ? "bool"
-             : starts("FLOAT")               ? "float"
+    p.type = p.is_flag || starts("BOOLEAN")    ? "bool"
+             : starts("FLOAT")                 ? "float"
              : starts("INT") || starts("UINT") ? "int"
                                                : "str";
     p.default_text = p.is_flag ? "false" : opt->get_default_str();
@@ -60,12 +60,12 @@ std::string option_doc(const std::vector<PyOption>& table) {
   return d.str();
 }
 
-std::string option_stub(const std::vector<PyOption>& table) {
+std::string option_stub(const std::vector<PyOption>& table, const std::string& indent) {
   std::ostringstream s;
   for (const PyOption& p : table) {
     std::string doc = p.description;
     std::replace(doc.begin(), doc.end(), '\n', ' ');
-    s << "    " << p.keyword << ": " << p.type << " = " << python_default(p) << ",  # " << doc
+    s << indent << p.keyword << ": " << p.type << " = " << python_default(p) << ",  # " << doc
       << "\n";
   }
   return s.str();
@@ -80,8 +80,9 @@ std::vector<std::string> parse_keywords(CLI::App& app, const std::vector<PyOptio
                                   [&](const PyOption& p) { return p.keyword == name; });
     if (opt == table.end())
       throw py::type_error(function + "() got an unexpected keyword argument '" + name + "'");
-    const bool is_bool = py::isinstance<py::bool_>(value) ||
-                         py::str(py::type::of(value).attr("__name__")).cast<std::string>() == "bool_";
+    const bool is_bool =
+        py::isinstance<py::bool_>(value) ||
+        py::str(py::type::of(value).attr("__name__")).cast<std::string>() == "bool_";
     if (opt->is_flag) {
       if (!is_bool) throw InputError(opt->flag + " is a flag: pass True or False");
       if (value.cast<bool>()) args.push_back(opt->flag);

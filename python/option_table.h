@@ -30,7 +30,7 @@ std::string python_default(const PyOption& option);
 /// "  keyword: type = default\n      description\n" per option, under "[group]" headings.
 std::string option_doc(const std::vector<PyOption>& table);
 /// "    keyword: type = default,  # description\n" per option (the stub's parameters).
-std::string option_stub(const std::vector<PyOption>& table);
+std::string option_stub(const std::vector<PyOption>& table, const std::string& indent = "    ");
 
 /// Parses `kwargs` with `app` as if given after `leading` on its command line ({"plan", file}):
 /// TypeError naming `function` for an unknown keyword, InputError with CLI11's message for a

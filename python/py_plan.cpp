@@ -61,7 +61,8 @@ std::string stub() {
        "class Problem:\n"
        "    @staticmethod\n"
        "    def load(\n        path: Union[str, PathLike],\n        *,\n"
-    << option_stub(setup_options()) << "    ) -> Problem: ...\n"
+    << option_stub(setup_options(), "        ")
+    << "    ) -> Problem: ...\n"
        "    @property\n    def file(self) -> str: ...\n"
        "    @property\n    def name(self) -> str: ...\n"
        "    @property\n    def units(self) -> str: ...\n"
@@ -101,7 +102,8 @@ py::array_t<double> path_array(const PlanRun& run) {
   py::array_t<double> a({static_cast<py::ssize_t>(poses.size()), py::ssize_t{7}});
   const PathFrame& frame = run.prepared->problem.path_frame;
   double* rows = a.mutable_data();
-  for (std::size_t i = 0; i < poses.size(); ++i) write_pose_row(frame.to_file(poses[i]), rows + 7 * i);
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    write_pose_row(frame.to_file(poses[i]), rows + 7 * i);
   return a;
 }
 
@@ -126,8 +128,9 @@ std::string save(PyPlanResult& self, const py::object& dir_arg) {
 
 void bind_plan(py::module_& m) {
   py::class_<PyPlanResult>(m, "PlanResult", "One run of the plan pipeline (cmg.plan).")
-      .def_property_readonly("solved", [](const PyPlanResult& r) { return r.run->solved; },
-                             "A path that passed every check (the report's 'solved').")
+      .def_property_readonly(
+          "solved", [](const PyPlanResult& r) { return r.run->solved; },
+          "A path that passed every check (the report's 'solved').")
       .def_property_readonly("status",
                              [](const PyPlanResult& r) { return to_string(r.run->search.status); })
       .def_property_readonly("message", [](const PyPlanResult& r) { return r.run->search.message; })

@@ -13,8 +13,8 @@
 namespace cmg::python {
 
 std::filesystem::path existing_file(const py::object& path, const char* what) {
-  const std::filesystem::path file = py::str(py::module_::import("os").attr("fspath")(path))
-                                         .cast<std::string>();
+  const std::filesystem::path file =
+      py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
   if (!std::filesystem::exists(file))
     throw MissingFile(std::string(what) + " not found: " + file.string());
   return file;
@@ -22,8 +22,8 @@ std::filesystem::path existing_file(const py::object& path, const char* what) {
 
 void write_pose_row(const Pose& f, double* row) {
   const Eigen::Quaterniond& q = f.orientation;
-  const double values[7] = {f.position.x(), f.position.y(), f.position.z(), q.x(), q.y(), q.z(),
-                            q.w()};
+  const double values[7] = {f.position.x(), f.position.y(), f.position.z(), q.x(),
+                            q.y(),          q.z(),          q.w()};
   std::copy(values, values + 7, row);
 }
 
@@ -67,8 +67,9 @@ PoseRows pose_rows(const py::object& poses, bool single) {
   if (!a) throw InputError("poses must be an array of numbers");
   const bool ok = single ? (a.ndim() == 1 && a.shape(0) == 7) : (a.ndim() == 2 && a.shape(1) == 7);
   if (!ok)
-    throw InputError(std::string(single ? "pose must have shape (7,)" : "poses must have shape (N, 7)") +
-                     ": x y z qx qy qz qw");
+    throw InputError(
+        std::string(single ? "pose must have shape (7,)" : "poses must have shape (N, 7)") +
+        ": x y z qx qy qz qw");
   return a;
 }
 
@@ -163,14 +164,15 @@ void bind_problem(py::module_& m) {
             return self;
           },
           py::arg("path"), load_doc().c_str())
-      .def_property_readonly("file", [](const PyProblem& s) { return s.file; },
-                             "The problem file as given to load().")
+      .def_property_readonly(
+          "file", [](const PyProblem& s) { return s.file; }, "The problem file as given to load().")
       .def_property_readonly("name", [](const PyProblem& s) { return s.problem->name; })
       .def_property_readonly("units", [](const PyProblem& s) { return s.problem->units; })
       .def_property_readonly(
           "static_mesh",
           [](const PyProblem& s) {
-            const Mesh world = s.problem->static_mesh.transformed(s.problem->static_pose.isometry());
+            const Mesh world =
+                s.problem->static_mesh.transformed(s.problem->static_pose.isometry());
             return mesh_arrays(world, Eigen::Vector3d::Zero());
           },
           "(V, F): vertices (V, 3) float64 in input units, world frame; triangles (F, 3) int32.")
@@ -182,10 +184,16 @@ void bind_problem(py::module_& m) {
           "(V, F): the moving part in the path frame (a pose p = (x, y z, q) puts vertex v at\n"
           "R(q) v + x), input units; triangles (F, 3) int32.")
       .def_property_readonly(
-          "start", [](const PyProblem& s) { return pose_array(s.problem->path_frame.to_file(s.problem->start)); },
+          "start",
+          [](const PyProblem& s) {
+            return pose_array(s.problem->path_frame.to_file(s.problem->start));
+          },
           "Start pose, x y z qx qy qz qw (path frame, input units).")
       .def_property_readonly(
-          "goal", [](const PyProblem& s) { return pose_array(s.problem->path_frame.to_file(s.problem->goal)); },
+          "goal",
+          [](const PyProblem& s) {
+            return pose_array(s.problem->path_frame.to_file(s.problem->goal));
+          },
           "Goal pose, x y z qx qy qz qw (path frame, input units).")
       .def_property_readonly(
           "normalization",

@@ -30,7 +30,8 @@ Shown shown(const py::object& what, int threads) {
   Shown s;
   if (py::isinstance<PyPlanResult>(what)) {
     const PlanRun& run = *what.cast<const PyPlanResult&>().run;
-    if (!run.have_path) throw InputError("the plan result has no path (" + run.search.message + ")");
+    if (!run.have_path)
+      throw InputError("the plan result has no path (" + run.search.message + ")");
     s.prepared = run.prepared;
     s.path = run.best.path;
     s.path.frame = run.prepared->problem.path_frame;  // the motion its file's readers see
@@ -140,8 +141,8 @@ void bind_show(py::module_& m) {
           const std::size_t last = samples.size() - 1;
           for (int k = 0; k < count; ++k)
             picks.push_back(count == 1 ? last
-                                       : static_cast<std::size_t>(
-                                             std::llround(static_cast<double>(k) * last / (count - 1))));
+                                       : static_cast<std::size_t>(std::llround(
+                                             static_cast<double>(k) * last / (count - 1))));
           const auto cameras = sequence_cameras(*s.prepared, samples, picks, c, seq);
           SceneRenderer renderer(s.prepared->normalized.static_part,
                                  s.prepared->normalized.moving_part, cameras.front(), c);

@@ -8,8 +8,7 @@ namespace cmg::sim {
 
 using nlohmann::json;
 
-ReplayInput read_replay_input(const std::filesystem::path& path_file,
-                              const ReplayInputOptions& o) {
+ReplayInput read_replay_input(const std::filesystem::path& path_file, const ReplayInputOptions& o) {
   ReplayInput in;
   // With a problem file the sidecar is optional (OMPL.app's shipped .path files have none).
   in.sidecar = json::object();
