@@ -9,7 +9,7 @@ target_include_directories(cmg_mesh_repair PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cmg_mesh_repair PRIVATE CGAL::CGAL Eigen3::Eigen)
 # GCC 12 reports a false -Wmaybe-uninitialized inside CGAL's face-intersection test on the lazy
 # exact kernel (self_intersections.h, Strict_intersect_faces): silenced for this file only.
-target_compile_options(cmg_mesh_repair PRIVATE -Wno-maybe-uninitialized)
+target_compile_options(cmg_mesh_repair PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 add_library(cmg_models STATIC ${CMG_MODELS_SOURCES} $<TARGET_OBJECTS:cmg_mesh_repair>)
 target_include_directories(cmg_models PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cmg_models PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json

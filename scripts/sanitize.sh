@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Builds the project with sanitizers and runs the test suite (or part of it) under them.
 # Usage: scripts/sanitize.sh address,undefined|thread [ctest args, e.g. -R 'Mesh|Problem']
-#   address,undefined (or address, undefined): g++, build-asan/
+#   address,undefined (or address, undefined): clang++-14, build-asan/
 #   thread: clang++-14 with LLVM's libomp and its Archer tool (libgomp is not instrumented, so
 #           TSan cannot see OpenMP's synchronization; Archer tells TSan about it), build-tsan/
 # Environment: CMG_JOBS (build jobs, default nproc), CMG_SANITIZE_TESTS (a regex on test file
-# names: build only those test files and the libraries, not the `cmg` executable),
+# names: build only those test files, the libraries and the `cmg` executable),
 # CMG_SANITIZE_CMAKE_ARGS (extra cmake arguments, e.g. "-DCMG_BUILD_SIM=OFF -DCMG_BUILD_RENDER=OFF").
 # docs/reliability.md.
 set -euo pipefail
@@ -17,31 +17,35 @@ fi
 SANITIZERS="$1"
 shift
 case "$SANITIZERS" in
-  address | undefined | address,undefined | undefined,address) DIR=build-asan; COMPILER=() ;;
-  thread) DIR=build-tsan; COMPILER=(-DCMAKE_CXX_COMPILER=clang++-14) ;;
+  address | undefined | address,undefined | undefined,address) DIR=build-asan ;;
+  thread) DIR=build-tsan ;;
   *) echo "sanitize.sh: unknown sanitizers '$SANITIZERS' (address,undefined or thread)" >&2; exit 2 ;;
 esac
-if [ "$SANITIZERS" = thread ]; then
-  for p in clang-14 libomp-14-dev libclang-rt-14-dev; do
-    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-      SUDO=""; if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-      $SUDO apt-get update -q
-      DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
-        clang-14 libomp-14-dev libclang-rt-14-dev
-      break
-    fi
-  done
-fi
+# clang++-14 for both: g++ 12 with -fsanitize=undefined compiles the CGAL/Eigen-heavy files
+# several times slower, and the thread build needs LLVM's libomp (below).
+COMPILER=(-DCMAKE_CXX_COMPILER=clang++-14)
+for p in clang-14 libomp-14-dev libclang-rt-14-dev; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    SUDO=""; if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+    $SUDO apt-get update -q
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+      clang-14 libomp-14-dev libclang-rt-14-dev
+    break
+  fi
+done
 JOBS="${CMG_JOBS:-$(nproc)}"
 GENERATOR=()
 if command -v ninja >/dev/null 2>&1 && [ ! -f "$DIR/CMakeCache.txt" ]; then GENERATOR=(-G Ninja); fi
 # -O1: sanitized code at -O0 makes the planner tests several times slower; asserts stay on.
+# -gline-tables-only: file:line in every report, without the full debug information's compile time.
+LAUNCHER=()
+if command -v ccache >/dev/null 2>&1; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 # shellcheck disable=SC2086
-cmake -S . -B "$DIR" "${GENERATOR[@]}" "${COMPILER[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMG_SANITIZE="$SANITIZERS" \
+cmake -S . -B "$DIR" "${GENERATOR[@]}" "${COMPILER[@]}" "${LAUNCHER[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DCMG_SANITIZE="$SANITIZERS" \
   -DCMG_TEST_ONLY="${CMG_SANITIZE_TESTS:-}" ${CMG_SANITIZE_CMAKE_ARGS:-}
 if [ -n "${CMG_SANITIZE_TESTS:-}" ]; then
-  cmake --build "$DIR" -j "$JOBS" --target cmg_tests
+  cmake --build "$DIR" -j "$JOBS" --target cmg_tests cmg  # the CLI tests run `cmg`
 else
   cmake --build "$DIR" -j "$JOBS"
 fi
