@@ -203,7 +203,8 @@ Runner register_replay(CLI::App& root) {
   sub->add_option("--goal-test", o->goal_test,
                   "how the path's end is judged: pose (reach the problem's goal pose), "
                   "disassembled, or none (judge the motion only; start and end against the "
-                  "problem's are warnings); default: the sidecar's, else pose");
+                  "problem's are warnings); default: the sidecar's, pose when it has none, none "
+                  "for a path file without a sidecar");
   sub->add_flag("--dynamic", c.dynamic,
                 "also drag the part along the path through a weld in a dynamic MuJoCo run");
   sub->add_option("--report", o->report_file, "write the JSON report to this file");

@@ -39,6 +39,9 @@ ReplayInput read_replay_input(const std::filesystem::path& path_file, const Repl
     in.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
   if (!is_goal_test(in.goal_test))
     throw InputError("path sidecar: unknown parameters.goal_test \"" + in.goal_test + "\"");
+  // A path without a sidecar (OMPL.app's shipped files) does not say what goal it was planned
+  // for: its motion is judged, and its end against the problem's goal is a warning.
+  if (!has_sidecar) in.goal_test = "none";
   if (!o.goal_test.empty()) {
     if (!is_replay_goal_test(o.goal_test))
       throw InputError("--goal-test " + o.goal_test + ": expected pose, disassembled or none");

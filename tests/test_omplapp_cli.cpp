@@ -146,6 +146,15 @@ TEST(OmplAppCli, ReplayReadsThePlannedPathInItsFrame) {
                                           dir);
   ASSERT_EQ(bare.code, 0) << bare.err;
   EXPECT_EQ(json::parse(bare.out)["verdict"], "pass");
+  // Such a file does not say what goal it was planned for: by default its end is reported, not
+  // judged; --goal-test pose judges it (this path ends at the cfg's goal).
+  EXPECT_EQ(json::parse(bare.out)["replay_config"]["goal_test"], "none");
+  const test::CmgRun judged =
+      test::run_cmg("replay " + (dir / "bare.path").string() + " --problem " + g.cfg.string() +
+                        " --goal-test pose --json --threads 1 --no-cache",
+                    dir);
+  ASSERT_EQ(judged.code, 0) << judged.err;
+  EXPECT_EQ(json::parse(judged.out)["replay_config"]["goal_test"], "pose");
   const test::CmgRun none = test::run_cmg("replay " + (dir / "bare.path").string(), dir);
   EXPECT_EQ(none.code, 2);
   EXPECT_NE(none.err.find("--problem"), std::string::npos) << none.err;

@@ -203,7 +203,8 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   const auto dir = test::scratch_dir("omplapp_replay_twistycool");
   const std::string problem = " --problem " + (kDir / "Twistycool.cfg").string();
   const test::CmgRun r = test::run_cmg("replay " + (kDir / "Twistycool.path").string() + problem +
-                                           " --strict --json --threads 2" + cache_option(),
+                                           " --strict --goal-test pose --json --threads 2" +
+                                           cache_option(),
                                        dir);
   // OMPL.app's own solution passes the strict certificate: no contact at any pose or along any
   // motion (interpolated in OMPL.app's frame). It ends a half-turn about y from the cfg's goal
@@ -219,11 +220,12 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   ASSERT_EQ(j["failures"].size(), 1u) << j["failures"].dump();
   EXPECT_NE(j["failures"][0].get<std::string>().find("from the problem's goal"), std::string::npos);
 
-  // Judged on its motion alone (the path was planned for a goal turned a half-turn from the
-  // cfg's), it passes: the end is then a warning.
+  // Judged on its motion alone, the default for a path file without a sidecar (it does not say
+  // what goal it was planned for; this one's is turned a half-turn from the cfg's), it passes:
+  // the end is then a warning.
   const test::CmgRun motion = test::run_cmg("replay " + (kDir / "Twistycool.path").string() +
-                                                problem + " --strict --goal-test none --json" +
-                                                " --threads 2" + cache_option(),
+                                                problem + " --strict --json" + " --threads 2" +
+                                                cache_option(),
                                             dir);
   ASSERT_EQ(motion.code, 0) << motion.out << motion.err;
   const json m = json::parse(motion.out);
@@ -231,7 +233,7 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   EXPECT_TRUE(m["failures"].empty()) << m["failures"].dump();
   bool end_warned = false;
   for (const auto& w : m["warnings"])
-    end_warned |= w.get<std::string>().find("not judged: --goal-test none") != std::string::npos;
+    end_warned |= w.get<std::string>().find("not judged: goal test none") != std::string::npos;
   EXPECT_TRUE(end_warned) << m["warnings"].dump();
 
   // The tightest pose (the window passage) moved 30 units sideways, into the wall: strict fails.
@@ -243,7 +245,8 @@ TEST(OmplAppDataset, ReplayTheShippedTwistycoolPath) {
   const auto moved_file = dir / "moved.path";
   write_path(moved, moved_file, moved.frame);
   const test::CmgRun bad = test::run_cmg(
-      "replay " + moved_file.string() + problem + " --strict --json --threads 2" + cache_option(),
+      "replay " + moved_file.string() + problem + " --strict --goal-test pose --json --threads 2" +
+          cache_option(),
       dir);
   EXPECT_EQ(bad.code, 1) << bad.err;
   const json b = json::parse(bad.out);
