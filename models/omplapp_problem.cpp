@@ -124,19 +124,17 @@ class Reader {
                          "\" before any [section] (sections: problem, benchmark, "
                          "planner)");
       check_known(section, key, number);
-      auto [it, inserted] =
-          entries_[section].emplace(key, Entry{trim(line.substr(eq + 1)), number});
+      const std::string value = trim(line.substr(eq + 1));
+      const auto [it, inserted] = entries_[section].emplace(key, Entry{value, number});
       // OMPL.app names a planner once per configuration of it ("aps=", "aps.name=APS1", ...,
       // "aps=", "aps.name=APS4"): repeats there are its format, and all of it is ignored.
-      if (!inserted && section == "planner") it->second = Entry{trim(line.substr(eq + 1)), number};
-      else if (!inserted)
+      if (!inserted && section != "planner")
         fail(number, "duplicate key \"" + key + "\" in [" + section + "] (first on line " +
                          std::to_string(it->second.line) + ")");
       if (section == "planner" || contains(kIgnoredProblemKeys, key) ||
           (section == "benchmark" && contains(kIgnoredBenchmarkKeys, key)))
-        ignored_.push_back("[" + section + "] " + key +
-                           (it->second.value.empty() ? "" : " = " + it->second.value) + " (line " +
-                           std::to_string(number) + ")");
+        ignored_.push_back("[" + section + "] " + key + (value.empty() ? "" : " = " + value) +
+                           " (line " + std::to_string(number) + ")");
     }
   }
 

@@ -179,8 +179,8 @@ void judge(ReplayReport& r, const PreparedProblem& p, const ReplayConfig& c) {
     if (end_error > c.dynamic_config.goal_tolerance ||
         end_rotation > c.dynamic_config.goal_rotation_tolerance)
       r.warnings.push_back("the path ends " + num(end_error) + " (" + num(end_rotation) +
-                           " rad) from the problem's goal (not judged: goal test none, the default for a "
-                           "path without a sidecar; --goal-test pose judges it)");
+                           " rad) from the problem's goal (not judged: goal test none; --goal-test pose "
+                           "judges it)");
   } else if (c.goal_test == "disassembled") {
     if (!DisassemblyTest(p.normalized.static_part, p.normalized.moving_part)
              .disassembled(last.isometry()))
