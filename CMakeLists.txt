@@ -37,6 +37,7 @@ endif()
 # libraries and the targets only.
 option(CMG_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
 
+include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp 5.2 REQUIRED)
 find_package(OpenMP REQUIRED)
@@ -87,6 +88,8 @@ if(CMG_BUILD_PYTHON)
   endforeach()
   add_subdirectory(python)
 endif()
+
+include(cmake/install.cmake)
 
 if(CMG_BUILD_TESTS)
   enable_testing()

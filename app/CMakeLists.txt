@@ -5,12 +5,19 @@ endif()
 if(NOT TARGET cmg_render)
   list(REMOVE_ITEM CMG_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.cpp)
 endif()
-# The option tables (options.cpp, plan_options.cpp): the command line's and the Python
+# The option tables (options.cpp, plan_options.cpp, replay_options.cpp): the command line's and the Python
 # package's (python/), so both read the same names, defaults and help texts.
 set(CMG_OPTION_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/options.cpp ${CMAKE_CURRENT_SOURCE_DIR}/plan_options.cpp)
-list(REMOVE_ITEM CMG_APP_SOURCES ${CMG_OPTION_SOURCES})
+# replay_options.cpp: with the sim library only.
+list(REMOVE_ITEM CMG_APP_SOURCES ${CMG_OPTION_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/replay_options.cpp)
+if(TARGET cmg_sim)
+  list(APPEND CMG_OPTION_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/replay_options.cpp)
+endif()
 add_library(cmg_options STATIC ${CMG_OPTION_SOURCES})
 target_link_libraries(cmg_options PUBLIC cmg_pipeline CLI11::CLI11)
+if(TARGET cmg_sim)
+  target_link_libraries(cmg_options PUBLIC cmg_sim)
+endif()
 add_executable(cmg ${CMG_APP_SOURCES})
 target_link_libraries(cmg PRIVATE cmg_options cmg_pipeline cmg_planner cmg_bench CLI11::CLI11)
 # `cmg bench run --preset` reads the shared benchmark instances from here by default.

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "app/help_levels.h"
 #include "app/interrupt.h"
 #include "app/oom_report.h"
 #include "app/options.h"
@@ -210,6 +211,7 @@ Runner register_plan(CLI::App& root) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* sub = root.add_subcommand("plan", "Plan a disassembly path (CMG-RRT or a baseline)");
   add_plan_options(*sub, *o);
+  add_help_levels(*sub, plan_everyday_options());
   return [o, sub]() {
     o->given = given_options(*sub);
     return run_plan(*o);

@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   CLI::App app{"cmg: CMG-RRT planning of tight two-part assemblies, with verified paths"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "cmg 0.1.0");
+  // Inherited by every subcommand created after it (plan and replay also give --help a short form).
+  app.set_help_all_flag("--help-all", "every option, with its default");
   std::map<CLI::App*, cmg::app::Runner> runners;
   auto add = [&](cmg::app::Runner (*reg)(CLI::App&)) {
     const std::size_t before = app.get_subcommands({}).size();

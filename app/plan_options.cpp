@@ -248,4 +248,11 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   add_setup_options(app, o.setup);
 }
 
+const std::vector<std::string>& plan_everyday_options() {
+  static const std::vector<std::string> names = {"--planner", "--time-limit", "--seed",
+                                                 "--threads", "--out",        "--verify",
+                                                 "--render",  "--strict"};
+  return names;
+}
+
 }  // namespace cmg::app

@@ -11,6 +11,11 @@ target_link_libraries(cmg_mesh_repair PRIVATE CGAL::CGAL Eigen3::Eigen)
 # exact kernel (self_intersections.h, Strict_intersect_faces): silenced for this file only.
 target_compile_options(cmg_mesh_repair PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 add_library(cmg_models STATIC ${CMG_MODELS_SOURCES} $<TARGET_OBJECTS:cmg_mesh_repair>)
-target_include_directories(cmg_models PUBLIC ${PROJECT_SOURCE_DIR})
+# Headers include each other as "models/...", "planner/...": the source root, or include/cmg when
+# installed.
+target_include_directories(cmg_models PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/cmg>)
+# The headers are C++20: so are the callers'.
+target_compile_features(cmg_models PUBLIC cxx_std_20)
 target_link_libraries(cmg_models PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE assimp::assimp OpenMP::OpenMP_CXX gmp mpfr)

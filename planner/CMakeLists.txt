@@ -34,3 +34,10 @@ if(TARGET cmg_ompl)
   target_link_libraries(cmg_pipeline PUBLIC cmg_ompl)
   target_compile_definitions(cmg_pipeline PRIVATE CMG_HAVE_OMPL)
 endif()
+
+# cmg::planner: what a C++ caller links to load a problem, query the clearance oracle and plan
+# (geometry, search and pipeline; the installed package's umbrella target, docs/install.md).
+add_library(cmg_planner_umbrella INTERFACE)
+target_link_libraries(cmg_planner_umbrella INTERFACE cmg_pipeline cmg_planner cmg_models)
+set_target_properties(cmg_planner_umbrella PROPERTIES EXPORT_NAME planner)
+add_library(cmg::planner ALIAS cmg_planner_umbrella)

@@ -18,6 +18,11 @@ PACKAGES=(
 # Node.js and npm for the viewer: Debian's, unless node and npm are already there (another build
 # of Node, e.g. nodesource's, bundles npm and conflicts with Debian's npm package).
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then PACKAGES+=(nodejs npm); fi
+# Opt-in (`install-deps.sh --slurm`): the Slurm daemons and munge for the one-node cluster of
+# tests/slurm/slurm_array_test.sh (docs/bench.md, "Slurm job array"); not needed to build or test.
+for arg in "$@"; do
+  if [ "$arg" = --slurm ]; then PACKAGES+=(slurmctld slurmd munge); fi
+done
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -28,7 +28,8 @@ endif()
 add_executable(cmg_tests ${CMG_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/app/view_mesh.cpp)
 # FCL: the strict tests' own dense collision loop, independent of planner/path_certifier.cpp.
 find_package(fcl 0.7 REQUIRED)
-target_link_libraries(cmg_tests PRIVATE cmg_planner fcl GTest::gtest GTest::gtest_main)
+# cmg_options: the command line's option tables, which the help tests compare --help-all with.
+target_link_libraries(cmg_tests PRIVATE cmg_planner cmg_options fcl GTest::gtest GTest::gtest_main)
 target_include_directories(cmg_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"
@@ -70,3 +71,26 @@ if(TARGET cmg_python)
                    ${PROJECT_BINARY_DIR}/test-scratch/python_quickstart)
   set_tests_properties(python_pytest python_quickstart PROPERTIES TIMEOUT 900)
 endif()
+
+# The install (docs/install.md): `cmake --install` into a fresh prefix, a consumer project
+# (tests/install_consumer) built against it, its start clearance compared with `cmg inspect`'s.
+# Not in the sanitizer or subset builds: the consumer would link without the sanitizer runtime.
+if(NOT CMG_TEST_ONLY AND NOT CMG_SANITIZE)
+  add_test(NAME install_consumer
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DCMG_EXE=$<TARGET_FILE:cmg>
+                   -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+                   -DWORK_DIR=${PROJECT_BINARY_DIR}/test-scratch/install_consumer
+                   -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+                   -DGENERATOR=${CMAKE_GENERATOR} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                   -DCXX_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
+  set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 300)
+endif()
+
+# The Slurm job array under a real one-node Slurm cluster (tests/slurm/slurm_array_test.sh,
+# docs/bench.md): minutes and root daemons, so opt-in: skipped unless CMG_SLURM_TEST=1
+# (`CMG_SLURM_TEST=1 ctest -L slurm`).
+add_test(NAME slurm_array
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_array_test.sh --if-enabled
+                 $<TARGET_FILE:cmg>)
+set_tests_properties(slurm_array PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 1800)

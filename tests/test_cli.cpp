@@ -1,5 +1,5 @@
-// End-to-end: the `cmg` executable's inspect command, its error exits, and what `cmg plan` says of
-// meshes that are not closed.
+// End-to-end: the `cmg` executable's inspect command, its error exits, what `cmg plan` says of
+// meshes that are not closed, and the two levels of `cmg plan`'s help.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -8,7 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "app/plan_options.h"
 #include "models/mesh.h"
+#include "tests/help_levels_check.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -69,8 +71,8 @@ TEST(Cli, InspectReportsTheRepair) {
   EXPECT_NE(text.out.find("12 opposite-winding twins removed"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("triangles reoriented"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("sign by ray parity"), std::string::npos) << text.out;
-  const CliRun js = run("inspect " + (dir / "p.json").string() + " --json" + kFast,
-                        "inspect_repair_json");
+  const CliRun js =
+      run("inspect " + (dir / "p.json").string() + " --json" + kFast, "inspect_repair_json");
   ASSERT_EQ(js.code, 0) << js.err;
   const auto j = nlohmann::json::parse(js.out);
   const auto& m = j["meshes"]["static"];
@@ -198,6 +200,29 @@ TEST(Cli, PlanNamesOpenMeshesAndRefusesOnesWithoutAnInside) {
   EXPECT_NE(refused.err.find("has no inside"), std::string::npos) << refused.err;
   EXPECT_NE(refused.err.find("sheet.obj"), std::string::npos) << refused.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "sheet"));
+}
+
+// `cmg plan --help` is short (the everyday options) and names --help-all, which lists every
+// option of the table (app/plan_options.cpp) with its default.
+TEST(Cli, PlanHelpShowsEverydayOptionsAndHelpAllEveryOption) {
+  CLI::App table;
+  PlanOptions options;
+  app::add_plan_options(table, options);
+  test::expect_help_levels("plan", table, app::plan_everyday_options());
+  const test::CmgRun brief = test::run_cmg("plan --help", test::scratch_dir("cli_plan_help"));
+  EXPECT_LT(std::count(brief.out.begin(), brief.out.end(), '\n'), 30) << brief.out;
+}
+
+// Subcommands without an everyday list take --help-all too: the same options as --help.
+TEST(Cli, HelpAllIsAnAliasWhereThereIsNoEverydayList) {
+  const auto dir = test::scratch_dir("cli_help_all_alias");
+  for (const std::string command : {"inspect", "bench run"}) {
+    const test::CmgRun brief = test::run_cmg(command + " --help", dir);
+    const test::CmgRun all = test::run_cmg(command + " --help-all", dir);
+    ASSERT_EQ(all.code, 0) << command << all.err;
+    EXPECT_EQ(test::listed_options(brief.out), test::listed_options(all.out)) << command;
+    EXPECT_TRUE(test::listed_options(all.out).count("--help-all")) << command;
+  }
 }
 
 }  // namespace

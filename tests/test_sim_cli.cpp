@@ -8,10 +8,12 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "app/replay_options.h"
 #include "models/atomic_file.h"
 #include "models/path.h"
 #include "models/problem.h"
 #include "sim/mujoco_scene.h"
+#include "tests/help_levels_check.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -195,11 +197,20 @@ TEST(SimCli, BadInputExitsWithTwo) {
 
 TEST(SimCli, HelpListsOptionsWithDefaults) {
   const auto dir = test::scratch_dir("sim_cli_help");
-  const CliResult r = replay("--help", dir);
+  const CliResult r = replay("--help-all", dir);
   EXPECT_EQ(r.code, 0);
   for (const char* s : {"--dynamic", "--report", "--mjcf", "--max-step", "--bulge", "--margin",
                         "0.005", "--mujoco-narrowphase"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
+}
+
+// `cmg replay --help` is short and names --help-all, which lists every option of the table
+// (app/replay_options.cpp) with its default.
+TEST(SimCli, ReplayHelpShowsEverydayOptionsAndHelpAllEveryOption) {
+  CLI::App table;
+  app::ReplayOptions options;
+  app::add_replay_options(table, options);
+  test::expect_help_levels("replay", table, app::replay_everyday_options());
 }
 
 }  // namespace

@@ -112,11 +112,11 @@ TEST(StrictPlan, OptionsAreListedAndBadValuesRefused) {
   const auto dir = test::scratch_dir("strict_plan_options");
   const auto log = dir / "cli.log";
   const std::string scene = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
-  ASSERT_EQ(test::run_cmg_logged("plan --help", log), 0);
+  ASSERT_EQ(test::run_cmg_logged("plan --help-all", log), 0);
   const std::string help = test::read_text(log);
   for (const char* name : {"--strict", "--margin", "--certify-resolution"})
     EXPECT_NE(help.find(name), std::string::npos) << name;
-  ASSERT_EQ(test::run_cmg_logged("replay --help", log), 0);
+  ASSERT_EQ(test::run_cmg_logged("replay --help-all", log), 0);
   EXPECT_NE(test::read_text(log).find("--no-strict"), std::string::npos);
   const std::string out = " --out " + dir.string() + " --no-cache --quiet";
   for (const std::string bad : {"--margin 0.001", "--strict --margin abc", "--strict --margin 0",
