@@ -44,7 +44,11 @@ endif()
 set(consumer_f ${CMAKE_MATCH_1})
 run_checked("cmg inspect" ${CMG_EXE} inspect ${scene} --json --sdf-resolution 64 --samples 2000
             --no-cache)
-string(JSON inspect_f GET "${run_output}" start clearance)
+# The number as inspect wrote it (string(JSON) would re-format it with 17 digits).
+if(NOT run_output MATCHES "\"start\": {[^}]*\"clearance\": ([^,\n]+)")
+  message(FATAL_ERROR "cmg inspect --json gave no start clearance:\n${run_output}")
+endif()
+set(inspect_f ${CMAKE_MATCH_1})
 if(NOT consumer_f STREQUAL inspect_f)
   message(FATAL_ERROR "start F: the installed library gives ${consumer_f}, cmg inspect ${inspect_f}")
 endif()
