@@ -66,15 +66,18 @@ inline void expect_help_levels(const std::string& command, const CLI::App& table
     const std::string with_default = "=" + opt->get_default_str();
     EXPECT_NE(option_line(all.out, opt->get_name()).find(with_default), std::string::npos)
         << opt->get_name() << " default " << opt->get_default_str();
-    if (std::count(everyday.begin(), everyday.end(), opt->get_name()))
+    if (std::count(everyday.begin(), everyday.end(), opt->get_name())) {
       EXPECT_NE(option_line(brief.out, opt->get_name()).find(with_default), std::string::npos)
           << opt->get_name() << " default " << opt->get_default_str();
+    }
   }
   // Grouped as the table groups them.
-  for (const CLI::Option* opt : table.get_options())
-    if (opt->nonpositional() && opt->get_group() != "Options")
+  for (const CLI::Option* opt : table.get_options()) {
+    if (opt->nonpositional() && opt->get_group() != "Options") {
       EXPECT_NE(all.out.find("\n" + opt->get_group() + ":\n"), std::string::npos)
           << opt->get_group();
+    }
+  }
 }
 
 }  // namespace cmg::test
