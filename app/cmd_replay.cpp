@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "app/commands.h"
 #include "app/interrupt.h"
@@ -109,8 +110,14 @@ int run_replay(ReplayOptions o) {
   ro.strict = o.strict;
   ro.no_strict = o.no_strict;
   ro.goal_test = o.goal_test;
-  ro.loaded = [](const Problem& problem) { check_closed_meshes(problem); };
-  sim::ReplayInput in = sim::read_replay_input(o.path_file, ro);
+  // Ctrl-C once the problem is loaded: stop the grid builds and the checks, still write the
+  // report (while the meshes load it ends the process, as before any long stage).
+  std::optional<InterruptScope> interrupt;
+  ro.loaded = [&interrupt](const Problem& problem) {
+    check_closed_meshes(problem);
+    interrupt.emplace();
+  };
+  sim::ReplayInput in = sim::read_replay_input(o.path_file, ro, InterruptScope::flag());
   const json& sidecar = in.sidecar;
   const std::filesystem::path& problem_file = in.problem_file;
   const PathFrame& frame = in.frame;
@@ -122,10 +129,11 @@ int run_replay(ReplayOptions o) {
   c.narrowphase = o.narrowphase == "mpr" ? sim::Narrowphase::kMpr : sim::Narrowphase::kEpa;
   c.goal_test = in.goal_test;
   c.strict = in.strict;
-  const InterruptScope interrupt;  // Ctrl-C: stop the checks, still write the report
-  std::fprintf(stderr, "replay: checking %s (%zu path poses, densified) with SDF, MuJoCo and FCL\n",
-               o.path_file.c_str(), path.poses.size());
-  sim::ReplayReport report = sim::replay_path(prepared, path, c, interrupt.flag());
+  if (!prepared.interrupted)
+    std::fprintf(stderr,
+                 "replay: checking %s (%zu path poses, densified) with SDF, MuJoCo and FCL\n",
+                 o.path_file.c_str(), path.poses.size());
+  sim::ReplayReport report = sim::replay_path(prepared, path, c, InterruptScope::flag());
   const bool interrupted = report.verdict == "interrupted";
   if (sidecar.contains("normalization") && sidecar["normalization"].contains("scale")) {
     const double planned = sidecar["normalization"].value("scale", 0.0);

@@ -24,7 +24,7 @@ InterruptScope::~InterruptScope() {
   std::signal(SIGTERM, SIG_DFL);
 }
 
-const std::atomic<bool>* InterruptScope::flag() const {
+const std::atomic<bool>* InterruptScope::flag() {
   return &g_interrupt;
 }
 

@@ -13,7 +13,9 @@ class InterruptScope {
   InterruptScope(const InterruptScope&) = delete;
   InterruptScope& operator=(const InterruptScope&) = delete;
 
-  const std::atomic<bool>* flag() const;
+  /// The flag itself exists before and after a scope (one per process), so a stage can be handed
+  /// it before the scope that arms it begins.
+  static const std::atomic<bool>* flag();
   bool interrupted() const { return flag()->load(); }
 };
 

@@ -127,6 +127,31 @@ json report_settings(const PreparedProblem& p, const PlanOptions& o, const Plann
   return report;
 }
 
+// The report's outcome: what `run` found (its search, kept path and checks) over `attempts`.
+void report_outcome(PlanRun& run, json attempts, double planning_s, json times) {
+  json& report = run.report;
+  const PlanResult& result = run.search;
+  const Processed& best = run.best;
+  report["solved"] = run.solved;
+  report["status"] = to_string(result.status);
+  report["status_code"] = static_cast<int>(result.status);
+  report["message"] = result.message;
+  report["interrupted"] = run.interrupted;  // Ctrl-C or SIGTERM at any stage
+  report["planning_time_s"] = planning_s;
+  report["attempts"] = std::move(attempts);
+  report["path_file"] = nullptr;
+  report["max_penetration"] =
+      run.have_path && !best.interrupted ? json(best.max_penetration) : json(nullptr);
+  report["path"] = best.path_json;
+  report["revalidation"] = best.reval_json;
+  report["exact_check"] = best.exact_json;
+  report["exact_repair"] = best.repair_json;
+  report["times"] = std::move(times);
+  report["counts"] = to_json(result.stats);
+  report["memory"] = memory_json(result.stats);
+  report["memory"]["limit_bytes"] = run.config.memory_limit;
+}
+
 }  // namespace
 
 PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null,
@@ -156,13 +181,42 @@ PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null
   sink.preparing(pc);
 
   const auto t_setup = clock::now();
-  run.prepared = std::make_shared<PreparedProblem>(prepare_problem(std::move(problem), run.setup));
+  run.prepared =
+      std::make_shared<PreparedProblem>(prepare_problem(std::move(problem), run.setup, stop));
   PreparedProblem& p = *run.prepared;
   const double setup_s = since(t_setup);
   const Normalization& norm = p.normalized.normalization;
   const Config start = pose_to_config(p.normalized.start);
   const Config goal = pose_to_config(p.normalized.goal);
   if (auto_ws) pc.workspace = auto_workspace(start, goal);
+  // An OMPL.app volume bounds the samples unless --workspace says otherwise.
+  const bool volume_ws = auto_ws && p.normalized.centroid_bounds.has_value();
+  if (volume_ws)
+    pc.workspace_box =
+        ChartBounds{p.normalized.centroid_bounds->min(), p.normalized.centroid_bounds->max()};
+  run.config = pc;
+  const char* workspace_rule = volume_ws ? "volume" : auto_ws ? "auto" : "given";
+  const double sdf_s = p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds;
+  if (p.interrupted) {
+    // Ctrl-C while a grid was built: nothing was searched, and without an oracle there are no
+    // start and goal clearances. The report is the one of a search stopped at once.
+    run.interrupted = true;
+    run.search.status = PlanStatus::kAbort;
+    run.search.message = "interrupted while building the SDF grids: nothing planned";
+    run.report = report_settings(p, o, pc, run.setup);
+    run.report["parameters"]["workspace_rule"] = workspace_rule;
+    run.report["parameters"]["time_limit_source"] = time_limit_source;
+    run.report["start_clearance"] = nullptr;
+    run.report["goal_clearance"] = nullptr;
+    report_outcome(run, json::array(), 0.0,
+                   {{"setup_s", setup_s},
+                    {"sdf_s", sdf_s},
+                    {"refine_s", 0.0},
+                    {"search_s", 0.0},
+                    {"postprocess_s", 0.0},
+                    {"total_s", since(t0)}});
+    return run;
+  }
   // Strict mode: the oracle works around the surface G = margin + delta, so valid means
   // G > margin, and the FCL certificate on the raw meshes decides success.
   const double delta = p.oracle->config().delta;
@@ -179,16 +233,10 @@ PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null
   }
   const double offset = p.oracle->config().offset;
   double kept_margin = margin;  // the margin of the search whose path is kept
-  // An OMPL.app volume bounds the samples unless --workspace says otherwise.
-  const bool volume_ws = auto_ws && p.normalized.centroid_bounds.has_value();
-  if (volume_ws)
-    pc.workspace_box =
-        ChartBounds{p.normalized.centroid_bounds->min(), p.normalized.centroid_bounds->max()};
-  run.config = pc;
 
   json& report = run.report;
   report = report_settings(p, o, pc, run.setup);
-  report["parameters"]["workspace_rule"] = volume_ws ? "volume" : auto_ws ? "auto" : "given";
+  report["parameters"]["workspace_rule"] = workspace_rule;
   report["parameters"]["time_limit_source"] = time_limit_source;
   // The grids' clearance (without strict mode's offset), in input units.
   auto raw_clearance = [&](const Pose& pose) {
@@ -322,35 +370,21 @@ PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink_or_null
   // Ctrl-C during a retry keeps the earlier, checked path (beyond delta by its exact check).
   if (run.interrupted && run.beyond_delta)
     result.message += " (Ctrl-C stopped the exact-check retries)";
-  report["solved"] = run.solved;
-  report["status"] = to_string(result.status);
-  report["status_code"] = static_cast<int>(result.status);
-  report["message"] = result.message;
-  report["interrupted"] = run.interrupted;  // Ctrl-C or SIGTERM at any stage
-  report["planning_time_s"] = planning_s;
-  report["attempts"] = attempts;
-  report["path_file"] = nullptr;
-  report["max_penetration"] =
-      run.have_path && !best.interrupted ? json(best.max_penetration) : json(nullptr);
-  report["path"] = best.path_json;
-  report["revalidation"] = best.reval_json;
-  report["exact_check"] = best.exact_json;
-  report["exact_repair"] = best.repair_json;
   if (o.strict) {
     report["strict"]["margin_normalized"] = kept_margin;
     report["strict"]["margin_input_units"] = kept_margin / norm.scale;
     report["strict_certificate"] = best.certificate_json;
   }
-  report["times"] = {
-      {"setup_s", setup_s},      {"sdf_s", p.static_sdf_stats.seconds + p.moving_sdf_stats.seconds},
-      {"refine_s", refine_s},    {"search_s", search_s},
-      {"postprocess_s", post_s}, {"total_s", since(t0)}};
-  report["counts"] = to_json(result.stats);
-  report["memory"] = memory_json(result.stats);
-  report["memory"]["limit_bytes"] = pc.memory_limit;
   run.kept_margin = kept_margin;
   run.best = std::move(best);
   run.search = std::move(result);
+  report_outcome(run, std::move(attempts), planning_s,
+                 {{"setup_s", setup_s},
+                  {"sdf_s", sdf_s},
+                  {"refine_s", refine_s},
+                  {"search_s", search_s},
+                  {"postprocess_s", post_s},
+                  {"total_s", since(t0)}});
   // What the run hands on (proof, pictures, clearance queries) reads the parts' own surfaces:
   // strict mode's offset belongs to the search (sim::replay_path refuses an offset oracle).
   p.oracle->set_offset(0.0);

@@ -82,7 +82,8 @@ struct PlanRun {
 
 /// Runs the pipeline on `problem` (as loaded; `options.problem_file` names it in the report and
 /// decides strict mode's default). InputError for bad options. `stop` (may be null) stops the
-/// search, the retries and the checks cleanly: the run is then `interrupted`.
+/// grid builds, the search, the retries and the checks cleanly: the run is then `interrupted`
+/// (stopped in a grid build: nothing planned, `prepared` without grids or oracle).
 PlanRun plan(Problem problem, const PlanOptions& options, PlanSink* sink = nullptr,
              const std::atomic<bool>* stop = nullptr);
 

@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "models/error.h"
+#include "models/stop_flag.h"
 
 namespace cmg {
 
@@ -58,7 +59,8 @@ std::filesystem::path default_cache_dir() {
   return std::filesystem::temp_directory_path() / "cmg-cache";
 }
 
-PreparedProblem prepare_problem(Problem problem, const SetupConfig& config) {
+PreparedProblem prepare_problem(Problem problem, const SetupConfig& config,
+                                const std::atomic<bool>* stop) {
   using clock = std::chrono::steady_clock;
   PreparedProblem out;
   out.problem = std::move(problem);
@@ -70,15 +72,21 @@ PreparedProblem prepare_problem(Problem problem, const SetupConfig& config) {
     SdfGridConfig sdf = config.sdf;
     sdf.sign = sign;
     if (config.cache_dir.empty())
-      return std::make_shared<const SdfGrid>(SdfGrid::build(mesh, sdf, &stats));
+      return std::make_shared<const SdfGrid>(SdfGrid::build(mesh, sdf, &stats, stop));
     return std::make_shared<const SdfGrid>(
-        SdfGrid::build_cached(mesh, sdf, config.cache_dir, &stats));
+        SdfGrid::build_cached(mesh, sdf, config.cache_dir, &stats, stop));
   };
-  out.static_sdf =
-      build(out.normalized.static_part, out.problem.static_report.sign, out.static_sdf_stats);
-  if (config.oracle.reverse)
-    out.moving_sdf =
-        build(out.normalized.moving_part, out.problem.moving_report.sign, out.moving_sdf_stats);
+  try {
+    out.static_sdf =
+        build(out.normalized.static_part, out.problem.static_report.sign, out.static_sdf_stats);
+    if (config.oracle.reverse)
+      out.moving_sdf =
+          build(out.normalized.moving_part, out.problem.moving_report.sign, out.moving_sdf_stats);
+  } catch (const Interrupted&) {
+    out.static_sdf.reset();  // (a finished static grid is cached; it is not half of a set-up)
+    out.interrupted = true;
+    return out;
+  }
 
   const auto t0 = clock::now();
   // Area samples, then the feature points where polyhedra penetrate deepest (surface_sampler.h).

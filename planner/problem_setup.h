@@ -1,6 +1,7 @@
 #pragma once
 // From a loaded Problem to everything a query needs: normalization, SDF grids (cached), surface
 // samples and the clearance oracle. Shared by every command (inspect, plan, bench).
+#include <atomic>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -48,9 +49,15 @@ struct PreparedProblem {
   SdfBuildStats moving_sdf_stats;
   double sampling_seconds = 0.0;
   double load_seconds = 0.0;
+  /// The stop flag ended a grid build: only `problem` and `normalized` are set (no grids,
+  /// samples or oracle), and the SDF cache got no grid of that build.
+  bool interrupted = false;
 };
 
-/// Normalizes, builds or loads the grids, samples both surfaces and builds the oracle.
-PreparedProblem prepare_problem(Problem problem, const SetupConfig& config);
+/// Normalizes, builds or loads the grids, samples both surfaces and builds the oracle. `stop`
+/// (may be null) is polled by the grid builds (SdfGrid::build): once it is set the result is
+/// `interrupted`.
+PreparedProblem prepare_problem(Problem problem, const SetupConfig& config,
+                                const std::atomic<bool>* stop = nullptr);
 
 }  // namespace cmg

@@ -12,6 +12,7 @@
 // Outside the grid box, value(p) = value(clamp(p)) + |p - clamp(p)| (an upper bound of the true
 // distance; the box is padded so outside points are always far from the surface).
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -49,14 +50,18 @@ class SdfGrid {
   SdfGrid() = default;
 
   /// Builds the grid of `mesh` in parallel. Throws InputError for an empty mesh or bad config
-  /// (resolution < 8 or > 1024, negative padding, band_voxels < 1).
-  static SdfGrid build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildStats* stats = nullptr);
+  /// (resolution < 8 or > 1024, negative padding, band_voxels < 1). `stop` (may be null) is
+  /// polled at least once per node row or layer of every pass (Ctrl-C); once it is set the
+  /// rest is skipped and Interrupted (models/stop_flag.h) is thrown: no partial grid is returned.
+  static SdfGrid build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildStats* stats = nullptr,
+                       const std::atomic<bool>* stop = nullptr);
 
   /// Like build(), but first looks in `cache_dir` for a grid keyed by the mesh content (vertex
   /// and index bytes) and the config; writes one there (atomically) after a build. An unreadable
-  /// or mismatching cache file is rebuilt, never trusted.
+  /// or mismatching cache file is rebuilt, never trusted. An interrupted build writes nothing.
   static SdfGrid build_cached(const Mesh& mesh, const SdfGridConfig& config,
-                              const std::filesystem::path& cache_dir, SdfBuildStats* stats = nullptr);
+                              const std::filesystem::path& cache_dir, SdfBuildStats* stats = nullptr,
+                              const std::atomic<bool>* stop = nullptr);
 
   /// Binary file I/O (little-endian, versioned header). save() is atomic (temp + rename).
   void save(const std::filesystem::path& file) const;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/error.h"
+#include "models/stop_flag.h"
 #include "models/winding_number.h"
 #include "planner/sdf_grid.h"
 #include "planner/sdf_internal.h"
@@ -119,15 +120,23 @@ inline double tri_distance(const Tri& t, const Eigen::Vector3d& ap) {
   return std::abs(t.normal.dot(ap));
 }
 
+// Every pass polls `stop` (Ctrl-C) at least once per node layer or row of its work and skips the
+// rest once it is set (an OpenMP loop cannot break); build() then throws Interrupted, so a
+// partial grid never leaves it.
+void throw_if_stopped(const std::atomic<bool>* stop) {
+  if (stop_requested(stop)) throw Interrupted("interrupted while building an SDF grid");
+}
+
 // Pass 1: dist[n] = min over triangles whose w-expanded bbox holds n of the exact distance, kept
 // only where it is <= w (elsewhere +inf or an upper bound of the true distance).
 void exact_band(const Mesh& mesh, const Geometry& g, double w, int threads,
-                std::vector<float>& dist) {
+                std::vector<float>& dist, const std::atomic<bool>* stop) {
   const Slabs slabs = make_slabs(mesh, g, 2, w, threads);
   const int count = static_cast<int>(slabs.tris.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (int s = 0; s < count; ++s) {
     for (const int ti : slabs.tris[s]) {
+      if (stop_requested(stop)) break;
       const Eigen::Vector3i& tri = mesh.triangles[ti];
       const Tri t = prepare(mesh, tri);
       const bool degenerate = t.normal.squaredNorm() == 0.0;
@@ -137,7 +146,7 @@ void exact_band(const Mesh& mesh, const Geometry& g, double w, int threads,
       for (int a = 0; a < 3; ++a) g.range(a, lo[a] - w, hi[a] + w, r0[a], r1[a]);
       r0[2] = std::max(r0[2], slabs.begin[s]);
       r1[2] = std::min(r1[2], slabs.begin[s + 1] - 1);
-      for (int k = r0[2]; k <= r1[2]; ++k) {
+      for (int k = r0[2]; k <= r1[2] && !stop_requested(stop); ++k) {
         for (int j = r0[1]; j <= r1[1]; ++j) {
           float* row = dist.data() + g.idx(0, j, k);
           Eigen::Vector3d ap(0.0, g.pos(1, j) - t.a.y(), g.pos(2, k) - t.a.z());
@@ -169,7 +178,7 @@ inline double orient(double as, double at, double bs, double bt, double ps, doub
 // Pass 2, one ray axis: toggles bit (1 << axis) at the first node after every crossing, so that a
 // prefix XOR along the ray gives the parity of crossings before each node.
 void toggle_crossings(const Mesh& mesh, const Geometry& g, int axis, int threads,
-                      std::vector<std::uint8_t>& bits) {
+                      std::vector<std::uint8_t>& bits, const std::atomic<bool>* stop) {
   const int oa = axis == 0 ? 1 : 0;  // 2D coordinates (s, t) = (coord oa, coord pa)
   const int pa = axis == 2 ? 1 : 2;  // slabs along pa
   const Slabs slabs = make_slabs(mesh, g, pa, 0.0, threads);
@@ -182,6 +191,7 @@ void toggle_crossings(const Mesh& mesh, const Geometry& g, int axis, int threads
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (int s = 0; s < count; ++s) {
     for (const int ti : slabs.tris[s]) {
+      if (stop_requested(stop)) break;
       const Eigen::Vector3i& tri = mesh.triangles[ti];
       double ps[3], pt[3], px[3];
       for (int c = 0; c < 3; ++c) {
@@ -196,7 +206,7 @@ void toggle_crossings(const Mesh& mesh, const Geometry& g, int axis, int threads
       g.range(pa, std::min({pt[0], pt[1], pt[2]}), std::max({pt[0], pt[1], pt[2]}), t0, t1);
       t0 = std::max(t0, slabs.begin[s]);
       t1 = std::min(t1, slabs.begin[s + 1] - 1);
-      for (int kt = t0; kt <= t1; ++kt) {
+      for (int kt = t0; kt <= t1 && !stop_requested(stop); ++kt) {
         const double qt = g.pos(pa, kt);
         for (int js = s0; js <= s1; ++js) {
           const double qs = g.pos(oa, js);
@@ -243,12 +253,16 @@ void toggle_crossings(const Mesh& mesh, const Geometry& g, int axis, int threads
 
 // Pass 2: inside iff at least two of the three axis parities say so. Returns disagreements.
 std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
-                      std::vector<std::uint8_t>& bits) {
-  for (int axis = 0; axis < 3; ++axis) toggle_crossings(mesh, g, axis, threads, bits);
+                      std::vector<std::uint8_t>& bits, const std::atomic<bool>* stop) {
+  for (int axis = 0; axis < 3; ++axis) {
+    toggle_crossings(mesh, g, axis, threads, bits, stop);
+    throw_if_stopped(stop);
+  }
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
   const std::size_t plane = static_cast<std::size_t>(nx) * ny;
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int k = 0; k < nz; ++k) {
+    if (stop_requested(stop)) continue;
     std::uint8_t* p = bits.data() + k * plane;
     for (int j = 0; j < ny; ++j) {
       std::uint8_t* row = p + static_cast<std::size_t>(j) * nx;
@@ -261,20 +275,28 @@ std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
         for (int i = 0; i < nx; ++i) row[i] ^= row[i - nx] & 2u;
     }
   }
+  throw_if_stopped(stop);
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (int j = 0; j < ny; ++j)
+  for (int j = 0; j < ny; ++j) {
+    if (stop_requested(stop)) continue;
     for (int k = 1; k < nz; ++k) {
       std::uint8_t* row = bits.data() + k * plane + static_cast<std::size_t>(j) * nx;
       for (int i = 0; i < nx; ++i) row[i] ^= row[i - plane] & 4u;
     }
-  std::size_t disagreements = 0;
-  const std::size_t n = bits.size();
-#pragma omp parallel for schedule(static) reduction(+ : disagreements) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned v = bits[i] & 7u;
-    disagreements += (v != 0u && v != 7u);
-    bits[i] = static_cast<std::uint8_t>(((v & 1u) + ((v >> 1) & 1u) + (v >> 2)) >= 2u);
   }
+  throw_if_stopped(stop);
+  std::size_t disagreements = 0;
+#pragma omp parallel for schedule(static) reduction(+ : disagreements) num_threads(threads)
+  for (int k = 0; k < nz; ++k) {
+    if (stop_requested(stop)) continue;
+    std::uint8_t* p = bits.data() + k * plane;
+    for (std::size_t i = 0; i < plane; ++i) {
+      const unsigned v = p[i] & 7u;
+      disagreements += (v != 0u && v != 7u);
+      p[i] = static_cast<std::uint8_t>(((v & 1u) + ((v >> 1) & 1u) + (v >> 2)) >= 2u);
+    }
+  }
+  throw_if_stopped(stop);
   return disagreements;
 }
 
@@ -286,13 +308,15 @@ std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
 // 1/2; otherwise it is evaluated exactly. Rows in parallel; the result does not depend on the
 // thread count.
 std::size_t winding_sign(const Mesh& mesh, const Geometry& g, const std::vector<float>& dist,
-                         float band, int threads, std::vector<std::uint8_t>& inside) {
+                         float band, int threads, std::vector<std::uint8_t>& inside,
+                         const std::atomic<bool>* stop) {
   const WindingNumberTree winding(mesh);
   const double rate = winding.boundary_length() / (4.0 * 3.14159265358979323846);
   const int rows = g.n[1] * g.n[2];
   std::size_t evaluated = 0;
 #pragma omp parallel for schedule(dynamic, 16) reduction(+ : evaluated) num_threads(threads)
   for (int r = 0; r < rows; ++r) {
+    if (stop_requested(stop)) continue;
     const int j = r % g.n[1], k = r / g.n[1];
     const std::size_t base = g.idx(0, j, k);
     bool anchored = false;
@@ -308,6 +332,7 @@ std::size_t winding_sign(const Mesh& mesh, const Geometry& g, const std::vector<
           continue;
         }
       }
+      if (stop_requested(stop)) break;  // an exact evaluation can be slow on a large mesh
       const double w = winding(p);
       ++evaluated;
       inside[base + i] = w >= 0.5;
@@ -319,11 +344,13 @@ std::size_t winding_sign(const Mesh& mesh, const Geometry& g, const std::vector<
       }
     }
   }
+  throw_if_stopped(stop);
   return evaluated;
 }
 
 // Pass 3: sq[n] = squared distance (in voxels^2) from n to the nearest band node.
-void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) {
+void distance_transform(const Geometry& g, int threads, std::vector<float>& sq,
+                        const std::atomic<bool>* stop) {
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
   const std::size_t plane = static_cast<std::size_t>(nx) * ny;
   const int longest = std::max({nx, ny, nz});
@@ -335,6 +362,7 @@ void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) 
     std::vector<double> z(longest + 1);
 #pragma omp for schedule(static)
     for (int k = 0; k < nz; ++k) {
+      if (stop_requested(stop)) continue;
       for (int j = 0; j < ny; ++j)
         sdf_detail::edt_line(sq.data() + k * plane + j * nx, nx, v.data(), root.data(), z.data());
       for (int i = 0; i < nx; ++i) {
@@ -345,14 +373,17 @@ void distance_transform(const Geometry& g, int threads, std::vector<float>& sq) 
       }
     }
 #pragma omp for schedule(static)
-    for (int j = 0; j < ny; ++j)
+    for (int j = 0; j < ny; ++j) {
+      if (stop_requested(stop)) continue;
       for (int i = 0; i < nx; ++i) {
         float* base = sq.data() + static_cast<std::size_t>(j) * nx + i;
         for (int k = 0; k < nz; ++k) line[k] = base[k * plane];
         sdf_detail::edt_line(line.data(), nz, v.data(), root.data(), z.data());
         for (int k = 0; k < nz; ++k) base[k * plane] = line[k];
       }
+    }
   }
+  throw_if_stopped(stop);
 }
 
 std::string describe(double x) {
@@ -421,7 +452,8 @@ void validate(const Mesh& mesh, const SdfGridConfig& config) {
 
 }  // namespace sdf_detail
 
-SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildStats* stats) {
+SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildStats* stats,
+                       const std::atomic<bool>* stop) {
   const auto start = Clock::now();
   sdf_detail::validate(mesh, config);
   const int threads = config.threads > 0 ? config.threads : omp_get_max_threads();
@@ -461,49 +493,60 @@ SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildSt
   const float wf = static_cast<float>(w);
 
   auto t0 = Clock::now();
+  throw_if_stopped(stop);
   grid.data_.assign(g.count(), kInf);
-  exact_band(mesh, g, w, threads, grid.data_);
+  exact_band(mesh, g, w, threads, grid.data_, stop);
+  throw_if_stopped(stop);
   const double band_seconds = since(t0);
 
   t0 = Clock::now();
   std::vector<std::uint8_t> inside(g.count(), 0);
   std::size_t disagreements = 0, winding_evaluations = 0;
   if (config.sign == SignMethod::winding_number)
-    winding_evaluations = winding_sign(mesh, g, grid.data_, wf, threads, inside);
+    winding_evaluations = winding_sign(mesh, g, grid.data_, wf, threads, inside, stop);
   else
-    disagreements = sign_vote(mesh, g, threads, inside);
+    disagreements = sign_vote(mesh, g, threads, inside, stop);
   const double sign_seconds = since(t0);
 
   t0 = Clock::now();
   std::vector<float> sq(g.count());
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(g.count());
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const std::size_t plane = static_cast<std::size_t>(nx) * ny;
   std::size_t band_nodes = 0;
+  // Node planes (k) as the unit of work, so each one polls `stop`.
 #pragma omp parallel for schedule(static) reduction(+ : band_nodes) num_threads(threads)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const bool in_band = grid.data_[i] <= wf;
-    sq[i] = in_band ? 0.0f : kInf;
-    band_nodes += in_band;
+  for (int k = 0; k < nz; ++k) {
+    if (stop_requested(stop)) continue;
+    for (std::size_t i = k * plane; i < (k + 1) * plane; ++i) {
+      const bool in_band = grid.data_[i] <= wf;
+      sq[i] = in_band ? 0.0f : kInf;
+      band_nodes += in_band;
+    }
   }
-  distance_transform(g, threads, sq);
+  throw_if_stopped(stop);
+  distance_transform(g, threads, sq, stop);
   // Far value e + w - h*sqrt(3)/2 is within h*sqrt(3)/2 of the truth; an exact distance to some
   // triangle (an upper bound) that is smaller is at least as close.
   const double offset = w - kHalfDiag * g.h;
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    float d = grid.data_[i];
-    if (!(d <= wf)) d = std::min(d, static_cast<float>(std::sqrt(double(sq[i])) * g.h + offset));
-    grid.data_[i] = inside[i] ? -d : d;
+  for (int k = 0; k < nz; ++k) {
+    if (stop_requested(stop)) continue;
+    for (std::size_t i = k * plane; i < (k + 1) * plane; ++i) {
+      float d = grid.data_[i];
+      if (!(d <= wf)) d = std::min(d, static_cast<float>(std::sqrt(double(sq[i])) * g.h + offset));
+      grid.data_[i] = inside[i] ? -d : d;
+    }
   }
+  throw_if_stopped(stop);
   const double far_seconds = since(t0);
 
   // Gradient bound of the trilinear interpolant: each partial derivative is a convex combination
   // of axis differences / h. At least 1 so it also covers the distance-to-box term outside.
   float max_diff = 0.0f;
-  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
-  const std::size_t plane = static_cast<std::size_t>(nx) * ny;
   const float* v = grid.data_.data();
 #pragma omp parallel for schedule(static) reduction(max : max_diff) num_threads(threads)
-  for (int k = 0; k < nz; ++k)
+  for (int k = 0; k < nz; ++k) {
+    if (stop_requested(stop)) continue;
     for (int j = 0; j < ny; ++j) {
       const std::size_t r = k * plane + static_cast<std::size_t>(j) * nx;
       for (int i = 0; i < nx; ++i) {
@@ -513,6 +556,8 @@ SdfGrid SdfGrid::build(const Mesh& mesh, const SdfGridConfig& config, SdfBuildSt
         if (k + 1 < nz) max_diff = std::max(max_diff, std::abs(v[r + i + plane] - c));
       }
     }
+  }
+  throw_if_stopped(stop);
   grid.lipschitz_ = 1.7320508075688772 * std::max(1.0, double(max_diff) / g.h);
 
   if (stats) {

@@ -218,7 +218,8 @@ SdfGrid SdfGrid::load(const std::filesystem::path& file) {
 }
 
 SdfGrid SdfGrid::build_cached(const Mesh& mesh, const SdfGridConfig& config,
-                              const std::filesystem::path& cache_dir, SdfBuildStats* stats) {
+                              const std::filesystem::path& cache_dir, SdfBuildStats* stats,
+                              const std::atomic<bool>* stop) {
   const auto start = std::chrono::steady_clock::now();
   sdf_detail::validate(mesh, config);
   const std::uint64_t key = cache_key(mesh, config);
@@ -245,7 +246,7 @@ SdfGrid SdfGrid::build_cached(const Mesh& mesh, const SdfGridConfig& config,
       // Corrupt or foreign file: rebuild and overwrite it.
     }
   }
-  SdfGrid g = build(mesh, config, stats);
+  SdfGrid g = build(mesh, config, stats, stop);  // Interrupted: nothing to write
   // The cache only saves time: an unwritable directory must not fail the build.
   bool written = false;
   try {

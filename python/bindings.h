@@ -37,7 +37,8 @@ struct PyProblem {
   std::string file;  ///< as given to load()
   double load_seconds = 0.0;
   SetupOptions setup;  ///< load()'s set-up options
-  /// The set-up's grids, built by the first clearance() / contacts() call.
+  /// The set-up's grids, built by the first clearance() / contacts() call (GIL held; Ctrl-C
+  /// raises KeyboardInterrupt and keeps nothing).
   const PreparedProblem& prepared();
 
  private:

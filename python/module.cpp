@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include "models/error.h"
+#include "models/stop_flag.h"
 #include "python/bindings.h"
 
 PYBIND11_MODULE(cmg, m) {
@@ -20,6 +21,8 @@ PYBIND11_MODULE(cmg, m) {
       PyErr_SetString(PyExc_FileNotFoundError, e.what());
     } catch (const cmg::InputError& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const cmg::Interrupted& e) {  // a stop flag without a signal (run_interruptible)
+      PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
     } catch (const std::filesystem::filesystem_error& e) {
       PyErr_SetString(PyExc_OSError, e.what());
     }

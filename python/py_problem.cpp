@@ -6,6 +6,7 @@
 
 #include "app/options.h"
 #include "models/error.h"
+#include "models/stop_flag.h"
 #include "planner/pose_clearance.h"
 #include "python/bindings.h"
 #include "python/option_table.h"
@@ -32,10 +33,20 @@ py::object to_python(const nlohmann::json& value) {
 }
 
 const PreparedProblem& PyProblem::prepared() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!prepared_)
-    prepared_ = std::make_shared<PreparedProblem>(prepare_problem(*problem, resolve(setup)));
-  return *prepared_;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (prepared_) return *prepared_;
+  }
+  // Built on a worker so that Ctrl-C stops the grid builds; an interrupted set-up is not kept.
+  return *run_interruptible([this](const std::atomic<bool>* stop) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!prepared_) {
+      auto p = std::make_shared<PreparedProblem>(prepare_problem(*problem, resolve(setup), stop));
+      if (p->interrupted) throw Interrupted("interrupted while building the SDF grids");
+      prepared_ = std::move(p);
+    }
+    return static_cast<const PreparedProblem*>(prepared_.get());
+  });
 }
 
 namespace {
@@ -79,19 +90,17 @@ py::array_t<double> clearance(PyProblem& self, const py::object& poses, int thre
   py::array_t<double> out(static_cast<py::ssize_t>(n));
   const double* in = rows.data();
   double* values = out.mutable_data();
+  const PreparedProblem& p = self.prepared();
   {
-    py::gil_scoped_release release;  // also while the grids are built on first use
-    clearance_of_poses(self.prepared(), in, n, values, threads);
+    py::gil_scoped_release release;
+    clearance_of_poses(p, in, n, values, threads);
   }
   return out;
 }
 
 py::dict contacts(PyProblem& self, const py::object& pose) {
   const PoseRows row = pose_rows(pose, true);
-  const PreparedProblem& p = [&]() -> const PreparedProblem& {
-    py::gil_scoped_release release;
-    return self.prepared();
-  }();
+  const PreparedProblem& p = self.prepared();
   const Pose q = normalized_pose_of_row(p, row.data());
   std::vector<Contact> found;
   const Config c = pose_to_config(q);

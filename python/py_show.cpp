@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "models/error.h"
+#include "models/stop_flag.h"
 #include "python/bindings.h"
 #ifdef CMG_SIM
 #include "sim/replay.h"
@@ -45,11 +46,11 @@ Shown shown(const py::object& what, int threads) {
   const auto file = existing_file(what, "path file");
   sim::ReplayInputOptions o;
   o.threads = threads;
-  sim::ReplayInput in;
-  {
-    py::gil_scoped_release release;  // the grids may be built
-    in = sim::read_replay_input(file, o);
-  }
+  sim::ReplayInput in = run_interruptible([&](const std::atomic<bool>* stop) {  // grids built
+    sim::ReplayInput r = sim::read_replay_input(file, o, stop);
+    if (r.prepared->interrupted) throw Interrupted("interrupted while building the SDF grids");
+    return r;
+  });
   s.prepared = in.prepared;
   s.path = in.path;
   s.goal_test = in.goal_test;

@@ -467,6 +467,13 @@ ReplayReport replay_path(const PreparedProblem& p, const Path& path, const Repla
                                 std::to_string(p.oracle->config().offset) +
                                 "); a strict plan's margin is not part of the proof");
   ReplayReport r;
+  if (p.interrupted) {  // Ctrl-C ended a grid build of the set-up: there is nothing to check with
+    r.path_poses = static_cast<int>(path.poses.size());
+    r.scale = p.normalized.normalization.scale;
+    r.problem = {{"name", p.problem.name}, {"file", p.problem.source_file.string()}};
+    mark_interrupted(r, "while building the SDF grids");
+    return r;
+  }
   r.poses = poses_to_check(p, path, c);
   if (c.dynamic) {
     // Before any check: --speed 1e-20 or --timestep 1e-20 ran for ever (killed after 120 s).

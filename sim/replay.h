@@ -198,7 +198,8 @@ struct ReplayReport {
 /// Replays `path` (poses of the moving mesh frame in input units, as in a .path file).
 /// Throws InputError for an empty path, SimError when MuJoCo fails. `interrupt` (may be null)
 /// stops the checks cleanly when set (Ctrl-C): the report says "interrupted" and keeps what was
-/// checked.
+/// checked. A problem whose grid builds were interrupted (PreparedProblem::interrupted) gives an
+/// "interrupted" report with no pose checked.
 ReplayReport replay_path(const PreparedProblem& problem, const Path& path,
                          const ReplayConfig& config, const std::atomic<bool>* interrupt = nullptr);
 

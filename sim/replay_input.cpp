@@ -8,7 +8,8 @@ namespace cmg::sim {
 
 using nlohmann::json;
 
-ReplayInput read_replay_input(const std::filesystem::path& path_file, const ReplayInputOptions& o) {
+ReplayInput read_replay_input(const std::filesystem::path& path_file, const ReplayInputOptions& o,
+                              const std::atomic<bool>* stop) {
   ReplayInput in;
   // With a problem file the sidecar is optional (OMPL.app's shipped .path files have none).
   in.sidecar = json::object();
@@ -33,8 +34,6 @@ ReplayInput read_replay_input(const std::filesystem::path& path_file, const Repl
   in.setup.cache_dir = o.no_cache            ? std::filesystem::path()
                        : o.cache_dir.empty() ? default_cache_dir()
                                              : std::filesystem::path(o.cache_dir);
-  in.prepared = std::make_shared<PreparedProblem>(prepare_problem(std::move(problem), in.setup));
-
   if (sidecar.contains("parameters") && sidecar["parameters"].is_object())
     in.goal_test = sidecar["parameters"].value("goal_test", std::string("pose"));
   if (!is_goal_test(in.goal_test))
@@ -56,6 +55,9 @@ ReplayInput read_replay_input(const std::filesystem::path& path_file, const Repl
     if (!s.is_boolean()) throw InputError("path sidecar: parameters.strict must be true or false");
     in.strict = s.get<bool>();
   }
+  // Last: every input error is found before the grids are built.
+  in.prepared =
+      std::make_shared<PreparedProblem>(prepare_problem(std::move(problem), in.setup, stop));
   return in;
 }
 

@@ -2,6 +2,7 @@
 // What `cmg replay` reads for a path file (the command line and the Python package share it):
 // the sidecar, the problem it names, the file's pose frame, the poses, the set-up the path was
 // planned with, and the goal test and strictness the sidecar records.
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -35,13 +36,17 @@ struct ReplayInput {
   PathFrame frame;
   Path path;
   SetupConfig setup;
+  /// The problem with its grids; `prepared->interrupted` when the stop flag ended a grid build
+  /// (then there is nothing to replay).
   std::shared_ptr<PreparedProblem> prepared;
   std::string goal_test = "pose";
   bool strict = false;
 };
 
-/// Reads it all; InputError for a missing sidecar without `problem_file`, or a bad sidecar key.
+/// Reads it all; InputError for a missing sidecar without `problem_file`, or a bad sidecar key
+/// (found before the grids are built). `stop` (may be null): Ctrl-C, polled by the grid builds.
 ReplayInput read_replay_input(const std::filesystem::path& path_file,
-                              const ReplayInputOptions& options);
+                              const ReplayInputOptions& options,
+                              const std::atomic<bool>* stop = nullptr);
 
 }  // namespace cmg::sim
