@@ -32,6 +32,35 @@ if(CMG_SANITIZE)
     add_compile_options(-fno-sanitize-recover=all)
     add_link_options(-fno-sanitize-recover=all)
   endif()
+  # The Python module is loaded by an uninstrumented python3, so the sanitizer runtime has to be
+  # preloaded there (CMG_SANITIZER_RUNTIME, used by python/ and the Python tests); `cmg` run from
+  # Python inherits the preload, and a preloaded shared runtime aborts an executable that carries
+  # clang's default static copy. Every target therefore links the shared runtime, as GCC does by
+  # default.
+  if(CMG_SANITIZE MATCHES "address")
+    set(runtime asan)
+  elseif(CMG_SANITIZE MATCHES "thread")
+    set(runtime tsan)
+  else()
+    set(runtime ubsan)
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    if(runtime STREQUAL "ubsan")
+      set(runtime ubsan_standalone)
+    endif()
+    set(runtime_file libclang_rt.${runtime}-${CMAKE_SYSTEM_PROCESSOR}.so)
+  else()
+    set(runtime_file lib${runtime}.so)
+  endif()
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${runtime_file}
+                  OUTPUT_VARIABLE CMG_SANITIZER_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT IS_ABSOLUTE "${CMG_SANITIZER_RUNTIME}" OR NOT EXISTS "${CMG_SANITIZER_RUNTIME}")
+    message(FATAL_ERROR "CMG_SANITIZE: the compiler has no shared runtime ${runtime_file}")
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    get_filename_component(runtime_dir ${CMG_SANITIZER_RUNTIME} DIRECTORY)
+    add_link_options(-shared-libsan -Wl,-rpath,${runtime_dir})
+  endif()
 endif()
 # Fuzz targets (fuzz/, docs/reliability.md): clang with libFuzzer; builds the input-reading
 # libraries and the targets only.

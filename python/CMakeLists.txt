@@ -20,9 +20,15 @@ foreach(lib cmg_sim cmg_render)
   endif()
 endforeach()
 
-# The stub, written by the module itself from the option table (cmg._stub()).
+# The stub, written by the module itself from the option table (cmg._stub()). In a sanitizer
+# build python3 needs the runtime preloaded (CMakeLists.txt); its own allocations at exit are not
+# leaks to report here.
+set(CMG_PYTHON_BUILD_ENV PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR})
+if(CMG_SANITIZER_RUNTIME)
+  list(APPEND CMG_PYTHON_BUILD_ENV LD_PRELOAD=${CMG_SANITIZER_RUNTIME} ASAN_OPTIONS=detect_leaks=0)
+endif()
 add_custom_command(TARGET cmg_python POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}
+  COMMAND ${CMAKE_COMMAND} -E env ${CMG_PYTHON_BUILD_ENV}
           ${Python_EXECUTABLE} -c "import cmg, sys; open(sys.argv[1], 'w').write(cmg._stub())"
           ${CMAKE_CURRENT_BINARY_DIR}/cmg.pyi
   COMMENT "Writing python/cmg.pyi from the option table" VERBATIM)

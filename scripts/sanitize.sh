@@ -40,15 +40,18 @@ if command -v ninja >/dev/null 2>&1 && [ ! -f "$DIR/CMakeCache.txt" ]; then GENE
 # -gline-tables-only: file:line in every report, without the full debug information's compile time.
 LAUNCHER=()
 if command -v ccache >/dev/null 2>&1; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+# The benchmark programs are not tests: not built here (CMG_BUILD_BENCH=OFF).
+BUILD_START=$(date +%s)
 # shellcheck disable=SC2086
 cmake -S . -B "$DIR" "${GENERATOR[@]}" "${COMPILER[@]}" "${LAUNCHER[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DCMG_SANITIZE="$SANITIZERS" \
-  -DCMG_TEST_ONLY="${CMG_SANITIZE_TESTS:-}" ${CMG_SANITIZE_CMAKE_ARGS:-}
+  -DCMG_BUILD_BENCH=OFF -DCMG_TEST_ONLY="${CMG_SANITIZE_TESTS:-}" ${CMG_SANITIZE_CMAKE_ARGS:-}
 if [ -n "${CMG_SANITIZE_TESTS:-}" ]; then
   cmake --build "$DIR" -j "$JOBS" --target cmg_tests cmg  # the CLI tests run `cmg`
 else
   cmake --build "$DIR" -j "$JOBS"
 fi
+BUILD_SECONDS=$(($(date +%s) - BUILD_START))
 
 # Findings end the process with a report and a non-zero exit, so the test fails.
 export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_order=1:abort_on_error=0:halt_on_error=1"
@@ -57,4 +60,8 @@ export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1"
 if [ "$SANITIZERS" = thread ]; then export OMP_TOOL_LIBRARIES=/usr/lib/llvm-14/lib/libarcher.so; fi
 export CMG_CACHE_DIR="$PWD/$DIR/test-cache"
-ctest --test-dir "$DIR" --output-on-failure -j "$JOBS" --timeout 1800 "$@"
+TEST_START=$(date +%s)
+status=0
+ctest --test-dir "$DIR" --output-on-failure -j "$JOBS" --timeout 1800 "$@" || status=$?
+echo "sanitize.sh $SANITIZERS: build ${BUILD_SECONDS} s, tests $(($(date +%s) - TEST_START)) s (wall)"
+exit "$status"

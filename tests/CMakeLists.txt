@@ -61,6 +61,10 @@ endif()
 if(TARGET cmg_python)
   set(CMG_PYTHON_ENV PYTHONPATH=${PROJECT_BINARY_DIR}/python CMG_EXE=$<TARGET_FILE:cmg>
                      CMG_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+  # Sanitizer builds: python3 is not instrumented, so it loads the runtime first (CMakeLists.txt).
+  if(CMG_SANITIZER_RUNTIME)
+    list(APPEND CMG_PYTHON_ENV LD_PRELOAD=${CMG_SANITIZER_RUNTIME})
+  endif()
   add_test(NAME python_pytest
            COMMAND ${CMAKE_COMMAND} -E env ${CMG_PYTHON_ENV} ${Python_EXECUTABLE} -m pytest -q
                    -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)

@@ -17,6 +17,7 @@
 
 #include "bench/harness/results.h"
 #include "models/atomic_file.h"
+#include "tests/sanitizer_skip.h"
 #include "tests/test_helpers.h"
 
 namespace cmg::bench {
@@ -513,6 +514,7 @@ std::optional<json> only_plan_report(const fs::path& sweep) {
 }
 
 TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
+  CMG_SKIP_IN_SHADOW_SANITIZER_BUILD();
   // A 400^3 grid needs 256 MB on its own; the cap leaves room for the program's libraries only.
   const auto dir = test::scratch_dir("bench_memory");
   json spec = tiny_spec({"ring_on_rod"}, {"cmg"}, 1);
@@ -534,6 +536,7 @@ TEST(BenchSweep, AnAllocationBeyondTheMemoryCapIsRecordedAsMemory) {
 // At a cap just above what the program needs to start, the search stops before the cap with
 // its report written ("memory limit reached") and the run is recorded as out of memory.
 TEST(BenchSweep, AtTheMemoryCapTheSearchStopsAndTheReportSaysSo) {
+  CMG_SKIP_IN_SHADOW_SANITIZER_BUILD();
   const auto dir = test::scratch_dir("bench_memory_cap");
   json spec = tiny_spec({"ring_on_rod"}, {"cmg"}, 1);
   ASSERT_EQ(

@@ -14,6 +14,7 @@
 #include "planner/path_tools.h"
 #include "planner/problem_setup.h"
 #include "planner/rrt_planner.h"
+#include "tests/sanitizer_skip.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -524,6 +525,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
 // Out of memory inside the search's OpenMP region: a clear message and exit 1, where
 // std::terminate used to abort (SIGABRT, core dump). 10M samples under a 3 GB address-space cap.
 TEST(PlanE2E, OutOfMemoryIsReportedNotAborted) {
+  CMG_SKIP_IN_SHADOW_SANITIZER_BUILD();
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json";
   const auto dir = test::scratch_dir("plan_oom");
   const std::string cmd =

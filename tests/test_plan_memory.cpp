@@ -6,6 +6,7 @@
 #include "models/surface_sampler.h"
 #include "planner/planner_json.h"
 #include "planner/rrt_planner.h"
+#include "tests/sanitizer_skip.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {
@@ -61,6 +62,7 @@ TEST(PlanMemory, ReportCountsTheTreeAndTheBoxes) {
 }
 
 TEST(PlanMemory, SearchStopsBeforeTheAddressSpaceLimit) {
+  CMG_SKIP_IN_SHADOW_SANITIZER_BUILD();
   PlannerConfig c = config();
   // Less room than the reserve the search keeps for post-processing and the report (>= 64 MB).
   c.memory_limit = address_space_bytes() + (16u << 20);

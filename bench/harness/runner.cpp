@@ -14,6 +14,7 @@
 
 #include "models/atomic_file.h"
 #include "models/error.h"
+#include "models/sanitizer_build.h"
 
 extern char** environ;
 
@@ -90,7 +91,7 @@ pid_t launch(const Run& run, const BenchSpec& spec, const RunnerOptions& o, cons
     struct rlimit rl {
       bytes, bytes
     };
-    ::setrlimit(RLIMIT_AS, &rl);
+    if (!kShadowMemorySanitizer) ::setrlimit(RLIMIT_AS, &rl);
     ::dup2(in, 0);
     ::dup2(out, 1);
     ::dup2(err, 2);
@@ -146,6 +147,11 @@ SweepSummary run_sweep(const BenchSpec& spec, const std::vector<Run>& runs,
     std::fprintf(stderr,
                  "[bench] %zu runs in this shard, %zu already finished, %zu to run, %d at a time\n",
                  sum.selected, sum.skipped, pending.size(), o.jobs);
+  if (kShadowMemorySanitizer && !pending.empty())
+    std::fprintf(
+        stderr,
+        "[bench] warning: memory_limit_mb is not applied: this is a sanitizer build, whose "
+        "shadow memory reserves terabytes of address space (docs/reliability.md)\n");
   const auto t0 = Clock::now();
   std::vector<Active> active;
   std::size_t next = 0;
