@@ -32,6 +32,40 @@ if(CMG_SANITIZE)
     add_compile_options(-fno-sanitize-recover=all)
     add_link_options(-fno-sanitize-recover=all)
   endif()
+  # The Python module is loaded by an uninstrumented python3, so the sanitizer runtime has to be
+  # preloaded there (CMG_SANITIZER_RUNTIME, used by python/ and the Python tests); `cmg` run from
+  # Python inherits the preload, and a preloaded shared runtime aborts an executable that carries
+  # clang's default static copy. Every target therefore links the shared runtime, as GCC does by
+  # default. Not for TSan: clang 14's shared TSan runtime crashes before main (SIGSEGV, any
+  # program, checked on the 2-core cpp machine), so the thread build has no Python package.
+  if(CMG_SANITIZE MATCHES "thread")
+    if(CMG_BUILD_PYTHON)
+      message(STATUS "CMG_SANITIZE=thread: the Python package is not built (no shared TSan runtime)")
+    endif()
+    set(CMG_BUILD_PYTHON OFF CACHE BOOL "Build the Python package (pybind11, NumPy)" FORCE)
+  else()
+    if(CMG_SANITIZE MATCHES "address")
+      set(runtime asan)
+    elseif(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      set(runtime ubsan_standalone)
+    else()
+      set(runtime ubsan)
+    endif()
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      set(runtime_file libclang_rt.${runtime}-${CMAKE_SYSTEM_PROCESSOR}.so)
+    else()
+      set(runtime_file lib${runtime}.so)
+    endif()
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${runtime_file}
+                    OUTPUT_VARIABLE CMG_SANITIZER_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(NOT IS_ABSOLUTE "${CMG_SANITIZER_RUNTIME}" OR NOT EXISTS "${CMG_SANITIZER_RUNTIME}")
+      message(FATAL_ERROR "CMG_SANITIZE: the compiler has no shared runtime ${runtime_file}")
+    endif()
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      get_filename_component(runtime_dir ${CMG_SANITIZER_RUNTIME} DIRECTORY)
+      add_link_options(-shared-libsan -Wl,-rpath,${runtime_dir})
+    endif()
+  endif()
 endif()
 # Fuzz targets (fuzz/, docs/reliability.md): clang with libFuzzer; builds the input-reading
 # libraries and the targets only.
