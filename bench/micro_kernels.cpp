@@ -155,6 +155,37 @@ BENCHMARK(BM_NearestNeighborScanDoubleBaseline)
     ->Arg(600'000)
     ->Unit(benchmark::kMicrosecond);
 
+// The planner's case: a k-d tree over the points, then a random rotation re-expresses every
+// point and the tree is refitted (rebuild()); queries afterwards. Compare BM_NearestNeighborScan
+// (what a query cost when a rotation dropped the tree) and BM_NearestNeighborRefit (the refit).
+void BM_NearestNeighborAfterRotation(benchmark::State& state) {
+  auto points = scan_points(state.range(0));
+  NearestNeighbors nn;
+  nn.rebuild(points);
+  nn.build();
+  std::mt19937_64 rng(7);
+  const Eigen::Matrix3d r = random_rotation(rng);
+  for (auto& p : points) p = rotate_config(r, p);
+  nn.rebuild(points);
+  std::vector<Config> queries;
+  for (int i = 0; i < 256; ++i) queries.push_back(random_config(rng, ChartBounds{}));
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(nn.find(queries[i++ & 255]));
+}
+BENCHMARK(BM_NearestNeighborAfterRotation)
+    ->Arg(100'000)
+    ->Arg(600'000)
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_NearestNeighborRefit(benchmark::State& state) {
+  auto points = scan_points(state.range(0));
+  NearestNeighbors nn;
+  nn.rebuild(points);
+  nn.build();
+  for (auto _ : state) nn.rebuild(points);
+}
+BENCHMARK(BM_NearestNeighborRefit)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+
 // Rebuild after a random rotation (every point changes): the k-d tree over all of them.
 void BM_NearestNeighborRebuild(benchmark::State& state) {
   std::mt19937_64 rng(4);

@@ -94,9 +94,45 @@ void NearestNeighbors::rebuild(const std::vector<Config>& points) {
     points_.push_back(q);
     push_float(q);
   }
-  indexed_ = 0;  // the tree is built again once queries make it worth it
-  scanned_ = 0.0;
+  if (indexed_ > 0 && indexed_ <= points_.size()) {
+    refit_tree();
+    return;
+  }
+  // No tree yet: one is built once the queries' scanning (counted across rebuilds) pays for it.
+  indexed_ = 0;
   nodes_.clear();
+}
+
+void NearestNeighbors::refit_tree() {
+  // The same points in the same leaves, with their new coordinates and tight bounds again: a
+  // search needs only the boxes to be bounds, never the split planes. Points that were near each
+  // other are still near (a rotation moves chart points continuously, except across an angle's
+  // seam or near the gimbal poles, where a box only grows), so the leaves stay compact.
+  for (std::size_t i = 0; i < indexed_; ++i) {
+    const Config& q = points_[order_[i]];
+    for (int a = 0; a < 6; ++a) coords_[a][i] = q[a];
+  }
+  // Children have larger ids than their parent (preorder), so a reverse pass sees them first.
+  for (std::size_t k = nodes_.size(); k-- > 0;) {
+    Node& n = nodes_[k];
+    for (int a = 0; a < 6; ++a) {
+      n.lo[a] = std::numeric_limits<double>::infinity();
+      n.hi[a] = -std::numeric_limits<double>::infinity();
+    }
+    if (n.left < 0) {
+      for (int i = n.begin; i < n.end; ++i)
+        for (int a = 0; a < 6; ++a) {
+          n.lo[a] = std::min(n.lo[a], coords_[a][i]);
+          n.hi[a] = std::max(n.hi[a], coords_[a][i]);
+        }
+    } else {
+      const Node &l = nodes_[n.left], &r = nodes_[n.right];
+      for (int a = 0; a < 6; ++a) {
+        n.lo[a] = std::min(l.lo[a], r.lo[a]);
+        n.hi[a] = std::max(l.hi[a], r.hi[a]);
+      }
+    }
+  }
 }
 
 std::size_t NearestNeighbors::memory_bytes() const {

@@ -4,12 +4,12 @@
 // tree (amortized O(log n) per insertion). The tree prunes with the exact per-axis lower bound of
 // d_C to a node's box (circular distance to an arc on the angle axes), so results equal a brute
 // force scan, ties going to the smaller index.
-// A random rotation changes every chart point: rebuild() replaces them all and drops the tree.
-// A build costs about 34 ns per point and tree level (bench_micro: 0.67 s for 10^6 points, 20
-// levels) against 1.1-1.2 ns per point of the linear scan, so the tree is rebuilt only once the
-// queries since then have scanned n log2 n x 30 points (a build must pay for itself). With the
-// planner's rotation every 100 extensions a large tree is mostly scanned, cheaper than
-// rebuilding it each time; without rotations it is indexed. The scan runs over float copies of
+// A random rotation changes every chart point: rebuild() replaces them all and refits the tree
+// (same leaves, new coordinates, tight boxes again: O(n), no sorting), so the planner's rotation
+// every 100 extensions keeps a large tree indexed. A build costs about 34 ns per point and tree
+// level (bench_micro: 0.67 s for 10^6 points, 20 levels) against 1.1-1.2 ns per point of the
+// linear scan, so a tree is first built only once the queries have scanned n log2 n x 30 points
+// (a build must pay for itself), and later when the tail outgrows an eighth of it. The scan runs over float copies of
 // the coordinates in fixed blocks (vectorized), and only points whose float distance is within
 // the float error of the best are evaluated in double: the result is still exactly the
 // brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
@@ -27,6 +27,7 @@ class NearestNeighbors {
   void clear();
   void add(const Config& q);  ///< ids are insertion indices
   /// Replaces every point (same ids), e.g. after the tree was re-expressed in a rotated frame.
+  /// A k-d tree over the first points is refitted to their new coordinates, not dropped.
   void rebuild(const std::vector<Config>& points);
   /// Indexes every point in the k-d tree now (otherwise queries decide when).
   void build() { build_tree(); }
@@ -63,6 +64,7 @@ class NearestNeighbors {
     int index;
   };
   void build_tree();
+  void refit_tree();  ///< new coordinates and bounds for the indexed points, same structure
   int build_node(std::vector<Item>& items, int begin, int end);
   void push_float(const Config& q);
   /// Scans the tail (points_[indexed_, end)) and lowers best / best_i (squared d_C).

@@ -183,11 +183,36 @@ TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
   ASSERT_GT(nn.indexed(), 3000u);
   ASSERT_LT(nn.indexed(), nn.size());  // both parts are searched
   check(400);
-  const Eigen::Matrix3d r = random_rotation(rng);
-  for (auto& p : pts) p = rotate_config(r, p);
-  nn.rebuild(pts);
-  EXPECT_EQ(nn.indexed(), 0u);
-  check(600);
+  // Rotations re-express every point: the tree is refitted (same leaves, new boxes), not
+  // dropped, and must still answer exactly, also after several rotations and further growth.
+  const std::size_t indexed = nn.indexed();
+  for (int turn = 0; turn < 4; ++turn) {
+    const Eigen::Matrix3d r = random_rotation(rng);
+    for (auto& p : pts) p = rotate_config(r, p);
+    nn.rebuild(pts);
+    EXPECT_GE(nn.indexed(), indexed);
+    check(300);
+    grow(400);
+    check(100);
+  }
+}
+
+TEST(NearestNeighbors, RotationsBeforeAnyTreeStillLeadToOne) {
+  // The planner rotates every 100 extensions; the scanning that pays for a first tree is counted
+  // across those rebuilds, so a large tree is indexed in the end (it was scanned forever).
+  std::mt19937_64 rng(5);
+  std::vector<Config> pts;
+  NearestNeighbors nn;
+  for (int i = 0; i < 20000; ++i) {
+    pts.push_back(random_chart(rng));
+    nn.add(pts.back());
+  }
+  for (int turn = 0; turn < 60 && nn.indexed() == 0; ++turn) {
+    const Eigen::Matrix3d r = random_rotation(rng);
+    for (auto& p : pts) p = rotate_config(r, p);
+    nn.rebuild(pts);
+    for (int k = 0; k < 100; ++k) nn.nearest(random_chart(rng));
+  }
   EXPECT_EQ(nn.indexed(), nn.size());
 }
 
