@@ -67,33 +67,43 @@ void NearestNeighbors::clear() {
   nodes_.clear();
 }
 
-void NearestNeighbors::push_float(const Config& q) {
+void NearestNeighbors::push_point(const Config& q, bool parked) {
+  // A parked point sits at the padding's distance on the translation axes (angles 0: a box's
+  // arc bound needs angles on the circle), in float and double: it never qualifies, and it stays
+  // out of max_abs_, which scales the float scan's error bound.
+  Config p = q;
+  if (parked) p << kScanPadding, kScanPadding, kScanPadding, 0.0, 0.0, 0.0;
+  points_.push_back(p);
   // fcoords_ holds whole scan blocks; the unused end is padding far from every query.
   const std::size_t slot = points_.size() - 1;
   if (slot >= fcoords_[0].size())
     for (auto& c : fcoords_) c.resize(c.size() + kScanBlock, kScanPadding);
-  for (int a = 0; a < 6; ++a) fcoords_[a][slot] = static_cast<float>(q[a]);
+  for (int a = 0; a < 6; ++a) fcoords_[a][slot] = static_cast<float>(p[a]);
+  if (parked) return;
   for (int a = 0; a < 6; ++a) max_abs_ = std::max(max_abs_, std::abs(q[a]));
 }
 
 void NearestNeighbors::add(const Config& q) {
-  points_.push_back(q);
-  push_float(q);
+  push_point(q, false);
   const std::size_t tail = points_.size() - indexed_;
   if (indexed_ > 0 && tail > std::max(kMinTail, indexed_ / 8)) build_tree();
 }
 
-void NearestNeighbors::rebuild(const std::vector<Config>& points) {
+void NearestNeighbors::add_parked() {
+  push_point(Config::Zero(), true);
+  const std::size_t tail = points_.size() - indexed_;
+  if (indexed_ > 0 && tail > std::max(kMinTail, indexed_ / 8)) build_tree();
+}
+
+void NearestNeighbors::rebuild(const std::vector<Config>& points, const std::vector<char>* parked) {
   points_.clear();
   for (auto& c : fcoords_) {
     c.clear();
     c.reserve(points.size() + kScanBlock);
   }
   max_abs_ = 0.0;
-  for (const auto& q : points) {
-    points_.push_back(q);
-    push_float(q);
-  }
+  for (std::size_t i = 0; i < points.size(); ++i)
+    push_point(points[i], parked && (*parked)[i]);
   if (indexed_ > 0 && indexed_ <= points_.size()) {
     refit_tree();
     return;

@@ -26,9 +26,14 @@ class NearestNeighbors {
  public:
   void clear();
   void add(const Config& q);  ///< ids are insertion indices
+  /// Takes the next id for a point that is never returned (the planner's nodes cut off by a
+  /// failed lazy edge). It does not widen the float scan's error bound, as a far-away stand-in
+  /// point would (one at 1e6 made every scan evaluate every point in double).
+  void add_parked();
   /// Replaces every point (same ids), e.g. after the tree was re-expressed in a rotated frame.
   /// A k-d tree over the first points is refitted to their new coordinates, not dropped.
-  void rebuild(const std::vector<Config>& points);
+  /// `parked` (optional, one flag per point): points never returned, as add_parked().
+  void rebuild(const std::vector<Config>& points, const std::vector<char>* parked = nullptr);
   /// Indexes every point in the k-d tree now (otherwise queries decide when).
   void build() { build_tree(); }
   /// Accounts for the next `queries` lookups: builds the tree now if their scanning would pay
@@ -66,7 +71,7 @@ class NearestNeighbors {
   void build_tree();
   void refit_tree();  ///< new coordinates and bounds for the indexed points, same structure
   int build_node(std::vector<Item>& items, int begin, int end);
-  void push_float(const Config& q);
+  void push_point(const Config& q, bool parked);
   /// Scans the tail (points_[indexed_, end)) and lowers best / best_i (squared d_C).
   void scan_tail(const Config& q, double& best, int& best_i) const;
 

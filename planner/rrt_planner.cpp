@@ -274,23 +274,31 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   if (use_boxes)
     for (int i = 0; i < config.initial_refines && !refine_stop(); ++i) do_refine();
 
-  // The tree, in the current (rotated) frame.
+  // The planner works in the current (randomly rotated) frame; start and goal are kept in it.
   Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
   Config start = start_in, goal = goal_in;
+  // A chart line is a different motion in each frame: each node is stored in the frame in which
+  // its incoming edge was certified (edge_frame), exactly as the extension produced it, so the
+  // path reproduces exactly the certified motions and a rotation moves no node. The neighbour
+  // index holds the nodes in the oracle frame (the chart of the boxes and their samples), so a
+  // rotation does not touch it either: on Elk's 2.8M-node trees, rotating every node every 100
+  // extensions and scanning an index the rotation had dropped took over half the time.
   std::vector<Config> nodes{start};
   std::vector<int> parent{-1};
-  // A chart line is a different motion in each frame: remember the frame in which each node's
-  // incoming edge was certified, so the path reproduces exactly the certified motions.
   std::vector<Eigen::Matrix3d> frames{frame};
   std::vector<int> edge_frame{0};
+  // Node i in the chart of frames[f] (frames[0] is the oracle frame); exact in its own frame.
+  auto node_in = [&](int f, int i) -> Config {
+    const int e = edge_frame[i];
+    if (f == e) return nodes[i];
+    return rotate_config(frames[f] * frames[e].transpose(), nodes[i]);
+  };
   NearestNeighbors nn;
   nn.add(start);
   // Lazy edges: whether each node's incoming edge is certified, and the nodes cut off by a failed
   // one. A dead node stays in `nodes` but the neighbour index sees it at a point no sample is
-  // near (rotations keep it there), so nothing grows from it again.
+  // near, so nothing grows from it again.
   std::vector<char> certified{1}, dead{0};
-  Config far_away = Config::Zero();
-  far_away[0] = 1e6;
   auto count_storage = [&] {
     st.nodes = nodes.size();
     st.boxes = sampler.size();
@@ -301,12 +309,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
                     nn.memory_bytes();
     st.box_bytes = sampler.memory_bytes();
   };
-  auto rebuild_nn = [&] {
-    if (st.dead_nodes == 0) return nn.rebuild(nodes);
-    std::vector<Config> masked = nodes;
+  auto rebuild_nn = [&] {  // after a cut: the dead nodes parked (never returned)
+    std::vector<Config> masked(nodes.size());
+#pragma omp parallel for num_threads(threads)
     for (std::size_t i = 0; i < masked.size(); ++i)
-      if (dead[i]) masked[i] = far_away;
-    nn.rebuild(masked);
+      if (!dead[i]) masked[i] = node_in(0, static_cast<int>(i));
+    nn.rebuild(masked, &dead);
   };
   // Marks node k and every node below it dead (a repair may give a node a parent with a
   // higher index, so the subtree is walked, not the index range above k).
@@ -333,14 +341,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   auto certify_lazy_path = [&](int n) {
     std::vector<int> todo;
     for (int k = n; k > 0 && !certified[k]; k = parent[k]) todo.push_back(k);
-    const Eigen::Matrix3d current_t = frame.transpose();
     for (auto it = todo.rbegin(); it != todo.rend(); ++it) {
       const int k = *it;
       const Eigen::Matrix3d& fe = frames[edge_frame[k]];
-      const Eigen::Matrix3d to_e = fe * current_t;
       sv.set_frame(fe);
       const OracleCounters before = oracle_counters();
-      const Config a = rotate_config(to_e, nodes[parent[k]]), b = rotate_config(to_e, nodes[k]);
+      const Config a = node_in(edge_frame[k], parent[k]), b = nodes[k];
       bool ok = sv.edge_valid(a, b, &st.extend.edges);
       bool repaired = false;
       if (!ok && config.lazy_repair_depth > 0) {
@@ -358,15 +364,14 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       sv.set_frame(frame);
       ++st.lazy_certified;
       if (repaired) {
-        // The inserted nodes, in the current frame, certified in frame e like the edge was.
-        const Eigen::Matrix3d from_e = to_e.transpose();
+        // The inserted nodes, in frame e, certified in it like the edge was.
         for (const Config& q_e : repair_chain) {
-          nodes.push_back(rotate_config(from_e, q_e));
+          nodes.push_back(q_e);
           parent.push_back(parent[k]);
           edge_frame.push_back(edge_frame[k]);
           certified.push_back(1);
           dead.push_back(0);
-          nn.add(nodes.back());
+          nn.add(rotate_config(fe.transpose(), q_e));
           parent[k] = static_cast<int>(nodes.size()) - 1;
         }
         ++st.lazy_repaired;
@@ -401,6 +406,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   std::vector<std::vector<Contact>> projection_scratch(config.batch);
   std::vector<ExtendStats> batch_stats(config.batch);
   std::vector<char> reaches_goal(config.batch);
+  std::vector<Config> sample_oracle(config.batch);  // the round's samples, oracle frame
   double last_progress = 0.0;
   int solved_node = -1;
   std::uint64_t next_rotation = config.rotation_interval > 0 ? config.rotation_interval : 0;
@@ -436,16 +442,14 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       frame = r * frame;
       sv.set_frame(frame);
       frames.push_back(frame);
-#pragma omp parallel for num_threads(threads)
-      for (std::size_t i = 0; i < nodes.size(); ++i) nodes[i] = rotate_config(r, nodes[i]);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
-      rebuild_nn();
       ++st.rotations;
     }
 
     // One round: samples in order; nearest nodes and extensions in parallel (exact nearest
     // neighbours do not depend on how the queries are scheduled).
+    const int current = static_cast<int>(frames.size()) - 1;
     for (int b = 0; b < config.batch; ++b) {
       std::mt19937_64 rng(splitmix(config.seed * 0x100000001b3ULL + st.iterations + b));
       Config s;
@@ -453,17 +457,21 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       // No draw when off, so the default sample sequence is the paper's.
       local_node[b] = use_cells && uniform01(rng) < config.local_fraction ? cells.pick(rng) : -1;
       if (local_node[b] >= 0) {
-        s = perturbed_config(nodes[local_node[b]], config.local_radius, rng);
+        s = perturbed_config(node_in(current, local_node[b]), config.local_radius, rng);
       } else {
         const double u = uniform01(rng);
-        if (u < config.goal_bias)
+        if (u < config.goal_bias) {
           s = goal;
-        else if (use_boxes && u >= config.goal_bias + config.uniform_fraction) {
+          sample_oracle[b] = goal_in;
+        } else if (use_boxes && u >= config.goal_bias + config.uniform_fraction) {
           unprojected[b] = sampler.sample(rng, box_measure);
           to_project[b] = config.manifold_steps > 0;
+          sample_oracle[b] = unprojected[b];
           s = rotate_config(frame, unprojected[b]);
-        } else
-          s = rotate_config(frame, random_config(rng, bounds));
+        } else {
+          sample_oracle[b] = random_config(rng, bounds);
+          s = rotate_config(frame, sample_oracle[b]);
+        }
       }
       chains[b].clear();
       batch_stats[b] = ExtendStats{};
@@ -474,15 +482,18 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     for (int b = 0; b < config.batch; ++b) {
       const OracleCounters before = oracle_counters();
       // Projections run here, in parallel: each depends on its own sample only.
-      const Config target =
-          to_project[b] ? rotate_config(frame, project_to_manifold(
-                                                   oracle, unprojected[b], config.manifold_steps,
-                                                   0.1 * oracle.config().delta, 0.25, bounds,
-                                                   projection_scratch[b]))
-                        : chains[b][0];
+      Config target = chains[b][0];
+      if (to_project[b]) {
+        sample_oracle[b] =
+            project_to_manifold(oracle, unprojected[b], config.manifold_steps,
+                                0.1 * oracle.config().delta, 0.25, bounds, projection_scratch[b]);
+        target = rotate_config(frame, sample_oracle[b]);
+      }
       chains[b].clear();
-      near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(target);
-      extender.extend(nodes[near_index[b]], target, chains[b], workspaces[b], batch_stats[b]);
+      // The nearest node in the oracle frame's chart (where the boxes live).
+      near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(sample_oracle[b]);
+      extender.extend(node_in(current, near_index[b]), target, chains[b], workspaces[b],
+                      batch_stats[b]);
       reaches_goal[b] = 0;
       if (!chains[b].empty())
         reaches_goal[b] = to_pose ? sv.edge_valid(chains[b].back(), goal, &batch_stats[b].edges)
@@ -508,10 +519,14 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         certified.push_back(!config.lazy_edges);
         dead.push_back(dead[parent.back()]);  // grown this round from a node cut off before it
         if (dead.back()) ++st.dead_nodes;
-        nn.add(dead.back() ? far_away : q);
-        if (use_cells) cells.add(frame.transpose() * q.head<3>(), p);
+        const Config q_oracle = rotate_config(frame.transpose(), q);
+        if (dead.back())
+          nn.add_parked();
+        else
+          nn.add(q_oracle);
+        if (use_cells) cells.add(q_oracle.head<3>(), p);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
-        coverage.add(rotate_config(frame.transpose(), q));
+        coverage.add(q_oracle);
       }
       ++st.iterations;
       if (reaches_goal[b] && solved_node < 0 && !dead[p] &&
@@ -539,13 +554,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
 
   if (config.keep_tree) {
     // Renumbered so that parents precede children (docs/formats.md) even after repairs.
-    const Eigen::Matrix3d to_oracle = frame.transpose();
     const std::vector<int> order = parents_first_order(parent);
     std::vector<int> renumbered(nodes.size(), -1);
     for (std::size_t i = 0; i < order.size(); ++i) renumbered[order[i]] = static_cast<int>(i);
     result.tree.reserve(order.size());
     for (int n : order) {
-      result.tree.push_back(rotate_config(to_oracle, nodes[n]));
+      result.tree.push_back(node_in(0, n));
       result.tree_parent.push_back(parent[n] < 0 ? -1 : renumbered[parent[n]]);
     }
   }
@@ -553,21 +567,21 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     std::vector<int> chain;
     for (int n = solved_node; n >= 0; n = parent[n]) chain.push_back(n);
     std::reverse(chain.begin(), chain.end());
-    // Each edge is densified in the chart of the frame it was certified in, then expressed in
-    // the oracle frame. Node i (current frame) in frame e's chart: rotate by F_e F_cur^T.
-    const Eigen::Matrix3d current_t = frame.transpose();
-    auto emit_edge = [&](const Config& a_cur, const Config& b_cur, const Eigen::Matrix3d& fe) {
-      const Eigen::Matrix3d to_e = fe * current_t, to_oracle = fe.transpose();
-      const Config a = rotate_config(to_e, a_cur), b = rotate_config(to_e, b_cur);
+    // Each edge is densified in the chart of the frame it was certified in (where both ends are
+    // the very configurations it was certified between), then expressed in the oracle frame.
+    auto emit_edge = [&](const Config& a, const Config& b, const Eigen::Matrix3d& fe) {
+      const Eigen::Matrix3d to_oracle = fe.transpose();
       const int steps = interpolation_steps(sv.displacement(a, b), config.path_resolution);
       for (int k = 1; k <= steps; ++k)
         result.path.push_back(rotate_config(to_oracle, interpolate(a, b, double(k) / steps)));
     };
     result.path.push_back(start_in);
-    for (std::size_t i = 1; i < chain.size(); ++i)
-      emit_edge(nodes[chain[i - 1]], nodes[chain[i]], frames[edge_frame[chain[i]]]);
-    if (to_pose) {
-      emit_edge(nodes[chain.back()], goal, frame);  // the goal edge was certified in this frame
+    for (std::size_t i = 1; i < chain.size(); ++i) {
+      const int e = edge_frame[chain[i]];
+      emit_edge(node_in(e, chain[i - 1]), nodes[chain[i]], frames[e]);
+    }
+    if (to_pose) {  // the goal edge was certified in the current frame
+      emit_edge(node_in(static_cast<int>(frames.size()) - 1, chain.back()), goal, frame);
       // Exact endpoints (the rotation round trip is only accurate to rounding).
       result.path.back() = goal_in;
     }

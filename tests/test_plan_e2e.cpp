@@ -505,7 +505,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   EXPECT_NEAR(again["planning_time_s"].get<double>(), sum(a, 1), 1e-6);
   // A sparser sample set: every attempt beyond delta, the shallowest kept (here the middle one, so
   // a shallower retry replaces the first path and a deeper one does not replace it).
-  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 3", 1);
+  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 7", 1);
   const auto& b = sparse["attempts"];
   ASSERT_EQ(b.size(), 3u);
   std::size_t shallowest = 0;

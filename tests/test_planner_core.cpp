@@ -216,6 +216,47 @@ TEST(NearestNeighbors, RotationsBeforeAnyTreeStillLeadToOne) {
   EXPECT_EQ(nn.indexed(), nn.size());
 }
 
+TEST(NearestNeighbors, ParkedPointsAreNeverReturned) {
+  // The planner parks the nodes a failed lazy edge cut off. A query on a parked point's old
+  // position gets the nearest live point, in the tail scan and in the k-d tree, also after a
+  // rebuild with a parking mask.
+  std::mt19937_64 rng(9);
+  std::vector<Config> pts;
+  std::vector<char> parked;
+  NearestNeighbors nn;
+  for (int i = 0; i < 6000; ++i) {
+    pts.push_back(random_chart(rng));
+    parked.push_back(i % 3 == 1);
+    if (parked.back())
+      nn.add_parked();
+    else
+      nn.add(pts.back());
+  }
+  auto brute = [&](const Config& q) {
+    int best = -1;
+    for (int i = 0; i < static_cast<int>(pts.size()); ++i)
+      if (!parked[i] && (best < 0 || config_distance(pts[i], q) < config_distance(pts[best], q)))
+        best = i;
+    return best;
+  };
+  auto check = [&] {
+    for (int n = 0; n < 300; ++n) {
+      const Config q = n % 2 ? pts[3 * (rng() % 2000) + 1] : random_chart(rng);
+      const int got = nn.nearest(q);
+      ASSERT_FALSE(parked[got]) << n;
+      const int want = brute(q);
+      EXPECT_EQ(got, want) << n << " " << config_distance(pts[got], q) << " "
+                           << config_distance(pts[want], q) << " indexed " << nn.indexed();
+    }
+  };
+  check();  // the tail scan
+  nn.build();
+  check();  // the tree
+  for (int i = 0; i < 6000; i += 5) parked[i] = 1;
+  nn.rebuild(pts, &parked);
+  check();
+}
+
 TEST(NearestNeighbors, FloatScanReturnsTheExactNearestAmongNearTies) {
   // Points on a thin shell around each query, their distances within float rounding of each
   // other (and across the angle seam): the float pre-filter of the scan may rank them wrongly,
