@@ -116,6 +116,12 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
                  "extensions between random frame rotations (0 = off)")
       ->capture_default_str()
       ->group("Planner");
+  app.add_option("--neighbor-frame", c.neighbor_frame,
+                 "chart of the nearest-node search: current (the rotated frame the extension "
+                 "steps in) | oracle (the boxes' frame: rotations cost nothing, for trees of "
+                 "millions of nodes)")
+      ->capture_default_str()
+      ->group("Planner");
   app.add_option(
          "--workspace", o.workspace,
          "translation sampling half-width (normalized, at most 10000); auto = max(1, largest "

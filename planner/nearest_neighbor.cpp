@@ -102,8 +102,7 @@ void NearestNeighbors::rebuild(const std::vector<Config>& points, const std::vec
     c.reserve(points.size() + kScanBlock);
   }
   max_abs_ = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    push_point(points[i], parked && (*parked)[i]);
+  for (std::size_t i = 0; i < points.size(); ++i) push_point(points[i], parked && (*parked)[i]);
   if (indexed_ > 0 && indexed_ <= points_.size()) {
     refit_tree();
     return;

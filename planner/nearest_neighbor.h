@@ -9,10 +9,10 @@
 // every 100 extensions keeps a large tree indexed. A build costs about 34 ns per point and tree
 // level (bench_micro: 0.67 s for 10^6 points, 20 levels) against 1.1-1.2 ns per point of the
 // linear scan, so a tree is first built only once the queries have scanned n log2 n x 30 points
-// (a build must pay for itself), and later when the tail outgrows an eighth of it. The scan runs over float copies of
-// the coordinates in fixed blocks (vectorized), and only points whose float distance is within
-// the float error of the best are evaluated in double: the result is still exactly the
-// brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
+// (a build must pay for itself), and later when the tail outgrows an eighth of it. The scan runs
+// over float copies of the coordinates in fixed blocks (vectorized), and only points whose float
+// distance is within the float error of the best are evaluated in double: the result is still
+// exactly the brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
 // Queries are split so that a batch can run in parallel: prepare(k) makes the (deterministic)
 // build decision for the next k queries, then find() is const and thread-safe.
 #include <cstdint>

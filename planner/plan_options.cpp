@@ -66,10 +66,11 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
                              "--retraction",       "--clustering",      "--section-search",
                              "--reverse-contacts", "--no-tangent-cone", "--equality-rescue"};
   // The built-in planners' loop and extension; OMPL reads --time-limit, --seed, --workspace.
-  const auto builtin_only = {"--max-iterations", "--batch",         "--eta",
-                             "--max-steps",      "--step-halvings", "--rotation-interval",
-                             "--goal-bias",      "--lazy-edges",    "--lazy-repair-depth",
-                             "--local-fraction", "--local-cell",    "--local-radius"};
+  const auto builtin_only = {"--max-iterations",    "--batch",          "--eta",
+                             "--max-steps",         "--step-halvings",  "--rotation-interval",
+                             "--neighbor-frame",    "--goal-bias",      "--lazy-edges",
+                             "--lazy-repair-depth", "--local-fraction", "--local-cell",
+                             "--local-radius"};
   for (const auto& name : given) {
     const bool sampler = contains(cmg_only, name), contact = contains(contact_only, name);
     if (ompl && (sampler || contact || contains(builtin_only, name)))

@@ -40,6 +40,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"refine_factor", c.refine_factor},
           {"refine_scale", c.refine_scale},
           {"rotation_interval", c.rotation_interval},
+          {"neighbor_frame", c.neighbor_frame},
           {"workspace", c.workspace},
           {"workspace_box", c.workspace_box
                                 ? nlohmann::json{{"lo",

@@ -125,6 +125,9 @@ void validate(const PlannerConfig& c) {
     throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
   if (!(c.extend.retract_target > -c.extend.node_margin && c.extend.retract_target < 1))
     throw InputError("--retract-target must be in (-node_margin, 1)");
+  if (c.neighbor_frame != "current" && c.neighbor_frame != "oracle")
+    throw InputError("--neighbor-frame must be current or oracle, got \"" + c.neighbor_frame +
+                     "\"");
   if (c.sampler != "subdivision" && c.sampler != "uniform")
     throw InputError("--sampler must be subdivision or uniform, got \"" + c.sampler + "\"");
   if (c.sampler != "subdivision" && c.planner != "cmg")
@@ -280,9 +283,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
   // A chart line is a different motion in each frame: each node is stored in the frame in which
   // its incoming edge was certified (edge_frame), exactly as the extension produced it, so the
   // path reproduces exactly the certified motions and a rotation moves no node. The neighbour
-  // index holds the nodes in the oracle frame (the chart of the boxes and their samples), so a
-  // rotation does not touch it either: on Elk's 2.8M-node trees, rotating every node every 100
-  // extensions and scanning an index the rotation had dropped took over half the time.
+  // index holds the nodes in the current frame (re-expressed at every rotation, O(nodes)) or,
+  // with neighbor_frame "oracle", in the oracle frame (the chart of the boxes and their
+  // samples), which a rotation does not touch: on Elk's 2.8M-node trees, rotating every node
+  // every 100 extensions and scanning the index again took over half the time.
   std::vector<Config> nodes{start};
   std::vector<int> parent{-1};
   std::vector<Eigen::Matrix3d> frames{frame};
@@ -292,6 +296,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     const int e = edge_frame[i];
     if (f == e) return nodes[i];
     return rotate_config(frames[f] * frames[e].transpose(), nodes[i]);
+  };
+  const bool index_current = config.neighbor_frame == "current";
+  auto index_point = [&](int i) {  // node i as the neighbour index holds it
+    return node_in(index_current ? static_cast<int>(frames.size()) - 1 : 0, i);
   };
   NearestNeighbors nn;
   nn.add(start);
@@ -309,12 +317,12 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
                     nn.memory_bytes();
     st.box_bytes = sampler.memory_bytes();
   };
-  auto rebuild_nn = [&] {  // after a cut: the dead nodes parked (never returned)
-    std::vector<Config> masked(nodes.size());
+  auto rebuild_nn = [&] {  // after a rotation or a cut; dead nodes parked (never returned)
+    std::vector<Config> points(nodes.size());
 #pragma omp parallel for num_threads(threads)
-    for (std::size_t i = 0; i < masked.size(); ++i)
-      if (!dead[i]) masked[i] = node_in(0, static_cast<int>(i));
-    nn.rebuild(masked, &dead);
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (!dead[i]) points[i] = index_point(static_cast<int>(i));
+    nn.rebuild(points, &dead);
   };
   // Marks node k and every node below it dead (a repair may give a node a parent with a
   // higher index, so the subtree is walked, not the index range above k).
@@ -371,7 +379,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
           edge_frame.push_back(edge_frame[k]);
           certified.push_back(1);
           dead.push_back(0);
-          nn.add(rotate_config(fe.transpose(), q_e));
+          nn.add(index_point(static_cast<int>(nodes.size()) - 1));
           parent[k] = static_cast<int>(nodes.size()) - 1;
         }
         ++st.lazy_repaired;
@@ -444,6 +452,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       frames.push_back(frame);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
+      if (index_current) rebuild_nn();
       ++st.rotations;
     }
 
@@ -490,8 +499,8 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         target = rotate_config(frame, sample_oracle[b]);
       }
       chains[b].clear();
-      // The nearest node in the oracle frame's chart (where the boxes live).
-      near_index[b] = local_node[b] >= 0 ? local_node[b] : nn.find(sample_oracle[b]);
+      near_index[b] =
+          local_node[b] >= 0 ? local_node[b] : nn.find(index_current ? target : sample_oracle[b]);
       extender.extend(node_in(current, near_index[b]), target, chains[b], workspaces[b],
                       batch_stats[b]);
       reaches_goal[b] = 0;
@@ -523,7 +532,7 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
         if (dead.back())
           nn.add_parked();
         else
-          nn.add(q_oracle);
+          nn.add(index_current ? q : q_oracle);
         if (use_cells) cells.add(q_oracle.head<3>(), p);
         st.best_goal_distance = std::min(st.best_goal_distance, config_distance(q, goal));
         coverage.add(q_oracle);

@@ -34,7 +34,7 @@ enum class PlanStatus : int {
 const char* to_string(PlanStatus s);
 
 struct PlannerConfig {
-  std::string planner = "cmg";       ///< cmg | trrrt | rrt
+  std::string planner = "cmg";  ///< cmg | trrrt | rrt
   /// cmg: "subdivision" (the paper's boxes) or "uniform" (the ablation: uniform samples, the
   /// same extension); trrrt and rrt always sample uniformly.
   std::string sampler = "subdivision";
@@ -50,6 +50,10 @@ struct PlannerConfig {
   /// prunes harder than the Lipschitz-safe bound, concentrating samples near contact).
   double refine_scale = 1.0;
   int rotation_interval = 100;  ///< N_rot: extensions between random rotations; 0 = off
+  /// The chart in which nearest nodes are found: "current" (the rotated frame the extension
+  /// steps in; every rotation re-expresses the neighbour index, O(nodes)) or "oracle" (the
+  /// frame of the boxes; a rotation costs nothing, which pays on trees of millions of nodes).
+  std::string neighbor_frame = "current";
   /// Translation box half-width (normalized units) of the samples and of cmg's root box.
   /// `cmg plan` resolves its default "auto" with auto_workspace().
   double workspace = 1.0;

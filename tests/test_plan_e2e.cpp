@@ -174,6 +174,21 @@ TEST(PlanE2E, LazyEdgesAreDeterministicForAnyThreadCount) {
   EXPECT_TRUE(config["parameters"]["lazy_edges"].get<bool>());
 }
 
+TEST(PlanE2E, OracleFrameNeighbourIndexIsDeterministicAndBadFramesAreRefused) {
+  // --neighbor-frame oracle: the index is never re-expressed at a rotation; nodes are found in
+  // the boxes' chart and extended in the rotated one (with lazy edges, cut nodes are parked).
+  auto config = expect_same_path_on_one_and_two_threads(" --seed 3 --neighbor-frame oracle",
+                                                        "plan_oracle_frame");
+  EXPECT_EQ(config["parameters"]["neighbor_frame"].get<std::string>(), "oracle");
+  config = expect_same_path_on_one_and_two_threads(
+      " --seed 3 --neighbor-frame oracle --lazy-edges true", "plan_oracle_frame_lazy");
+  EXPECT_TRUE(config["parameters"]["lazy_edges"].get<bool>());
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto dir = test::scratch_dir("plan_bad_frame");
+  EXPECT_EQ(run("plan " + problem + " --neighbor-frame sideways --out " + dir.string() + kSetup),
+            2);
+}
+
 TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
   // Straight steps of 0.3 (rrt) check only their end nodes under --lazy-edges, so many tree
   // edges pass through the rod (measured for this seed and --workspace 1: 148 edges certified on
