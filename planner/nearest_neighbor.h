@@ -4,15 +4,15 @@
 // tree (amortized O(log n) per insertion). The tree prunes with the exact per-axis lower bound of
 // d_C to a node's box (circular distance to an arc on the angle axes), so results equal a brute
 // force scan, ties going to the smaller index.
-// A random rotation changes every chart point: rebuild() replaces them all and drops the tree.
-// A build costs about 34 ns per point and tree level (bench_micro: 0.67 s for 10^6 points, 20
-// levels) against 1.1-1.2 ns per point of the linear scan, so the tree is rebuilt only once the
-// queries since then have scanned n log2 n x 30 points (a build must pay for itself). With the
-// planner's rotation every 100 extensions a large tree is mostly scanned, cheaper than
-// rebuilding it each time; without rotations it is indexed. The scan runs over float copies of
-// the coordinates in fixed blocks (vectorized), and only points whose float distance is within
-// the float error of the best are evaluated in double: the result is still exactly the
-// brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
+// A random rotation changes every chart point: rebuild() replaces them all and refits the tree
+// (same leaves, new coordinates, tight boxes again: O(n), no sorting), so the planner's rotation
+// every 100 extensions keeps a large tree indexed. A build costs about 34 ns per point and tree
+// level (bench_micro: 0.67 s for 10^6 points, 20 levels) against 1.1-1.2 ns per point of the
+// linear scan, so a tree is first built only once the queries have scanned n log2 n x 30 points
+// (a build must pay for itself), and later when the tail outgrows an eighth of it. The scan runs
+// over float copies of the coordinates in fixed blocks (vectorized), and only points whose float
+// distance is within the float error of the best are evaluated in double: the result is still
+// exactly the brute-force one (2.9-3.1x faster than the plain double scan, BM_NearestNeighborScan).
 // Queries are split so that a batch can run in parallel: prepare(k) makes the (deterministic)
 // build decision for the next k queries, then find() is const and thread-safe.
 #include <cstdint>
@@ -26,8 +26,14 @@ class NearestNeighbors {
  public:
   void clear();
   void add(const Config& q);  ///< ids are insertion indices
+  /// Takes the next id for a point that is never returned (the planner's nodes cut off by a
+  /// failed lazy edge). It does not widen the float scan's error bound, as a far-away stand-in
+  /// point would (one at 1e6 made every scan evaluate every point in double).
+  void add_parked();
   /// Replaces every point (same ids), e.g. after the tree was re-expressed in a rotated frame.
-  void rebuild(const std::vector<Config>& points);
+  /// A k-d tree over the first points is refitted to their new coordinates, not dropped.
+  /// `parked` (optional, one flag per point): points never returned, as add_parked().
+  void rebuild(const std::vector<Config>& points, const std::vector<char>* parked = nullptr);
   /// Indexes every point in the k-d tree now (otherwise queries decide when).
   void build() { build_tree(); }
   /// Accounts for the next `queries` lookups: builds the tree now if their scanning would pay
@@ -63,8 +69,9 @@ class NearestNeighbors {
     int index;
   };
   void build_tree();
+  void refit_tree();  ///< new coordinates and bounds for the indexed points, same structure
   int build_node(std::vector<Item>& items, int begin, int end);
-  void push_float(const Config& q);
+  void push_point(const Config& q, bool parked);
   /// Scans the tail (points_[indexed_, end)) and lowers best / best_i (squared d_C).
   void scan_tail(const Config& q, double& best, int& best_i) const;
 

@@ -175,6 +175,21 @@ TEST(PlanE2E, LazyEdgesAreDeterministicForAnyThreadCount) {
   EXPECT_TRUE(config["parameters"]["lazy_edges"].get<bool>());
 }
 
+TEST(PlanE2E, OracleFrameNeighbourIndexIsDeterministicAndBadFramesAreRefused) {
+  // --neighbor-frame oracle: the index is never re-expressed at a rotation; nodes are found in
+  // the boxes' chart and extended in the rotated one (with lazy edges, cut nodes are parked).
+  auto config = expect_same_path_on_one_and_two_threads(" --seed 3 --neighbor-frame oracle",
+                                                        "plan_oracle_frame");
+  EXPECT_EQ(config["parameters"]["neighbor_frame"].get<std::string>(), "oracle");
+  config = expect_same_path_on_one_and_two_threads(
+      " --seed 3 --neighbor-frame oracle --lazy-edges true", "plan_oracle_frame_lazy");
+  EXPECT_TRUE(config["parameters"]["lazy_edges"].get<bool>());
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto dir = test::scratch_dir("plan_bad_frame");
+  EXPECT_EQ(run("plan " + problem + " --neighbor-frame sideways --out " + dir.string() + kSetup),
+            2);
+}
+
 TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
   // Straight steps of 0.3 (rrt) check only their end nodes under --lazy-edges, so many tree
   // edges pass through the rod (measured for this seed and --workspace 1: 148 edges certified on
@@ -506,7 +521,7 @@ TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   EXPECT_NEAR(again["planning_time_s"].get<double>(), sum(a, 1), 1e-6);
   // A sparser sample set: every attempt beyond delta, the shallowest kept (here the middle one, so
   // a shallower retry replaces the first path and a deeper one does not replace it).
-  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 3", 1);
+  const auto sparse = plan("sparse", " --exact-retries 2 --samples 200 --seed 7", 1);
   const auto& b = sparse["attempts"];
   ASSERT_EQ(b.size(), 3u);
   std::size_t shallowest = 0;

@@ -183,12 +183,78 @@ TEST(NearestNeighbors, ExactAgainstBruteForceBeforeAndAfterRotation) {
   ASSERT_GT(nn.indexed(), 3000u);
   ASSERT_LT(nn.indexed(), nn.size());  // both parts are searched
   check(400);
-  const Eigen::Matrix3d r = random_rotation(rng);
-  for (auto& p : pts) p = rotate_config(r, p);
-  nn.rebuild(pts);
-  EXPECT_EQ(nn.indexed(), 0u);
-  check(600);
+  // Rotations re-express every point: the tree is refitted (same leaves, new boxes), not
+  // dropped, and must still answer exactly, also after several rotations and further growth.
+  const std::size_t indexed = nn.indexed();
+  for (int turn = 0; turn < 4; ++turn) {
+    const Eigen::Matrix3d r = random_rotation(rng);
+    for (auto& p : pts) p = rotate_config(r, p);
+    nn.rebuild(pts);
+    EXPECT_GE(nn.indexed(), indexed);
+    check(300);
+    grow(400);
+    check(100);
+  }
+}
+
+TEST(NearestNeighbors, RotationsBeforeAnyTreeStillLeadToOne) {
+  // The planner rotates every 100 extensions; the scanning that pays for a first tree is counted
+  // across those rebuilds, so a large tree is indexed in the end (it was scanned forever).
+  std::mt19937_64 rng(5);
+  std::vector<Config> pts;
+  NearestNeighbors nn;
+  for (int i = 0; i < 20000; ++i) {
+    pts.push_back(random_chart(rng));
+    nn.add(pts.back());
+  }
+  for (int turn = 0; turn < 60 && nn.indexed() == 0; ++turn) {
+    const Eigen::Matrix3d r = random_rotation(rng);
+    for (auto& p : pts) p = rotate_config(r, p);
+    nn.rebuild(pts);
+    for (int k = 0; k < 100; ++k) nn.nearest(random_chart(rng));
+  }
   EXPECT_EQ(nn.indexed(), nn.size());
+}
+
+TEST(NearestNeighbors, ParkedPointsAreNeverReturned) {
+  // The planner parks the nodes a failed lazy edge cut off. A query on a parked point's old
+  // position gets the nearest live point, in the tail scan and in the k-d tree, also after a
+  // rebuild with a parking mask.
+  std::mt19937_64 rng(9);
+  std::vector<Config> pts;
+  std::vector<char> parked;
+  NearestNeighbors nn;
+  for (int i = 0; i < 6000; ++i) {
+    pts.push_back(random_chart(rng));
+    parked.push_back(i % 3 == 1);
+    if (parked.back())
+      nn.add_parked();
+    else
+      nn.add(pts.back());
+  }
+  auto brute = [&](const Config& q) {
+    int best = -1;
+    for (int i = 0; i < static_cast<int>(pts.size()); ++i)
+      if (!parked[i] && (best < 0 || config_distance(pts[i], q) < config_distance(pts[best], q)))
+        best = i;
+    return best;
+  };
+  auto check = [&] {
+    for (int n = 0; n < 300; ++n) {
+      const Config q = n % 2 ? pts[3 * (rng() % 2000) + 1] : random_chart(rng);
+      const int got = nn.nearest(q);
+      ASSERT_FALSE(parked[got]) << n;
+      const int want = brute(q);
+      EXPECT_EQ(got, want) << n << " " << config_distance(pts[got], q) << " "
+                           << config_distance(pts[want], q) << " indexed " << nn.indexed();
+    }
+  };
+  check();  // the tail scan
+  nn.build();
+  check();  // the tree
+  for (int i = 0; i < 6000; i += 5) parked[i] = 1;
+  nn.rebuild(pts, &parked);
+  check();
 }
 
 TEST(NearestNeighbors, FloatScanReturnsTheExactNearestAmongNearTies) {
