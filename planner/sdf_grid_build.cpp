@@ -281,7 +281,10 @@ std::size_t sign_vote(const Mesh& mesh, const Geometry& g, int threads,
     if (stop_requested(stop)) continue;
     for (int k = 1; k < nz; ++k) {
       std::uint8_t* row = bits.data() + k * plane + static_cast<std::size_t>(j) * nx;
-      for (int i = 0; i < nx; ++i) row[i] ^= row[i - plane] & 4u;
+      // The row one plane below, as a pointer: row[i - plane] converted i - plane to an unsigned
+      // offset that wraps (UBSan: pointer overflow), though the element is in the array.
+      const std::uint8_t* below = row - plane;
+      for (int i = 0; i < nx; ++i) row[i] ^= below[i] & 4u;
     }
   }
   throw_if_stopped(stop);
