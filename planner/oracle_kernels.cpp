@@ -301,7 +301,10 @@ std::vector<std::uint8_t> reach_field(const SdfGrid& grid, float level,
           t[0] = m[0] | m[lo] | m[hi];
           continue;
         }
-        for (std::size_t n = 0; n < st; ++n) t[n] = m[n] | m[n + lo] | m[n + hi];
+        // Neighbours as pointers: m[n + lo] turned the negative lo into a wrapping unsigned
+        // offset (UBSan: pointer overflow), though the element is in the array.
+        const std::uint8_t *below = m + lo, *above = m + hi;
+        for (std::size_t n = 0; n < st; ++n) t[n] = m[n] | below[n] | above[n];
       }
     mark.swap(tmp);
   }
