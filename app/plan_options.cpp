@@ -119,7 +119,12 @@ void add_plan_options(CLI::App& app, PlanOptions& o) {
   app.add_option("--neighbor-frame", c.neighbor_frame,
                  "chart of the nearest-node search: current (the rotated frame the extension "
                  "steps in) | oracle (the boxes' frame: rotations cost nothing, for trees of "
-                 "millions of nodes)")
+                 "millions of nodes) | auto (current, then oracle once the tree holds "
+                 "--neighbor-switch nodes)")
+      ->capture_default_str()
+      ->group("Planner");
+  app.add_option("--neighbor-switch", c.neighbor_switch,
+                 "--neighbor-frame auto: tree nodes at which the index moves to the oracle frame")
       ->capture_default_str()
       ->group("Planner");
   app.add_option(

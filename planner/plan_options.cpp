@@ -68,9 +68,13 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
   // The built-in planners' loop and extension; OMPL reads --time-limit, --seed, --workspace.
   const auto builtin_only = {"--max-iterations",    "--batch",          "--eta",
                              "--max-steps",         "--step-halvings",  "--rotation-interval",
-                             "--neighbor-frame",    "--goal-bias",      "--lazy-edges",
+                             "--neighbor-frame",    "--neighbor-switch",  "--goal-bias",      "--lazy-edges",
                              "--lazy-repair-depth", "--local-fraction", "--local-cell",
                              "--local-radius"};
+  for (const auto& name : given)
+    if (name == "--neighbor-switch" && pc.neighbor_frame != "auto")
+      throw InputError("--neighbor-switch is read with --neighbor-frame auto only, not with " +
+                       pc.neighbor_frame);
   for (const auto& name : given) {
     const bool sampler = contains(cmg_only, name), contact = contains(contact_only, name);
     if (ompl && (sampler || contact || contains(builtin_only, name)))

@@ -41,6 +41,7 @@ nlohmann::json to_json(const PlannerConfig& c) {
           {"refine_scale", c.refine_scale},
           {"rotation_interval", c.rotation_interval},
           {"neighbor_frame", c.neighbor_frame},
+          {"neighbor_switch", c.neighbor_switch},
           {"workspace", c.workspace},
           {"workspace_box", c.workspace_box
                                 ? nlohmann::json{{"lo",
@@ -94,6 +95,7 @@ nlohmann::json to_json(const PlanStats& s) {
           {"nodes", s.nodes},
           {"goal_attempts", s.goal_attempts},
           {"rotations", s.rotations},
+          {"neighbor_switch_iteration", s.neighbor_switch_iteration},
           {"lazy_certified", s.lazy_certified},
           {"lazy_failures", s.lazy_failures},
           {"lazy_repaired", s.lazy_repaired},

@@ -125,9 +125,9 @@ void validate(const PlannerConfig& c) {
     throw InputError("--deep-margin must be 0 (off) or in [--node-margin, 1)");
   if (!(c.extend.retract_target > -c.extend.node_margin && c.extend.retract_target < 1))
     throw InputError("--retract-target must be in (-node_margin, 1)");
-  if (c.neighbor_frame != "current" && c.neighbor_frame != "oracle")
-    throw InputError("--neighbor-frame must be current or oracle, got \"" + c.neighbor_frame +
-                     "\"");
+  if (c.neighbor_frame != "auto" && c.neighbor_frame != "current" && c.neighbor_frame != "oracle")
+    throw InputError("--neighbor-frame must be auto, current or oracle, got \"" +
+                     c.neighbor_frame + "\"");
   if (c.sampler != "subdivision" && c.sampler != "uniform")
     throw InputError("--sampler must be subdivision or uniform, got \"" + c.sampler + "\"");
   if (c.sampler != "subdivision" && c.planner != "cmg")
@@ -297,7 +297,10 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
     if (f == e) return nodes[i];
     return rotate_config(frames[f] * frames[e].transpose(), nodes[i]);
   };
-  const bool index_current = config.neighbor_frame == "current";
+  // "auto" starts in the current frame (both agree until the first rotation) and moves to the
+  // oracle frame at the first rotation after the tree reached neighbor_switch nodes.
+  bool index_current = config.neighbor_frame != "oracle";
+  const bool index_switches = config.neighbor_frame == "auto";
   auto index_point = [&](int i) {  // node i as the neighbour index holds it
     return node_in(index_current ? static_cast<int>(frames.size()) - 1 : 0, i);
   };
@@ -452,7 +455,13 @@ PlanResult plan_rrt(const ClearanceOracle& oracle, const Config& start_in, const
       frames.push_back(frame);
       start = rotate_config(r, start);
       goal = rotate_config(r, goal);
-      if (index_current) rebuild_nn();
+      if (index_current && index_switches && nodes.size() >= config.neighbor_switch) {
+        index_current = false;
+        st.neighbor_switch_iteration = st.iterations;
+        rebuild_nn();  // once, into the oracle frame
+      } else if (index_current) {
+        rebuild_nn();
+      }
       ++st.rotations;
     }
 

@@ -51,9 +51,13 @@ struct PlannerConfig {
   double refine_scale = 1.0;
   int rotation_interval = 100;  ///< N_rot: extensions between random rotations; 0 = off
   /// The chart in which nearest nodes are found: "current" (the rotated frame the extension
-  /// steps in; every rotation re-expresses the neighbour index, O(nodes)) or "oracle" (the
-  /// frame of the boxes; a rotation costs nothing, which pays on trees of millions of nodes).
-  std::string neighbor_frame = "current";
+  /// steps in; every rotation re-expresses the neighbour index, O(nodes)), "oracle" (the
+  /// frame of the boxes; a rotation costs nothing, which pays on trees of millions of nodes) or
+  /// "auto": current until the tree holds neighbor_switch nodes, oracle from the next rotation
+  /// on (re-expressing 2^19 nodes costs about as much as 5 of the 100 extensions between two
+  /// rotations; on Elk's 2.8M-node trees the rotations took over a quarter of the time).
+  std::string neighbor_frame = "auto";
+  std::size_t neighbor_switch = std::size_t{1} << 19;  ///< "auto": nodes at which it switches
   /// Translation box half-width (normalized units) of the samples and of cmg's root box.
   /// `cmg plan` resolves its default "auto" with auto_workspace().
   double workspace = 1.0;
@@ -100,6 +104,9 @@ struct PlanStats {
   std::uint64_t nodes = 0;
   std::uint64_t goal_attempts = 0;
   std::uint64_t rotations = 0;
+  /// Extensions done when the neighbour index moved to the oracle frame (--neighbor-frame auto);
+  /// 0 = it did not.
+  std::uint64_t neighbor_switch_iteration = 0;
   std::uint64_t lazy_certified = 0;  ///< lazy edges certified on candidate paths
   std::uint64_t lazy_failures = 0;   ///< lazy edges that failed (their subtrees cut off)
   std::uint64_t lazy_repaired = 0;   ///< failed lazy edges repaired instead (not in failures)

@@ -190,6 +190,40 @@ TEST(PlanE2E, OracleFrameNeighbourIndexIsDeterministicAndBadFramesAreRefused) {
             2);
 }
 
+TEST(PlanE2E, AutoNeighbourFrameIsTheCurrentOneBelowTheSwitchAndMovesAtARotationAbove) {
+  // Below --neighbor-switch nodes "auto" is "current" exactly (same path byte for byte); with a
+  // switch the tree passes, the index moves to the oracle frame at the next rotation once.
+  const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
+  const auto cur = test::scratch_dir("plan_frame_current");
+  const auto def = test::scratch_dir("plan_frame_auto");
+  ASSERT_EQ(run("plan " + problem + " --seed 3 --rotation-interval 10 --neighbor-frame current --threads 1 --out " +
+                cur.string() + kSetup),
+            0);
+  ASSERT_EQ(run("plan " + problem + " --seed 3 --rotation-interval 10 --threads 1 --out " +
+                def.string() + kSetup),
+            0);
+  EXPECT_EQ(slurp(cur / "ring_on_rod.path"), slurp(def / "ring_on_rod.path"));
+  const auto def_config = nlohmann::json::parse(slurp(def / "config.json"));
+  EXPECT_EQ(def_config["parameters"]["neighbor_frame"].get<std::string>(), "auto");
+  const auto def_report = nlohmann::json::parse(slurp(def / "ring_on_rod.path.json"));
+  EXPECT_EQ(def_report["counts"]["neighbor_switch_iteration"].get<int>(), 0);
+  ASSERT_GT(def_report["counts"]["rotations"].get<int>(), 2);
+
+  // A switch at 1000 nodes: this run grows about 3,700 with a rotation every 10 extensions.
+  expect_same_path_on_one_and_two_threads(" --seed 3 --rotation-interval 10 --neighbor-switch 1000",
+                                          "plan_frame_switch");
+  const auto sw = std::filesystem::path(CMG_BINARY_DIR) / "test-scratch" / "plan_frame_switch_a";
+  const auto report = nlohmann::json::parse(slurp(sw / "ring_on_rod.path.json"));
+  EXPECT_TRUE(report["solved"].get<bool>());
+  const int at = report["counts"]["neighbor_switch_iteration"].get<int>();
+  EXPECT_GE(at, 10);  // at a rotation (every 10 extensions), never before the first
+  EXPECT_LT(at, report["counts"]["iterations"].get<int>());
+  const auto bad = test::scratch_dir("plan_frame_switch_bad");
+  EXPECT_EQ(run("plan " + problem + " --neighbor-frame oracle --neighbor-switch 10 --out " +
+                bad.string() + kSetup),
+            2);
+}
+
 TEST(PlanE2E, LazyEdgesCutAFailedSubtreeAndTheWrittenPathStillRevalidates) {
   // Straight steps of 0.3 (rrt) check only their end nodes under --lazy-edges, so many tree
   // edges pass through the rod (measured for this seed and --workspace 1: 148 edges certified on
