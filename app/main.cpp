@@ -3,6 +3,7 @@
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -12,6 +13,26 @@
 #include "app/oom_report.h"
 #include "app/options.h"
 #include "models/error.h"
+
+namespace {
+
+/// The largest count in OMP_NUM_THREADS ("n" or a nested list "n,m,..."), 0 when unset or not a
+/// number (OpenMP then ignores it too).
+long largest_env_thread_count() {
+  const char* env = std::getenv("OMP_NUM_THREADS");
+  long largest = 0;
+  for (const char* p = env; p && *p;) {
+    char* end = nullptr;
+    const long n = std::strtol(p, &end, 10);
+    if (end == p) break;
+    largest = std::max(largest, n);
+    p = *end == ',' ? end + 1 : end;
+    if (*end != ',') break;
+  }
+  return largest;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // Out of memory in any thread (most allocations run inside OpenMP regions, which cannot pass an
@@ -52,7 +73,14 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : cmg::app::kInputError;
   }
   // --threads 0 takes OpenMP's default, which OMP_NUM_THREADS sets: 100000000 crashed the plan
-  // with SIGSEGV, as --threads 1e9 once did, so it gets the same bound.
+  // with SIGSEGV, as --threads 1e9 once did, so it gets the same bound. The variable is read
+  // before any OpenMP call: LLVM's libomp (the sanitizer builds') sizes its thread tables from it
+  // when it starts, and 100000000 asked for 64 GB there before the bound below was reached.
+  if (const long n = largest_env_thread_count(); n > 1024) {
+    std::cerr << "error: OMP_NUM_THREADS asks for " << n
+              << " threads, more than 1024: unset it or lower it\n";
+    return cmg::app::kInputError;
+  }
   if (const int n = omp_get_max_threads(); n > 1024) {
     std::cerr << "error: OMP_NUM_THREADS asks for " << n
               << " threads, more than 1024: unset it or lower it\n";

@@ -131,12 +131,18 @@ TEST(Cli, BadInputsExitWithCodeTwoAndAClearMessage) {
   setenv("OMP_NUM_THREADS", "100000000", 1);
   const CliRun omp =
       run("plan " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json" + kFast, "omp");
+  // A nested list: its inner levels are read by the runtime as well.
+  setenv("OMP_NUM_THREADS", "2,100000000", 1);
+  const CliRun nested =
+      run("plan " + std::string(CMG_SOURCE_DIR) + "/scenes/peg_in_hole.json" + kFast, "omp_nested");
   if (before)
     setenv("OMP_NUM_THREADS", saved.c_str(), 1);
   else
     unsetenv("OMP_NUM_THREADS");
   EXPECT_EQ(omp.code, 2);
   EXPECT_NE(omp.err.find("OMP_NUM_THREADS"), std::string::npos) << omp.err;
+  EXPECT_EQ(nested.code, 2);
+  EXPECT_NE(nested.err.find("100000000 threads"), std::string::npos) << nested.err;
 }
 
 TEST(Cli, StartInCollisionIsReported) {
