@@ -42,7 +42,13 @@ foreach(lib cmg_sim cmg_render cmg_ompl)
     target_link_libraries(cmg_tests PRIVATE ${lib})
   endif()
 endforeach()
-gtest_discover_tests(cmg_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Sanitized code runs 5-10x slower than the Release build (scripts/sanitize.sh).
+if(CMG_SANITIZE)
+  set(CMG_TEST_TIMEOUT 3600)
+else()
+  set(CMG_TEST_TIMEOUT 600)
+endif()
+gtest_discover_tests(cmg_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${CMG_TEST_TIMEOUT})
 
 # The viewer's page in headless Chromium (viewer/test/viewer_test.mjs, docs/viewer.md): skipped
 # (exit 77) without chromium or playwright-core, and without node.

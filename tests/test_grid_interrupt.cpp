@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "models/problem.h"
+#include "models/sanitizer_build.h"
 #include "models/stop_flag.h"
 #include "planner/problem_setup.h"
 #include "planner/sdf_grid.h"
@@ -77,7 +78,9 @@ TEST(GridInterrupt, AFlagSetBeforehandStopsTheBuildAndCachesNothing) {
 void expect_every_pass_stops(bool open) {
   const Mesh mesh = test_mesh(open);
   SdfGridConfig c;
-  c.resolution = 320;
+  // Sanitized code runs 5-10x slower: at 320^3 the winding-number case took over 600 s under
+  // ASan+UBSan; 160^3 (an eighth of the nodes) keeps its passes long enough to check there.
+  c.resolution = kShadowMemorySanitizer ? 160 : 320;
   c.threads = 2;
   c.sign = open ? SignMethod::winding_number : SignMethod::ray_parity;
   SdfBuildStats ref;
