@@ -62,6 +62,32 @@ TEST(BenchRunList, IdChangesOnlyForTheRunsWhoseParametersChange) {
   EXPECT_NE(make_run_list(s)[0].id, after[0].id);
 }
 
+TEST(BenchRunList, APlannerWithItsOwnSeedsRunsThoseAndKeepsItsIds) {
+  BenchSpec s = three_by_three();
+  const auto before = make_run_list(s);
+  s.planners[2].seeds = {9, 2};  // RRTConnect: seed 9 as before, seed 2 new, 4 and 1 dropped
+  const auto after = make_run_list(s);
+  ASSERT_EQ(after.size(), 3u * (3 + 3 + 2));
+  std::set<std::string> ids_before;
+  for (const auto& r : before) ids_before.insert(r.id);
+  int rrtconnect = 0;
+  for (const auto& r : after) {
+    if (r.label != "RRTConnect") {
+      EXPECT_EQ(ids_before.count(r.id), 1u) << r.id;  // the others are the same runs
+      continue;
+    }
+    ++rrtconnect;
+    EXPECT_TRUE(r.seed == 9 || r.seed == 2) << r.seed;
+    EXPECT_EQ(ids_before.count(r.id), r.seed == 9 ? 1u : 0u) << r.id;
+  }
+  EXPECT_EQ(rrtconnect, 6);
+  EXPECT_EQ(s.most_seeds(), 3u);
+  // The resolved spec carries the planner's seeds only where given (other sweeps' hashes stay).
+  const json j = to_json(s);
+  EXPECT_EQ(j["planners"][2]["seeds"], json({9, 2}));
+  EXPECT_FALSE(j["planners"][0].contains("seeds"));
+}
+
 TEST(BenchRunList, ShardsPartitionTheRunList) {
   const auto all = make_run_list(three_by_three());
   for (int n = 1; n <= 6; ++n) {
@@ -121,7 +147,14 @@ TEST(BenchSpecFile, StrictKeysNameTheKeyAndListTheAllowedOnes) {
   for (const json& wrong : {json(0), json::array({1, -1}), json::array({1.5}), json::array()}) {
     seeds["seeds"] = wrong;  // -1 must not become 2^64 - 1, nor 1.5 become 1
     EXPECT_THROW(spec_from_json(seeds, "/"), InputError) << wrong.dump();
+    json own = ok;  // a planner's own seeds follow the same rule
+    own["planners"][1]["seeds"] = wrong;
+    EXPECT_THROW(spec_from_json(own, "/"), InputError) << wrong.dump();
   }
+  json own = ok;
+  own["planners"][1]["seeds"] = 2;
+  EXPECT_EQ(spec_from_json(own, "/").planners[1].seeds, (std::vector<std::uint64_t>{1, 2}));
+  EXPECT_TRUE(spec_from_json(own, "/").planners[0].seeds.empty());
   BenchSpec unknown = s;
   EXPECT_THROW(validate(unknown, {"cmg"}), InputError);  // "rrt" is not in the list
   EXPECT_NO_THROW(validate(unknown, {"cmg", "rrt"}));

@@ -68,7 +68,15 @@ std::string markdown_report(const SweepData& d) {
   o << "# Benchmark `" << s.name << "`\n\n";
   o << d.results.size() << " of " << d.expected << " runs finished";
   if (d.results.size() < d.expected) o << " (**" << d.expected - d.results.size() << " missing**)";
-  o << "; " << s.seeds.size() << " seed(s) per instance and planner, time limit " << s.time_limit_s
+  bool same_seeds = true;
+  for (const auto& p : s.planners) same_seeds = same_seeds && s.seeds_of(p) == s.seeds;
+  if (same_seeds) {
+    o << "; " << s.seeds.size() << " seed(s) per instance and planner";
+  } else {
+    o << "; seeds per instance:";
+    for (const auto& p : s.planners) o << " " << p.label << " " << s.seeds_of(p).size();
+  }
+  o << ", time limit " << s.time_limit_s
     << " s";
   if (!s.problem_time_limits.empty()) {
     o << " (OMPL.app problems: their [benchmark] time_limit,";

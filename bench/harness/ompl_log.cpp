@@ -106,7 +106,7 @@ std::string ompl_log(const SweepData& d, const std::string& instance) {
   o << "4 experiment properties\n";
   o << "grace REAL = " << num(s.grace_s) << "\n";
   o << "replay BOOLEAN = " << (s.replay ? 1 : 0) << "\n";
-  o << "seeds INTEGER = " << s.seeds.size() << "\n";
+  o << "seeds INTEGER = " << s.most_seeds() << "\n";
   o << "threads per run INTEGER = " << s.threads << "\n";
   o << "Running on "
     << (hosts.size() == 1 ? *hosts.begin()
@@ -124,7 +124,7 @@ std::string ompl_log(const SweepData& d, const std::string& instance) {
   o << s.seeds.front() << " is the random seed\n";
   o << num(s.time_limit_for(instance_file)) << " seconds per run\n";
   o << num(s.memory_limit_mb) << " MB per run\n";
-  o << s.seeds.size() << " runs per planner\n";
+  o << s.most_seeds() << " runs per planner\n";
   o << num(seconds) << " seconds spent to collect the data\n";
   o << "2 enum types\n";
   o << "status|Unknown status|Invalid start|Invalid goal|Unrecognized goal type|Timeout|"

@@ -21,7 +21,7 @@ std::vector<Run> make_run_list(const BenchSpec& spec) {
   std::vector<Run> runs;
   for (const auto& instance : spec.instances) {
     for (const auto& p : spec.planners) {
-      for (const std::uint64_t seed : spec.seeds) {
+      for (const std::uint64_t seed : spec.seeds_of(p)) {
         Run r;
         r.index = runs.size();
         r.instance = instance;

@@ -76,6 +76,26 @@ bool safe_char(char c) {
   return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
 }
 
+/// j["seeds"]: a count N (seeds 1..N) or a non-empty list of non-negative integers.
+std::vector<std::uint64_t> parse_seeds(const json& j, const std::string& where) {
+  const json& seeds = j.at("seeds");
+  std::vector<std::uint64_t> out;
+  if (seeds.is_number_integer()) {  // a count: seeds 1..N
+    // 100000000 was still filling the run list when killed after 60 s.
+    const int count = get_int_in(j, "seeds", where + " (a count of seeds)", 1, kMaxSeeds);
+    for (int i = 1; i <= count; ++i) out.push_back(static_cast<std::uint64_t>(i));
+    return out;
+  }
+  // nlohmann would cast -1 to 2^64 - 1 and 1.5 to 1: only non-negative integers are seeds.
+  if (!seeds.is_array() || seeds.empty() ||
+      !std::all_of(seeds.begin(), seeds.end(), is_non_negative_integer))
+    throw InputError(where +
+                     ": \"seeds\" must be a count >= 1 or a non-empty list of "
+                     "non-negative integers, got " +
+                     seeds.dump());
+  return get<std::vector<std::uint64_t>>(j, "seeds", where);
+}
+
 }  // namespace
 
 BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
@@ -102,32 +122,16 @@ BenchSpec spec_from_json(const json& j, const fs::path& base_dir) {
       s.planners.push_back({p.get<std::string>(), p.get<std::string>(), json::object()});
       continue;
     }
-    check_keys(p, {"label", "planner", "params"}, w);
+    check_keys(p, {"label", "planner", "params", "seeds"}, w);
     if (!p.contains("planner")) throw InputError(w + ": \"planner\" is required");
     PlannerEntry e;
     e.planner = get<std::string>(p, "planner", w);
     e.label = p.contains("label") ? get<std::string>(p, "label", w) : e.planner;
     if (p.contains("params")) e.params = p.at("params");
+    if (p.contains("seeds")) e.seeds = parse_seeds(p, w);
     s.planners.push_back(std::move(e));
   }
-  if (j.contains("seeds")) {
-    const json& seeds = j.at("seeds");
-    s.seeds.clear();
-    if (seeds.is_number_integer()) {  // a count: seeds 1..N
-      // 100000000 was still filling the run list when killed after 60 s.
-      const int count = get_int_in(j, "seeds", where + " (a count of seeds)", 1, kMaxSeeds);
-      for (int i = 1; i <= count; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
-    } else {
-      // nlohmann would cast -1 to 2^64 - 1 and 1.5 to 1: only non-negative integers are seeds.
-      if (!seeds.is_array() || seeds.empty() ||
-          !std::all_of(seeds.begin(), seeds.end(), is_non_negative_integer))
-        throw InputError(where +
-                         ": \"seeds\" must be a count >= 1 or a non-empty list of "
-                         "non-negative integers, got " +
-                         seeds.dump());
-      s.seeds = get<std::vector<std::uint64_t>>(j, "seeds", where);
-    }
-  }
+  if (j.contains("seeds")) s.seeds = parse_seeds(j, where);
   if (j.contains("time_limit_s")) {
     s.time_limit_s = get<double>(j, "time_limit_s", where);
     s.time_limit_given = true;
@@ -171,8 +175,11 @@ double BenchSpec::time_limit_for(const std::string& instance) const {
 
 json to_json(const BenchSpec& s) {
   json planners = json::array();
-  for (const auto& p : s.planners)
+  for (const auto& p : s.planners) {
     planners.push_back({{"label", p.label}, {"planner", p.planner}, {"params", p.params}});
+    // Only when given, so that the hash of every other sweep stays what it was.
+    if (!p.seeds.empty()) planners.back()["seeds"] = p.seeds;
+  }
   json j = {{"name", s.name},
             {"instances", s.instances},
             {"planners", planners},
@@ -310,6 +317,8 @@ void validate(const BenchSpec& s, const std::vector<std::string>& known) {
   std::set<std::string> labels;
   for (const auto& p : s.planners) {
     const std::string w = where + ": planner \"" + p.label + "\"";
+    if (p.seeds.size() > static_cast<std::size_t>(kMaxSeeds))
+      throw InputError(w + ": \"seeds\" lists more than " + std::to_string(kMaxSeeds));
     if (p.label.empty() || !std::all_of(p.label.begin(), p.label.end(), safe_char))
       throw InputError(w + ": a label must be non-empty and use only [A-Za-z0-9_.-]");
     if (!labels.insert(p.label).second) throw InputError(w + ": duplicate label");

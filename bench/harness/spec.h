@@ -1,6 +1,7 @@
 #pragma once
 // A benchmark sweep specification: instances x planners (with parameter overrides) x seeds, plus
 // the per-run limits. Read from JSON with strict keys, or built from a preset (quick, paper).
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -16,6 +17,9 @@ struct PlannerEntry {
   std::string label;    ///< unique within the sweep; default: the planner name
   std::string planner;  ///< any name `cmg plan --planner` accepts
   nlohmann::json params = nlohmann::json::object();
+  /// Seeds of this planner's runs; empty: the spec's. Lets a sweep give an expensive baseline
+  /// fewer seeds than the planner it is compared with.
+  std::vector<std::uint64_t> seeds = {};
 };
 
 /// The most seeds a spec may give (a count or a list).
@@ -40,6 +44,16 @@ struct BenchSpec {
 
   /// The time limit of the runs on `instance`: its problem file's, else time_limit_s.
   double time_limit_for(const std::string& instance) const;
+  /// The seeds of a planner's runs: its own, or the spec's.
+  const std::vector<std::uint64_t>& seeds_of(const PlannerEntry& p) const {
+    return p.seeds.empty() ? seeds : p.seeds;
+  }
+  /// The most seeds any planner runs (the OMPL log's "runs per planner").
+  std::size_t most_seeds() const {
+    std::size_t n = 0;
+    for (const auto& p : planners) n = std::max(n, seeds_of(p).size());
+    return planners.empty() ? seeds.size() : n;
+  }
 };
 
 /// Strict parse: unknown keys, wrong types and impossible values throw InputError naming the key
