@@ -27,9 +27,9 @@ struct ExtendConfig {
   ContactClustering clustering = ContactClustering::kGreedy;
   int max_clusters = 4;         ///< greedy: at most this many clusters
   double cluster_cosine = 0.9;  ///< greedy: rows within this cosine share a cluster
-  /// Accepted nodes satisfy F > -node_margin * delta. 0.98 (session 12; 0.5 before) lets nodes
-  /// sit in tunnels whose best clearance is below -delta / 2 (08862), at the cost of deeper
-  /// paths (docs/planner.md, "Defaults of session 12").
+  /// Accepted nodes satisfy F > -node_margin * delta. 0.98 lets nodes sit in tunnels whose best
+  /// clearance is below -delta / 2 (08862), at the cost of deeper paths; together with reverse
+  /// contacts and the section search it solves 08862 (commit 85bd7e1, docs/experiments.md).
   double node_margin = 0.98;
   /// When the retraction cannot reach -node_margin * delta, its last iterate is still accepted
   /// if F > -deep_margin * delta (tunnels narrower than the margin, e.g. 08862's elbows);
@@ -49,7 +49,8 @@ struct ExtendConfig {
   ///   kAdam        - TR-RRT's: 50 Adam steps on the sum of squared contact distances (baseline);
   ///   kGaussNewtonAdam - Gauss-Newton, and when it fails, Adam from the stepped pose.
   enum class Retraction { kGaussNewton, kProjection, kAdam, kGaussNewtonAdam };
-  Retraction retraction = Retraction::kGaussNewtonAdam;  ///< default since session 20
+  /// Gauss-Newton first; Adam only where least squares is outvoted (commit 15413d7).
+  Retraction retraction = Retraction::kGaussNewtonAdam;
   /// A step whose retraction or edge fails is retried at half the length up to this many times
   /// (curved tunnels: the linearization error of a step grows with its square).
   int step_halvings = 0;

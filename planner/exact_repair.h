@@ -22,14 +22,14 @@ struct ExactRepairConfig {
   double target = 0.9;  ///< repair poses whose exact depth is below -target x delta; 0 = off
   /// Corrections per pose. The QP of a pose with a few hundred exact contacts rarely converges
   /// (Hildreth's budget), so each correction lifts it only part of the way: 8 left 6 of 07631
-  /// seed 2's 106 flagged poses at up to 1.2 delta; 32 repairs them all (docs/planner.md).
+  /// seed 2's 106 flagged poses at up to 1.2 delta; 32 repairs them all (docs/experiments.md).
   int iterations = 32;
   /// Dual-ascent sweeps per correction (least_norm_correction). 40, the retraction's, leaves
   /// each correction of a pose with a few hundred exact contacts far from converged.
   int sweeps = 400;
   /// How far a pose may move (displacement bound from where it was, x delta; 0 = no limit).
   /// Off by default: on 08862 a 2 delta cap left poses beyond delta that longer moves lift
-  /// (docs/planner.md); the stretched edges are split instead (max_edge).
+  /// (docs/experiments.md); the stretched edges are split instead (max_edge).
   double max_move = 0.0;
   /// The output resolution (max displacement between poses, normalized; 0 = none): the edge
   /// scan splits longer edges, which poses the repair moved far leave behind. `cmg plan` sets
@@ -43,7 +43,7 @@ struct ExactRepairConfig {
   /// new poses' edges. A last scan, to edge_levels, only certifies. In the last round a move must
   /// keep both its edges within 2 x max_edge, since nothing splits them afterwards. 0 = scan only.
   int midpoint_rounds = 2;
-  /// Bisection levels of a round that inserts: 1 = each edge's midpoint (session 16's rule).
+  /// Bisection levels of a round that inserts: 1 = each edge's midpoint (commit 2079948).
   /// Deeper scans insert many more deep interpolants, and moving them makes new dips: on 08862
   /// 6 rounds of 6-level scans failed replay on 3 of 6 paths, each at one pose by 0.2-0.7 %.
   int insert_levels = 1;
@@ -95,7 +95,7 @@ struct ExactRepairStats {
 /// `grid_floor` are evaluated, and with `max_move` > 0 only poses within that displacement of
 /// `origin`. Leaves q at the best pose found and returns its depth. A diagnostic (bench_path_depth
 /// --lift: how far a deep pose is from a shallower one); the repair does not use it, since in a
-/// squeeze the lifts it finds are too far to keep the neighbouring edges (docs/planner.md).
+/// squeeze the lifts it finds are too far to keep the neighbouring edges (docs/experiments.md).
 double lift_exact_depth(const PreparedProblem& pp, const StateValidity& validity,
                         const DensePoints& dense, Config& q, double depth, double limit,
                         int evaluations, double grid_floor, double max_move, const Config& origin);

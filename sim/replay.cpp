@@ -258,10 +258,10 @@ void mark_interrupted(ReplayReport& r, const std::string& what) {
 }
 
 // The exact point depth between checked poses, on the motions (lerp + slerp, as consumers
-// interpolate) next to each examined pose deeper than refine_above x delta: a session-22 path
-// that passed at its checked poses (0.9994 delta at most) went 1.003 delta deep between two of
-// them (found in session 26). Each sample's depth is a lower bound on the pose's, so an interpolant
-// beyond delta is a real excess. Returns false when the interrupt stopped it.
+// interpolate) next to each examined pose deeper than refine_above x delta: an 08862 path that
+// passed at its checked poses (0.9994 delta at most) went 1.003 delta deep between two of them
+// (commit df62e46). Each sample's depth is a lower bound on the pose's, so an interpolant beyond
+// delta is a real excess. Returns false when the interrupt stopped it.
 bool refine_between_poses(ReplayReport& r, const ReplayConfig& c, const PointDepth& depth,
                           const std::vector<int>& examined, const std::atomic<bool>* interrupt) {
   PointDepthReview& v = r.point_review;

@@ -301,8 +301,8 @@ SetupConfig setup_from_json(const json& setup) {
   }
   read(setup, "samples", c.samples, "");
   read(setup, "sample_seed", c.sample_seed, "");
-  // The plan's sample set, so the replay's SDF checker reads what the planner read (these were
-  // not read before session 25: a plan with --feature-samples false was replayed with them on).
+  // The plan's sample set, so the replay's SDF checker reads what the planner read (without
+  // them a plan with --feature-samples false would be replayed with them on).
   read(setup, "feature_samples", c.feature_samples, "");
   read(setup, "crease_angle_deg", c.features.crease_angle_deg, "");
   read(setup, "edge_spacing", c.features.edge_spacing, "");

@@ -299,7 +299,7 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
   j = good;
   j["params"]["etaa"] = 0.1;
   expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "--etaa");
-  // Limits every run would fail or crash under (session 24: input-error, segfault, libgomp OOM).
+  // Limits every run would fail or crash under (input error, segfault, libgomp out of memory).
   for (const auto& [key, value] :
        std::vector<std::pair<std::string, double>>{{"time_limit_s", 1e300},
                                                    {"memory_limit_mb", 1},
@@ -309,8 +309,8 @@ TEST(BenchSweep, BadInputIsRejectedWithANonZeroExit) {
     j[key] = value;
     expect_error("bench run " + write_spec(dir, j).string() + " --dry-run", "\"" + key + "\"");
   }
-  // Session 25: 4294967297 wrapped to 1 (one job at a time, silently), 2.5 was truncated to 2,
-  // 100000000 seeds filled the run list for over a minute, grace 1e20 never killed a run.
+  // Unchecked, 4294967297 wraps to 1 (one job at a time, silently), 2.5 is truncated to 2,
+  // 100000000 seeds fill the run list for over a minute, and grace 1e20 never kills a run.
   for (const auto& [key, value] :
        std::vector<std::pair<std::string, json>>{{"jobs", json(std::int64_t{4294967297})},
                                                  {"threads", json(std::int64_t{4294967297})},

@@ -83,7 +83,7 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
             !deepest.is_null() && deepest.get<double>() * norm.scale < -delta);
   EXPECT_EQ(ec["within_delta"].get<bool>(),
             exact * norm.scale < delta && !ec["interpolant_beyond_delta"].get<bool>());
-  EXPECT_TRUE(ec["within_delta"].get<bool>());  // `solved` (above) needs it since session 26
+  EXPECT_TRUE(ec["within_delta"].get<bool>());  // `solved` (above) requires it
   if (ec["poses_checked"].get<std::size_t>() > 0) {
     EXPECT_LT(ec["worst_pose"].get<std::size_t>(), path.poses.size());
   }
@@ -393,8 +393,8 @@ TEST(PlanE2E, InterruptDuringPostProcessingWritesTheUncheckedPath) {
                                 "interrupted during post-processing");
 }
 
-// Ctrl-C while shortcutting (10^8 attempts: minutes), which ignored the signal until session 24:
-// the attempts stop, and the shortcut path (each shortcut is certified) is written unchecked.
+// Ctrl-C while shortcutting (10^8 attempts: minutes, which an unpolled loop would run to the
+// end): the attempts stop, and the shortcut path (each shortcut is certified) is written unchecked.
 TEST(PlanE2E, InterruptDuringShortcuttingStopsIt) {
   expect_stop_in_postprocessing("shortcut", "--shortcut-attempts", "100000000", 500,
                                 "not re-validated");
@@ -403,8 +403,8 @@ TEST(PlanE2E, InterruptDuringShortcuttingStopsIt) {
 // Ctrl-C during the `--exact-retries` searches: 50 samples per part make every ring_on_rod path
 // about 1.8 delta deep by the exact check, so the run keeps searching (0.3 s per attempt) until
 // the signal. It keeps the earlier path, valid on the grid and written whole, says that Ctrl-C
-// stopped the retries, and exits 130 like every interrupted run (it exited 0 until session 24).
-// The path is beyond delta by the exact check, so it is not solved (it was until session 26).
+// stopped the retries, and exits 130 like every interrupted run, so a script can tell it from a
+// finished one. The path is beyond delta by the exact check, so it is not solved.
 TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
   const auto dir = test::scratch_dir("plan_interrupt_retries");
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
@@ -455,7 +455,7 @@ TEST(PlanE2E, InterruptDuringTheRetriesKeepsTheEarlierPathAndExits130) {
 // repair off). `--exact-retries` then searches again with derived seeds: the report lists every
 // attempt, keeps the first path within delta or else the shallowest, and counts the replaced
 // attempts' post-processing as planning time. A kept path beyond delta is written but is not
-// solved, and the run exits 1 (since session 26; it was solved, exit 0).
+// solved, and the run exits 1.
 TEST(PlanE2E, ExactCheckBeyondDeltaSearchesAgain) {
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const std::string coarse =

@@ -75,7 +75,7 @@ TEST(Problem, RejectsBadQuaternionsAndPositions) {
   j["moving"]["goal"]["quaternion_wxyz"] = {"nan", 0, 0, 0};
   e = error_of(write_instance("nan", j));
   EXPECT_NE(e.find("numbers"), std::string::npos) << e;
-  // Finite but far: the static part's radius came out NaN (session 25).
+  // Finite but far: unchecked, the static part's radius overflows to NaN (commit b86f664).
   j = good_instance();
   j["static"]["pose"]["position"] = {1e308, 0, 0};
   e = error_of(write_instance("far", j));

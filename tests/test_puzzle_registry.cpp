@@ -95,8 +95,8 @@ TEST(PuzzleRegistry, BadParametersNameTheKey) {
   // Tessellation too coarse for the clearance.
   expect_error("ring_on_rod", {{"rod_segments", 12}}, "rod_segments");
   expect_error("ring_on_rod", {{"clearance", 0.0002}}, "segments");
-  // A dimension tiny against the rest: no solid, zero-area triangles or an inside-out torus
-  // (internal errors, exit 1, or a mesh that plan refused as not closed, until session 25).
+  // A dimension tiny against the rest: no solid, zero-area triangles or an inside-out torus,
+  // which must be an InputError naming the key, not an internal error or an open mesh for plan.
   for (const auto& [type, key] :
        std::vector<std::pair<std::string, std::string>>{{"peg_in_hole", "peg_width"},
                                                         {"twisted_slots", "wall_thickness"},

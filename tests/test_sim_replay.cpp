@@ -410,13 +410,13 @@ TEST(SimReplay, SetupFromSidecarJson) {
   EXPECT_EQ(s.oracle.delta, 0.004);
   EXPECT_FALSE(s.oracle.reverse);
   EXPECT_EQ(s.samples, 1234);
-  EXPECT_FALSE(s.feature_samples);  // the plan's sample set (ignored until session 25)
+  EXPECT_FALSE(s.feature_samples);  // the plan's sample set, not the default
   EXPECT_EQ(s.features.edge_spacing, 0.02);
   EXPECT_EQ(s.sample_seed, SetupConfig{}.sample_seed);  // missing keys keep defaults
   EXPECT_THROW(sim::setup_from_json({{"samples", "many"}}), InputError);
   EXPECT_THROW(sim::setup_from_json(nlohmann::json::array()), InputError);
-  // Values the plan would refuse (session 25): a delta of 1e20 let replay pass every path;
-  // 4294967536 wrapped to 240, 2.5 was cut to 2 and -1 became 2^64 - 1, silently.
+  // Values the plan would refuse: unchecked, a delta of 1e20 lets replay pass every path, and
+  // 4294967536 wraps to 240, 2.5 is cut to 2 and -1 becomes 2^64 - 1, silently.
   for (const auto& bad :
        {nlohmann::json{{"oracle", {{"delta", 1e20}}}},
         nlohmann::json{{"sdf", {{"resolution", std::int64_t{4294967536}}}}},
