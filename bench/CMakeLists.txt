@@ -15,10 +15,10 @@ find_package(benchmark REQUIRED)
 add_executable(bench_micro micro_kernels.cpp)
 target_link_libraries(bench_micro PRIVATE cmg_planner benchmark::benchmark)
 target_compile_definitions(bench_micro PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# Strict FCL certificate of a path, and grid clearance against FCL distance (docs/planner.md).
+# Strict FCL certificate of a path, and grid clearance against FCL distance (docs/planner.md, "Strict mode").
 add_executable(bench_certify certify_path.cpp)
 target_link_libraries(bench_certify PRIVATE cmg_planner)
-# Best clearance over the cross-sections of an arc: is there a delta-free passage (docs/planner.md)?
+# Best clearance over the cross-sections of an arc: is there a delta-free passage?
 add_executable(bench_tunnel_probe tunnel_probe.cpp)
 target_link_libraries(bench_tunnel_probe PRIVATE cmg_planner)
 if(TARGET cmg_sim)

@@ -6,7 +6,7 @@
 // orientation Rot(n, phi) * R_start, each perturbed by the optimised offsets. A passage exists
 // along this family only if min_phi F* > -delta; a local optimiser (pattern search, warm start
 // from the previous phi plus random restarts) gives a lower bound on F*, so a negative verdict is
-// strong evidence, not a proof. Used for the 08862 analysis in docs/planner.md.
+// strong evidence, not a proof. Used to analyse the tunnel of instance 08862.
 //
 // Usage: bench_tunnel_probe INSTANCE --centre X Y Z [--normal X Y Z] [--from X Y Z] --sweep DEG
 //   positions in the normalized frame of `cmg inspect`; phi = 0 at --from (default: the start)
@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
   app.add_option("--node-margin", a.node_margin, "extend test: node margin")->capture_default_str();
   app.add_option("--retraction", a.retraction,
                  "extend test: gauss-newton | projection | adam | gauss-newton-adam (the probe "
-                 "keeps the settings of the 08862 elbow experiments in docs/planner.md, not the "
+                 "keeps the settings of the 08862 elbow experiments, not the "
                  "planner's defaults)")
       ->capture_default_str();
   app.add_option("--step-halvings", a.step_halvings, "extend test: step halvings")

@@ -274,8 +274,9 @@ bool ContactExtender::retract(Config& q, ExtendWorkspace& ws, ExtendStats& stats
   if (descend(method, method == R::kAdam ? kAdamSteps : config_.retract_iterations)) return true;
   if (method == R::kGaussNewtonAdam) {
     // Adam from the stepped pose pulls every contact toward the surface instead of the
-    // least-squares compromise (08862's elbows, docs/planner.md). Only a rescue: when it fails
-    // too, everything below starts from Gauss-Newton's last iterate, as without it.
+    // least-squares compromise (08862's elbows, docs/experiments.md, "Adam as the rescue of
+    // Gauss-Newton"). Only a rescue: when it fails too, everything below starts from Gauss-Newton's
+    // last iterate, as without it.
     const Config gauss_newton_last = q;
     q = stepped;
     accepted();

@@ -24,7 +24,8 @@ struct PoseRepair {
 // and a pose the corrections lift most of the way is still worth keeping. With `max_move` > 0,
 // an iterate farther than that (displacement) from the original q ends the corrections (off by
 // default: the capped QP can walk a pose 0.07 along 08862's tunnel, but capping it left other
-// poses beyond delta; the long edges it leaves are split instead, docs/planner.md).
+// poses beyond delta; the long edges it leaves are split instead, docs/experiments.md,
+// "Exact repair of the written path").
 PoseRepair repair_pose(const PreparedProblem& pp, const StateValidity& validity,
                        const DensePoints& dense, Config& q, double limit, double delta,
                        int iterations, int sweeps, double max_move) {
@@ -55,7 +56,7 @@ PoseRepair repair_pose(const PreparedProblem& pp, const StateValidity& validity,
     // Hildreth's sweeps rarely converge on a few hundred near-parallel rows, and in a squeeze
     // (no move lifts every point) they cannot; the capped answer still makes progress, and the
     // shallowest iterate is kept. (Measured on 08862: aiming lower once the QP is infeasible, or
-    // stopping once progress stalls, repaired fewer poses: docs/planner.md.)
+    // stopping once progress stalls, repaired fewer poses: docs/experiments.md.)
     bool feasible = false;
     const Config dq = least_norm_correction(rows, aim, feasible, sweeps);
     if (!dq.allFinite() || dq.isZero(0.0)) break;

@@ -66,10 +66,19 @@ void check_options_apply(const std::vector<std::string>& given, const PlannerCon
                              "--retraction",       "--clustering",      "--section-search",
                              "--reverse-contacts", "--no-tangent-cone", "--equality-rescue"};
   // The built-in planners' loop and extension; OMPL reads --time-limit, --seed, --workspace.
-  const auto builtin_only = {"--max-iterations",    "--batch",          "--eta",
-                             "--max-steps",         "--step-halvings",  "--rotation-interval",
-                             "--neighbor-frame",    "--neighbor-switch",  "--goal-bias",      "--lazy-edges",
-                             "--lazy-repair-depth", "--local-fraction", "--local-cell",
+  const auto builtin_only = {"--max-iterations",
+                             "--batch",
+                             "--eta",
+                             "--max-steps",
+                             "--step-halvings",
+                             "--rotation-interval",
+                             "--neighbor-frame",
+                             "--neighbor-switch",
+                             "--goal-bias",
+                             "--lazy-edges",
+                             "--lazy-repair-depth",
+                             "--local-fraction",
+                             "--local-cell",
                              "--local-radius"};
   for (const auto& name : given)
     if (name == "--neighbor-switch" && pc.neighbor_frame != "auto")

@@ -126,8 +126,8 @@ void validate(const PlannerConfig& c) {
   if (!(c.extend.retract_target > -c.extend.node_margin && c.extend.retract_target < 1))
     throw InputError("--retract-target must be in (-node_margin, 1)");
   if (c.neighbor_frame != "auto" && c.neighbor_frame != "current" && c.neighbor_frame != "oracle")
-    throw InputError("--neighbor-frame must be auto, current or oracle, got \"" +
-                     c.neighbor_frame + "\"");
+    throw InputError("--neighbor-frame must be auto, current or oracle, got \"" + c.neighbor_frame +
+                     "\"");
   if (c.sampler != "subdivision" && c.sampler != "uniform")
     throw InputError("--sampler must be subdivision or uniform, got \"" + c.sampler + "\"");
   if (c.sampler != "subdivision" && c.planner != "cmg")

@@ -170,7 +170,7 @@ bool check_endpoints(const StateValidity& validity, const Config& start, const C
 /// The default translation half-width: the smallest origin-centred box that holds the assembly
 /// (the unit sphere), the start and the goal, widened by one assembly radius, i.e.
 /// max(1, |start xyz|_inf, |goal xyz|_inf) + 1. The margin lets samples pull the part clear of
-/// the assembly and past the goal; docs/planner.md, "Workspace", has the measurements.
+/// the assembly and past the goal; docs/experiments.md, "Sampling box", has the measurements.
 double auto_workspace(const Config& start, const Config& goal);
 
 /// The translation bounds of the samples (and of cmg's root box, and OMPL's state space):

@@ -102,8 +102,9 @@ TEST(PlanE2E, TrrrtIsTrRrtAsPublishedAndTheUniformAblationIsCmg) {
   auto config_of = [&](const std::string& name, const std::string& args) {
     const auto dir = test::scratch_dir("plan_names_" + name);
     // config.json is written before the search: its outcome does not matter here.
-    const int code = run("plan " + problem + args + " --seed 2 --time-limit 0.001 --max-steps 1 --out " +
-                         dir.string() + " --sdf-resolution 64 --no-cache --quiet --exact-samples 0");
+    const int code =
+        run("plan " + problem + args + " --seed 2 --time-limit 0.001 --max-steps 1 --out " +
+            dir.string() + " --sdf-resolution 64 --no-cache --quiet --exact-samples 0");
     EXPECT_TRUE(code == 0 || code == 1) << code;
     return nlohmann::json::parse(slurp(dir / "config.json"))["parameters"];
   };
@@ -196,7 +197,8 @@ TEST(PlanE2E, AutoNeighbourFrameIsTheCurrentOneBelowTheSwitchAndMovesAtARotation
   const std::string problem = std::string(CMG_SOURCE_DIR) + "/scenes/ring_on_rod.json";
   const auto cur = test::scratch_dir("plan_frame_current");
   const auto def = test::scratch_dir("plan_frame_auto");
-  ASSERT_EQ(run("plan " + problem + " --seed 3 --rotation-interval 10 --neighbor-frame current --threads 1 --out " +
+  ASSERT_EQ(run("plan " + problem +
+                " --seed 3 --rotation-interval 10 --neighbor-frame current --threads 1 --out " +
                 cur.string() + kSetup),
             0);
   ASSERT_EQ(run("plan " + problem + " --seed 3 --rotation-interval 10 --threads 1 --out " +

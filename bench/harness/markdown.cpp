@@ -76,8 +76,7 @@ std::string markdown_report(const SweepData& d) {
     o << "; seeds per instance:";
     for (const auto& p : s.planners) o << " " << p.label << " " << s.seeds_of(p).size();
   }
-  o << ", time limit " << s.time_limit_s
-    << " s";
+  o << ", time limit " << s.time_limit_s << " s";
   if (!s.problem_time_limits.empty()) {
     o << " (OMPL.app problems: their [benchmark] time_limit,";
     for (const auto& [instance, limit] : s.problem_time_limits)
