@@ -45,8 +45,10 @@ json tiny_spec(const std::vector<std::string>& scenes, const std::vector<std::st
           {"instances", inst},
           {"planners", planners},
           {"seeds", seeds},
-          {"time_limit_s", 30},
-          {"grace_s", 60},
+          // Sanitized code runs 5-10x slower: its runs get the same iterations, more wall time
+          // (under ASan+UBSan on a loaded machine, 90 s let ring_on_rod's runs time out).
+          {"time_limit_s", kShadowMemorySanitizer ? 300 : 30},
+          {"grace_s", kShadowMemorySanitizer ? 600 : 60},
           {"threads", 1},
           {"jobs", 2},
           {"params",
