@@ -113,8 +113,8 @@ option(CMG_BUILD_PYTHON "Build the Python package (pybind11, NumPy)" ON)
 if(CMG_BUILD_PYTHON)
   # The module is a shared object: the libraries it links are compiled position independent,
   # without semantic interposition (calls between them stay direct, as in the executables).
-  foreach(lib cmg_models cmg_mesh_repair cmg_planner cmg_ompl cmg_pipeline cmg_options cmg_sim
-              cmg_render)
+  foreach(lib cmg_models cmg_mesh_repair cmg_geometry cmg_search cmg_ompl cmg_postprocess
+              cmg_pipeline cmg_options cmg_sim cmg_render)
     if(TARGET ${lib})
       set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
       target_compile_options(${lib} PRIVATE -fno-semantic-interposition)

@@ -19,7 +19,7 @@ if(TARGET cmg_sim)
   target_link_libraries(cmg_options PUBLIC cmg_sim)
 endif()
 add_executable(cmg ${CMG_APP_SOURCES})
-target_link_libraries(cmg PRIVATE cmg_options cmg_pipeline cmg_planner cmg_bench CLI11::CLI11)
+target_link_libraries(cmg PRIVATE cmg_options cmg_pipeline cmg_bench CLI11::CLI11)
 # `cmg bench run --preset` reads the shared benchmark instances from here by default.
 target_compile_definitions(cmg PRIVATE
   CMG_DEFAULT_DATASET_DIR="${PROJECT_SOURCE_DIR}/../shared/datasets/rotational"

@@ -15,7 +15,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #ifdef CMG_HAVE_OMPL
-#include "planner/ompl_baselines.h"
+#include "planner/search/ompl_baselines.h"
 #endif
 
 namespace cmg::app {

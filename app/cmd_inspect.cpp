@@ -9,7 +9,7 @@
 #include "app/options.h"
 #include "models/mesh_repair.h"
 #include "models/problem.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
 
 namespace cmg::app {
 namespace {

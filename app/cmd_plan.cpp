@@ -1,4 +1,4 @@
-// `cmg plan`: plan a disassembly path through the plan pipeline (planner/plan_pipeline.h),
+// `cmg plan`: plan a disassembly path through the plan pipeline (planner/pipeline/plan_pipeline.h),
 // write the path and its JSON report (also on failure or Ctrl-C), and optionally replay and
 // render it.
 #include <chrono>
@@ -16,7 +16,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/path.h"
-#include "planner/plan_pipeline.h"
+#include "planner/pipeline/plan_pipeline.h"
 #ifdef CMG_HAVE_SIM
 #include "sim/replay.h"
 #endif

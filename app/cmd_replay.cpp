@@ -16,7 +16,7 @@
 #include "models/error.h"
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/planner_json.h"
+#include "planner/pipeline/planner_json.h"
 #include "sim/replay.h"
 #include "sim/replay_input.h"
 

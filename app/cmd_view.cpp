@@ -17,7 +17,7 @@
 #include "models/error.h"
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/configuration.h"
+#include "planner/geometry/configuration.h"
 
 namespace cmg::app {
 namespace {

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "planner/exact_depth.h"
-#include "planner/plan_options.h"
-#include "planner/planner_json.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/exact_depth.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/pipeline/plan_options.h"
+#include "planner/pipeline/planner_json.h"
 
 namespace cmg::app {
 
@@ -41,7 +41,8 @@ extern const CLI::Validator kNonNegativeInteger;
 /// For bool options that take a value: CLI11 would otherwise read "-1" or "2" as a bool.
 extern const CLI::Validator kBooleanWord;
 
-/// Adds --exact-samples and --exact-below (the exact check of a path, planner/exact_depth.h).
+/// Adds --exact-samples and --exact-below (the exact check of a path,
+/// planner/geometry/exact_depth.h).
 void add_exact_check_options(CLI::App& app, ExactPathConfig& config);
 
 /// The names of the options of `app` given on its command line (after parsing), e.g. "--eta".

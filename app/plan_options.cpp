@@ -1,4 +1,4 @@
-// `cmg plan`'s option table (the checks of each value: planner/plan_options.cpp).
+// `cmg plan`'s option table (the checks of each value: planner/pipeline/plan_options.cpp).
 #include "app/plan_options.h"
 
 #include <string>

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "app/options.h"
-#include "planner/plan_options.h"
+#include "planner/pipeline/plan_options.h"
 
 namespace cmg::app {
 

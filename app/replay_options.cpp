@@ -57,7 +57,7 @@ void add_replay_options(CLI::App& app, ReplayOptions& o) {
       ->capture_default_str();
   app.add_flag("--strict", o.strict,
                "strict: also fail any pose or motion where FCL finds the parts touching "
-               "(planner/path_certifier.h; default: the sidecar's parameters.strict)");
+               "(planner/postprocess/path_certifier.h; default: the sidecar's parameters.strict)");
   app.add_flag("--no-strict", o.no_strict, "not strict, even for a strict plan's path");
   app.add_option("--certify-resolution", c.certify.resolution,
                  "strict: the certificate's discrete step where distances are tiny (normalized)")

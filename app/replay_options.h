@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "planner/exact_depth.h"
+#include "planner/geometry/exact_depth.h"
 #include "sim/replay.h"
 
 namespace cmg::app {

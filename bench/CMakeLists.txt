@@ -1,5 +1,5 @@
 add_executable(bench_oracle bench_oracle.cpp)
-target_link_libraries(bench_oracle PRIVATE cmg_pipeline cmg_planner fcl ccd)
+target_link_libraries(bench_oracle PRIVATE cmg_pipeline fcl ccd)
 if(TARGET cmg_render)
   add_executable(bench_render bench_render.cpp)
   target_link_libraries(bench_render PRIVATE cmg_render)
@@ -13,14 +13,14 @@ endif()
 # Google Benchmark microbenchmarks of the kernels (built-in puzzle, no dataset).
 find_package(benchmark REQUIRED)
 add_executable(bench_micro micro_kernels.cpp)
-target_link_libraries(bench_micro PRIVATE cmg_planner benchmark::benchmark)
+target_link_libraries(bench_micro PRIVATE cmg_search benchmark::benchmark)
 target_compile_definitions(bench_micro PRIVATE CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Strict FCL certificate of a path, and grid clearance against FCL distance (docs/planner.md, "Strict mode").
 add_executable(bench_certify certify_path.cpp)
-target_link_libraries(bench_certify PRIVATE cmg_planner)
+target_link_libraries(bench_certify PRIVATE cmg_postprocess)
 # Best clearance over the cross-sections of an arc: is there a delta-free passage?
 add_executable(bench_tunnel_probe tunnel_probe.cpp)
-target_link_libraries(bench_tunnel_probe PRIVATE cmg_planner)
+target_link_libraries(bench_tunnel_probe PRIVATE cmg_search)
 if(TARGET cmg_sim)
   # Planner clearance vs exact point depth along a path (docs/replay.md).
   add_executable(bench_path_depth path_depth.cpp)

@@ -6,7 +6,8 @@
 //     agreement.
 //  3. with --poses FILE --problem FILE: the batch clearance of the poses in FILE (rows x y z qx qy
 //     qz qw, the .path layout) on the problem's default set-up, as the Python package's
-//     Problem.clearance computes it (planner/pose_clearance.h), --repeats times (docs/python.md).
+//     Problem.clearance computes it (planner/geometry/pose_clearance.h), --repeats times
+//     (docs/python.md).
 // Usage: bench_oracle [--dataset DIR] [--resolution N] [--points N] [--queries N] [items...]
 //   item = <instance>:<static|moving>   (default: 09301:static abc_light:static az:moving)
 #include <fcl/fcl.h>
@@ -22,10 +23,10 @@
 
 #include "models/problem.h"
 #include "models/surface_sampler.h"
-#include "planner/clearance_oracle.h"
-#include "planner/plan_options.h"
-#include "planner/pose_clearance.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/clearance_oracle.h"
+#include "planner/geometry/pose_clearance.h"
+#include "planner/geometry/sdf_grid.h"
+#include "planner/pipeline/plan_options.h"
 
 namespace {
 

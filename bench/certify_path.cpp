@@ -1,6 +1,6 @@
-// The strict certificate of a path file (planner/path_certifier.h) and, at its poses, the
-// planner's clearance F (grid and samples, no offset) against the FCL mesh distance: how far the
-// grid reads above the true clearance where the parts are close (what strict mode's margin must
+// The strict certificate of a path file (planner/postprocess/path_certifier.h) and, at its poses,
+// the planner's clearance F (grid and samples, no offset) against the FCL mesh distance: how far
+// the grid reads above the true clearance where the parts are close (what strict mode's margin must
 // cover, docs/planner.md "Strict mode").
 // Usage: bench_certify PROBLEM PATH [--resolution R] [--threads N]
 //   PATH: `x y z qx qy qz qw` per line in PROBLEM's input units and path frame (for an OMPL.app
@@ -11,8 +11,8 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/path_certifier.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/postprocess/path_certifier.h"
 
 int main(int argc, char** argv) {
   using namespace cmg;

@@ -9,12 +9,12 @@
 #include <vector>
 
 #include "models/problem.h"
-#include "planner/contact_extender.h"
-#include "planner/metric.h"
-#include "planner/nearest_neighbor.h"
-#include "planner/problem_setup.h"
-#include "planner/state_validity.h"
-#include "planner/subdivision_sampler.h"
+#include "planner/geometry/metric.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/search/contact_extender.h"
+#include "planner/search/nearest_neighbor.h"
+#include "planner/search/state_validity.h"
+#include "planner/search/subdivision_sampler.h"
 
 namespace {
 

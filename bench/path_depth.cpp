@@ -1,7 +1,7 @@
 // Exact point depth along a path: for each chosen pose of a path file, the planner's F(q) (grid
-// and sample set) against the exact depth of dense surface points (planner/exact_depth.h). Tells a
-// replay failure caused by the oracle (a contact the samples or the grid miss) from one caused by
-// the piece depths' meaning (docs/replay.md, "FCL").
+// and sample set) against the exact depth of dense surface points (planner/geometry/exact_depth.h).
+// Tells a replay failure caused by the oracle (a contact the samples or the grid miss) from one
+// caused by the piece depths' meaning (docs/replay.md, "FCL").
 //
 //   G_dense, the grid at the dense points, separates the two sources of error: the sample set
 //   (F_planner - G_dense) and the grid (G_dense - F_exact).
@@ -15,8 +15,8 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/exact_depth.h"
-#include "planner/exact_repair.h"
+#include "planner/geometry/exact_depth.h"
+#include "planner/postprocess/exact_repair.h"
 #include "sim/point_depth.h"
 #include "sim/replay.h"
 

@@ -11,7 +11,8 @@
 // Usage: bench_tunnel_probe INSTANCE --centre X Y Z [--normal X Y Z] [--from X Y Z] --sweep DEG
 //   positions in the normalized frame of `cmg inspect`; phi = 0 at --from (default: the start)
 //   with the start's orientation turned by --turn0 about the normal
-//   --exact N: each section's optimum re-measured by exact point depth (planner/exact_depth.h),
+//   --exact N: each section's optimum re-measured by exact point depth
+//     (planner/geometry/exact_depth.h),
 //   --write-path FILE: the optima as a path for `cmg replay`, --resolution: the grid's nodes
 #include <CLI/CLI.hpp>
 #include <array>
@@ -23,9 +24,9 @@
 #include "models/atomic_file.h"
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/contact_extender.h"
-#include "planner/exact_depth.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/exact_depth.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/search/contact_extender.h"
 
 namespace {
 

@@ -1,13 +1,15 @@
 # cmake --install: the `cmg` executable, the libraries (static, position independent), the public
-# headers under include/cmg/ (laid out as they include each other: "planner/problem_setup.h"),
-# the built-in scenes and the CMake package `cmg` (find_package(cmg), targets cmg::*;
-# docs/install.md). The Python module's rule is in python/CMakeLists.txt.
+# headers under include/cmg/ (laid out as they include each other:
+# "planner/geometry/problem_setup.h"), the built-in scenes and the CMake package `cmg`
+# (find_package(cmg), targets cmg::*; docs/install.md). The Python module's rule is in
+# python/CMakeLists.txt.
 include(CMakePackageConfigHelpers)
 set(CMG_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/cmg)
 
-# Exported as cmg::<name without cmg_>; cmg_planner (geometry and search in one library) is
-# cmg::planner_core, because cmg::planner is the umbrella target (planner/CMakeLists.txt).
-set(CMG_EXPORTED_TARGETS cmg_models cmg_planner cmg_pipeline cmg_planner_umbrella)
+# Exported as cmg::<name without cmg_>: cmg::geometry, cmg::search, cmg::postprocess,
+# cmg::pipeline; cmg::planner is the umbrella target (planner/CMakeLists.txt).
+set(CMG_EXPORTED_TARGETS cmg_models cmg_geometry cmg_search cmg_postprocess cmg_pipeline
+    cmg_planner_umbrella)
 set(CMG_PACKAGE_HAS_OMPL OFF)
 set(CMG_PACKAGE_HAS_SIM OFF)
 set(CMG_PACKAGE_HAS_RENDER OFF)
@@ -21,9 +23,6 @@ endforeach()
 foreach(target ${CMG_EXPORTED_TARGETS})
   if(NOT target STREQUAL "cmg_planner_umbrella")
     string(REGEX REPLACE "^cmg_" "" name ${target})
-    if(name STREQUAL "planner")
-      set(name planner_core)
-    endif()
     set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
   endif()
 endforeach()

@@ -11,7 +11,7 @@ file(GLOB CMG_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 pybind11_add_module(cmg_python MODULE NO_EXTRAS ${CMG_PYTHON_SOURCES})
 set_target_properties(cmg_python PROPERTIES OUTPUT_NAME cmg
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(cmg_python PRIVATE cmg_options cmg_pipeline cmg_planner)
+target_link_libraries(cmg_python PRIVATE cmg_options cmg_pipeline)
 foreach(lib cmg_sim cmg_render)
   if(TARGET ${lib})
     string(TOUPPER ${lib} LIB_UPPER)

@@ -17,9 +17,9 @@
 #include <thread>
 
 #include "models/problem.h"
-#include "planner/plan_options.h"
-#include "planner/plan_pipeline.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/pipeline/plan_options.h"
+#include "planner/pipeline/plan_pipeline.h"
 
 namespace cmg::python {
 

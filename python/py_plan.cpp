@@ -1,5 +1,5 @@
-// cmg.plan and cmg.PlanResult: the plan pipeline (planner/plan_pipeline.h) with the command
-// line's option table (app/plan_options.h) as keyword arguments.
+// cmg.plan and cmg.PlanResult: the plan pipeline (planner/pipeline/plan_pipeline.h) with the
+// command line's option table (app/plan_options.h) as keyword arguments.
 #include <pybind11/stl.h>
 
 #include <sstream>

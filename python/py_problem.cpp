@@ -7,7 +7,7 @@
 #include "app/options.h"
 #include "models/error.h"
 #include "models/stop_flag.h"
-#include "planner/pose_clearance.h"
+#include "planner/geometry/pose_clearance.h"
 #include "python/bindings.h"
 #include "python/option_table.h"
 

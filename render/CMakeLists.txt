@@ -5,6 +5,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 file(GLOB CMG_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cmg_render STATIC ${CMG_RENDER_SOURCES})
-target_link_libraries(cmg_render PUBLIC cmg_planner
+target_link_libraries(cmg_render PUBLIC cmg_geometry
                       PRIVATE mujoco::mujoco PkgConfig::OSMESA PNG::PNG Threads::Threads
                               OpenMP::OpenMP_CXX)

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "models/path.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
 #include "render/framing.h"
 #include "render/image.h"
 #include "render/render_config.h"

@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "models/error.h"
-#include "planner/configuration.h"
+#include "planner/geometry/configuration.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 

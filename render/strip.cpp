@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "models/error.h"
-#include "planner/configuration.h"
+#include "planner/geometry/configuration.h"
 #include "render/render.h"
 #include "render/scene_renderer.h"
 

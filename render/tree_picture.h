@@ -10,7 +10,7 @@
 #include "models/mesh.h"
 #include "models/pose.h"
 #include "models/problem.h"
-#include "planner/configuration.h"
+#include "planner/geometry/configuration.h"
 #include "render/image.h"
 
 namespace cmg {

@@ -6,5 +6,5 @@ find_package(ccd REQUIRED)
 find_library(QHULL_R_LIB qhull_r REQUIRED)
 file(GLOB CMG_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cmg_sim STATIC ${CMG_SIM_SOURCES})
-target_link_libraries(cmg_sim PUBLIC cmg_planner PRIVATE mujoco::mujoco fcl ccd ${QHULL_R_LIB}
+target_link_libraries(cmg_sim PUBLIC cmg_postprocess PRIVATE mujoco::mujoco fcl ccd ${QHULL_R_LIB}
                       OpenMP::OpenMP_CXX)

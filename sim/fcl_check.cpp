@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "planner/fcl_bvh.h"
+#include "planner/postprocess/fcl_bvh.h"
 #include "sim/box_tree.h"
 
 namespace cmg::sim {

@@ -15,7 +15,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/stop_flag.h"
-#include "planner/disassembly_test.h"
+#include "planner/search/disassembly_test.h"
 #include "sim/fcl_check.h"
 #include "sim/mujoco_scene.h"
 

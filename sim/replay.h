@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "models/path.h"
-#include "planner/path_certifier.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/postprocess/path_certifier.h"
 #include "sim/convex_decomposition.h"
 #include "sim/mjcf.h"
 #include "sim/mujoco_scene.h"
@@ -54,13 +54,14 @@ struct ReplayConfig {
   double near = 0.02;               ///< values above are "clear" and compare equal (<= margin)
   int threads = 0;                  ///< 0: all cores
   /// The path's end must be the problem's goal pose ("pose") or pass Assemble-Them-All's test
-  /// ("disassembled", planner/disassembly_test.h; the dynamic run then aims at the path's end),
-  /// or "none": the motion alone is judged and where the path begins and ends against the
+  /// ("disassembled", planner/search/disassembly_test.h; the dynamic run then aims at the path's
+  /// end), or "none": the motion alone is judged and where the path begins and ends against the
   /// problem's start and goal is a warning (a path planned for another goal, such as OMPL.app's
   /// shipped Twistycool path).
   std::string goal_test = "pose";
   /// Strict mode: also certify the path's poses and motions with FCL on the raw meshes
-  /// (planner/path_certifier.h, the same function `cmg plan --strict` calls); any contact fails.
+  /// (planner/postprocess/path_certifier.h, the same function `cmg plan --strict` calls); any
+  /// contact fails.
   bool strict = false;
   CertifierConfig certify;  ///< threads: `threads`
 };

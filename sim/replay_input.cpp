@@ -1,7 +1,7 @@
 #include "sim/replay_input.h"
 
 #include "models/error.h"
-#include "planner/disassembly_test.h"
+#include "planner/search/disassembly_test.h"
 #include "sim/replay.h"
 
 namespace cmg::sim {

@@ -11,7 +11,7 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
 
 namespace cmg::sim {
 

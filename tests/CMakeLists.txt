@@ -26,10 +26,11 @@ if(CMG_TEST_ONLY)
 endif()
 # The viewer's mesh reduction lives in app/ (no library of its own): compiled in for its test.
 add_executable(cmg_tests ${CMG_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/app/view_mesh.cpp)
-# FCL: the strict tests' own dense collision loop, independent of planner/path_certifier.cpp.
+# FCL: the strict tests' own dense collision loop, independent of
+# planner/postprocess/path_certifier.cpp.
 find_package(fcl 0.7 REQUIRED)
 # cmg_options: the command line's option tables, which the help tests compare --help-all with.
-target_link_libraries(cmg_tests PRIVATE cmg_planner cmg_options fcl GTest::gtest GTest::gtest_main)
+target_link_libraries(cmg_tests PRIVATE cmg_pipeline cmg_options fcl GTest::gtest GTest::gtest_main)
 target_include_directories(cmg_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cmg_tests PRIVATE
   CMG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CMG_BINARY_DIR="${PROJECT_BINARY_DIR}"

@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "planner/configuration.h"
+#include "planner/geometry/configuration.h"
 
 namespace cmg {
 namespace {

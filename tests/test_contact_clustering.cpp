@@ -6,7 +6,7 @@
 #include <limits>
 #include <random>
 
-#include "planner/contact_clustering.h"
+#include "planner/search/contact_clustering.h"
 
 namespace cmg {
 namespace {

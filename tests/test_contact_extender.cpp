@@ -7,9 +7,9 @@
 #include <string>
 
 #include "models/surface_sampler.h"
-#include "planner/contact_extender.h"
-#include "planner/metric.h"
-#include "planner/rrt_planner.h"
+#include "planner/geometry/metric.h"
+#include "planner/search/contact_extender.h"
+#include "planner/search/rrt_planner.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -9,9 +9,9 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/disassembly_test.h"
-#include "planner/path_tools.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/postprocess/path_tools.h"
+#include "planner/search/disassembly_test.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

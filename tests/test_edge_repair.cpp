@@ -1,12 +1,12 @@
-// Repair of failed edges (planner/edge_repair.h) around a slab's edge, checked against the exact
-// geometry of the slab with points independent of the oracle's.
+// Repair of failed edges (planner/search/edge_repair.h) around a slab's edge, checked against the
+// exact geometry of the slab with points independent of the oracle's.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
 #include "models/surface_sampler.h"
-#include "planner/edge_repair.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/sdf_grid.h"
+#include "planner/search/edge_repair.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -1,6 +1,7 @@
-// planner/exact_depth.h, the reference the analysis tools compare F(q) against: its shortcuts
-// (only points near the grid's minimum, only nearby triangles, signs from the farthest point
-// down) must give the brute-force minimum over the same dense points, and known depths on boxes.
+// planner/geometry/exact_depth.h, the reference the analysis tools compare F(q) against: its
+// shortcuts (only points near the grid's minimum, only nearby triangles, signs from the farthest
+// point down) must give the brute-force minimum over the same dense points, and known depths on
+// boxes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,9 +10,9 @@
 #include <random>
 
 #include "models/surface_sampler.h"
-#include "planner/exact_depth.h"
-#include "planner/exact_repair.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/exact_depth.h"
+#include "planner/geometry/sdf_grid.h"
+#include "planner/postprocess/exact_repair.h"
 #include "test_helpers.h"
 
 namespace cmg {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "planner/exploration_coverage.h"
+#include "planner/search/exploration_coverage.h"
 
 namespace cmg {
 namespace {

@@ -14,8 +14,8 @@
 #include "models/problem.h"
 #include "models/sanitizer_build.h"
 #include "models/stop_flag.h"
-#include "planner/problem_setup.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/geometry/sdf_grid.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

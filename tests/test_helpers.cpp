@@ -11,7 +11,7 @@
 #include <fstream>
 #include <thread>
 
-#include "planner/sdf_grid.h"
+#include "planner/geometry/sdf_grid.h"
 
 namespace cmg::test {
 

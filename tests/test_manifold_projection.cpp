@@ -5,8 +5,8 @@
 #include <random>
 
 #include "models/surface_sampler.h"
-#include "planner/manifold_projection.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/sdf_grid.h"
+#include "planner/search/manifold_projection.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -11,8 +11,8 @@
 #include "models/mesh_repair.h"
 #include "models/problem.h"
 #include "models/winding_number.h"
-#include "planner/problem_setup.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/geometry/sdf_grid.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -4,8 +4,8 @@
 
 #include "models/error.h"
 #include "models/surface_sampler.h"
-#include "planner/ompl_baselines.h"
-#include "planner/state_validity.h"
+#include "planner/search/ompl_baselines.h"
+#include "planner/search/state_validity.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

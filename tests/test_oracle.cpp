@@ -6,8 +6,8 @@
 #include <random>
 
 #include "models/surface_sampler.h"
-#include "planner/clearance_oracle.h"
-#include "planner/state_validity.h"
+#include "planner/geometry/clearance_oracle.h"
+#include "planner/search/state_validity.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

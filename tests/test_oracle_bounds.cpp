@@ -8,8 +8,8 @@
 #include <random>
 
 #include "models/surface_sampler.h"
-#include "planner/clearance_oracle.h"
-#include "planner/oracle_kernels.h"
+#include "planner/geometry/clearance_oracle.h"
+#include "planner/geometry/oracle_kernels.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -7,8 +7,8 @@
 
 #include "models/error.h"
 #include "models/surface_sampler.h"
-#include "planner/clearance_oracle.h"
-#include "planner/state_validity.h"
+#include "planner/geometry/clearance_oracle.h"
+#include "planner/search/state_validity.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -1,9 +1,9 @@
-// The strict FCL certificate (planner/path_certifier.h) against exact box geometry.
+// The strict FCL certificate (planner/postprocess/path_certifier.h) against exact box geometry.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "planner/path_certifier.h"
+#include "planner/postprocess/path_certifier.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

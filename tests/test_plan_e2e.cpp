@@ -11,9 +11,9 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/path_tools.h"
-#include "planner/problem_setup.h"
-#include "planner/rrt_planner.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/postprocess/path_tools.h"
+#include "planner/search/rrt_planner.h"
 #include "tests/sanitizer_skip.h"
 #include "tests/test_helpers.h"
 
@@ -69,7 +69,8 @@ void expect_solves(const std::string& scene, std::uint64_t seed) {
   EXPECT_NEAR(report["max_penetration"].get<double>(),
               std::max(0.0, -rv.min_clearance) / norm.scale, 2e-3 / norm.scale);
 
-  // The exact check of the deep poses (planner/exact_depth.h; its kernel has its own tests).
+  // The exact check of the deep poses (planner/geometry/exact_depth.h; its kernel has its own
+  // tests).
   const auto& ec = report["exact_check"];
   ASSERT_TRUE(ec.is_object());
   EXPECT_EQ(ec["area_samples"].get<int>(), 100000);

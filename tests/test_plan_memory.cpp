@@ -4,8 +4,8 @@
 
 #include "models/memory_usage.h"
 #include "models/surface_sampler.h"
-#include "planner/planner_json.h"
-#include "planner/rrt_planner.h"
+#include "planner/pipeline/planner_json.h"
+#include "planner/search/rrt_planner.h"
 #include "tests/sanitizer_skip.h"
 #include "tests/test_helpers.h"
 

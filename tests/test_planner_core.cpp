@@ -9,10 +9,10 @@
 
 #include "models/error.h"
 #include "models/path.h"
-#include "planner/metric.h"
-#include "planner/nearest_neighbor.h"
-#include "planner/rrt_planner.h"
-#include "planner/subdivision_sampler.h"
+#include "planner/geometry/metric.h"
+#include "planner/search/nearest_neighbor.h"
+#include "planner/search/rrt_planner.h"
+#include "planner/search/subdivision_sampler.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

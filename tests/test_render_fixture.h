@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "models/path.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
 #include "render/image.h"
 
 namespace cmg::test {

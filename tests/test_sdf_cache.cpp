@@ -7,7 +7,7 @@
 #include <fstream>
 
 #include "models/error.h"
-#include "planner/sdf_grid.h"
+#include "planner/geometry/sdf_grid.h"
 #include "tests/test_helpers.h"
 
 namespace cmg {

@@ -9,7 +9,7 @@
 #include <random>
 #include <tuple>
 
-#include "planner/sdf_grid.h"
+#include "planner/geometry/sdf_grid.h"
 
 namespace cmg {
 namespace {

@@ -1,12 +1,12 @@
-// Frontier expansion (planner/sparse_cells.h): picks are uniform over occupied cells, targets are
-// Gaussian around the node.
+// Frontier expansion (planner/search/sparse_cells.h): picks are uniform over occupied cells,
+// targets are Gaussian around the node.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 
-#include "planner/metric.h"
-#include "planner/sparse_cells.h"
+#include "planner/geometry/metric.h"
+#include "planner/search/sparse_cells.h"
 
 namespace cmg {
 namespace {

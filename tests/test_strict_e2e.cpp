@@ -1,6 +1,6 @@
 // End-to-end: `cmg plan --strict` on a generated puzzle whose clearance is tiny but positive. The
-// written path is checked by the test's own dense FCL loop (not planner/path_certifier.cpp), at a
-// finer step than the certifier's.
+// written path is checked by the test's own dense FCL loop (not
+// planner/postprocess/path_certifier.cpp), at a finer step than the certifier's.
 #include <fcl/fcl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -11,7 +11,7 @@
 
 #include "models/path.h"
 #include "models/problem.h"
-#include "planner/fcl_bvh.h"
+#include "planner/postprocess/fcl_bvh.h"
 #include "tests/strict_fixture.h"
 #include "tests/test_helpers.h"
 

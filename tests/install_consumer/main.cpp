@@ -7,8 +7,8 @@
 #include <string>
 
 #include "models/error.h"
-#include "planner/plan_options.h"
-#include "planner/problem_setup.h"
+#include "planner/geometry/problem_setup.h"
+#include "planner/pipeline/plan_options.h"
 
 int main(int argc, char** argv) {
   const std::string scene = argc > 1 ? argv[1] : std::string(CMG_SCENES_DIR) + "/ring_on_rod.json";

@@ -16,7 +16,7 @@ function(run_checked what)
 endfunction()
 
 run_checked("cmake --install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
-foreach(file bin/cmg include/cmg/planner/problem_setup.h include/cmg/models/problem.h
+foreach(file bin/cmg include/cmg/planner/geometry/problem_setup.h include/cmg/models/problem.h
              ${LIBDIR}/cmake/cmg/cmgConfig.cmake
              ${LIBDIR}/cmake/cmg/cmgConfigVersion.cmake ${LIBDIR}/cmake/cmg/cmgTargets.cmake
              share/cmg/scenes/ring_on_rod.json)
