@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -19,6 +19,7 @@
 #include "models/atomic_file.h"
 #include "models/error.h"
 #include "models/mesh_repair.h"
+#include "models/ply_reader.h"
 
 namespace cmg {
 
@@ -124,9 +125,12 @@ void count_edge_defects(const Mesh& mesh, MeshReport& report) {
   }
   report.open_edges = report.nonmanifold_edges = report.misoriented_edges = 0;
   for (const auto& [key, u] : edges) {
-    if (u.count == 1) ++report.open_edges;
-    else if (u.count > 2) ++report.nonmanifold_edges;
-    else if (u.direction != 0) ++report.misoriented_edges;
+    if (u.count == 1)
+      ++report.open_edges;
+    else if (u.count > 2)
+      ++report.nonmanifold_edges;
+    else if (u.direction != 0)
+      ++report.misoriented_edges;
   }
 }
 
@@ -296,33 +300,18 @@ void reject_impossible_header_counts(const std::filesystem::path& file, std::uin
                    std::to_string(std::min<std::uintmax_t>(size, kMaxHeaderBytes)) + " bytes");
 }
 
-}  // namespace
-
-Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
+// Every format but PLY (models/ply_reader.h says why) goes through assimp.
+Mesh read_with_assimp(const std::filesystem::path& file) {
   const std::string name = file.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(file, ec))
-    throw InputError("mesh file not found: " + name);
-  if (std::filesystem::is_directory(file, ec))
-    throw InputError("mesh path is a directory, not a file: " + name);
-  const std::uintmax_t size = std::filesystem::file_size(file, ec);
-  if (size == 0) throw InputError("mesh file is empty: " + name);
-  {
-    std::ifstream probe(file, std::ios::binary);
-    if (!probe) throw InputError("mesh file cannot be opened: " + name);
-  }
-
-  reject_non_finite_text(file);
-  reject_impossible_header_counts(file, size);
-
   Assimp::Importer importer;
   // Normals and colours are dropped so that STL's per-face vertices weld; we weld again ourselves.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_COLORS |
                                                           aiComponent_TEXCOORDS |
                                                           aiComponent_TANGENTS_AND_BITANGENTS);
-  // The scene is validated before any other step touches it (found by fuzz_mesh_ply): assimp's
-  // ValidateDataStructure refuses faces that index past the vertices (the next steps read out of
-  // bounds), and a face without indices, which it lets through, aborts Triangulate's assert.
+  // The scene is validated before any other step touches it (found by fuzz_mesh_ply when PLY
+  // still went through assimp): ValidateDataStructure refuses faces that index past the vertices
+  // (the next steps read out of bounds), and a face without indices, which it lets through,
+  // aborts Triangulate's assert.
   const aiScene* scene = importer.ReadFile(name, aiProcess_ValidateDataStructure);
   if (!scene || !scene->mRootNode)
     throw InputError("cannot read mesh " + name + ": " + importer.GetErrorString());
@@ -341,19 +330,6 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
     const int base = static_cast<int>(raw.vertices.size());
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        std::ostringstream s;
-        s << "mesh " << name << ": vertex " << v << " has a non-finite coordinate (" << p.x << ", "
-          << p.y << ", " << p.z << ")";
-        throw InputError(s.str());
-      }
-      if (!(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) <= kMaxCoordinate)) {
-        std::ostringstream s;
-        s << "mesh " << name << ": vertex " << v << " (" << p.x << ", " << p.y << ", " << p.z
-          << ") is too far from the origin (a coordinate beyond " << kMaxCoordinate
-          << "): check the units";
-        throw InputError(s.str());
-      }
       raw.vertices.emplace_back(p.x, p.y, p.z);
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
@@ -362,6 +338,46 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
       raw.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
                                  base + static_cast<int>(face.mIndices[1]),
                                  base + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  return raw;
+}
+
+}  // namespace
+
+Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
+  const std::string name = file.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) throw InputError("mesh file not found: " + name);
+  if (std::filesystem::is_directory(file, ec))
+    throw InputError("mesh path is a directory, not a file: " + name);
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (size == 0) throw InputError("mesh file is empty: " + name);
+  {
+    std::ifstream probe(file, std::ios::binary);
+    if (!probe) throw InputError("mesh file cannot be opened: " + name);
+  }
+
+  reject_non_finite_text(file);
+  reject_impossible_header_counts(file, size);
+
+  std::string extension = file.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  Mesh raw = extension == ".ply" ? read_ply(file) : read_with_assimp(file);
+  for (std::size_t v = 0; v < raw.vertices.size(); ++v) {
+    const Eigen::Vector3d& p = raw.vertices[v];
+    if (!p.allFinite()) {
+      std::ostringstream s;
+      s << "mesh " << name << ": vertex " << v << " has a non-finite coordinate (" << p.x() << ", "
+        << p.y() << ", " << p.z() << ")";
+      throw InputError(s.str());
+    }
+    if (!(p.cwiseAbs().maxCoeff() <= kMaxCoordinate)) {
+      std::ostringstream s;
+      s << "mesh " << name << ": vertex " << v << " (" << p.x() << ", " << p.y() << ", " << p.z()
+        << ") is too far from the origin (a coordinate beyond " << kMaxCoordinate
+        << "): check the units";
+      throw InputError(s.str());
     }
   }
   if (raw.triangles.empty()) throw InputError("mesh " + name + " has no triangles");

@@ -9,6 +9,7 @@
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/internal/Snapping/snap.h>
 #include <CGAL/Polygon_mesh_processing/intersection.h>
+#include <CGAL/Polygon_mesh_processing/manifoldness.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
@@ -111,8 +112,11 @@ struct Component {
   bool closed = false;
 };
 
-std::vector<Component> split_components(SurfaceMesh& mesh) {
+std::vector<Component> split_components(SurfaceMesh& mesh, const std::string& source) {
   PMP::triangulate_faces(mesh);  // snapping may leave a split border face as a polygon
+  // Stitching can pinch two fans of faces into one vertex; a soup with such a vertex is not a
+  // polygon mesh (fuzz regression mesh_off/pinched_vertex_after_stitching.off).
+  PMP::duplicate_non_manifold_vertices(mesh);
   const auto face_flipped = mesh.property_map<SurfaceMesh::Face_index, bool>("f:flipped").first;
   auto component_of = mesh.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:cc").first;
   const std::size_t count = PMP::connected_components(mesh, component_of);
@@ -138,6 +142,9 @@ std::vector<Component> split_components(SurfaceMesh& mesh) {
     parts[c].flipped.push_back(face_flipped[f]);
   }
   for (std::size_t c = 0; c < count; ++c) {
+    if (!PMP::is_polygon_soup_a_polygon_mesh(triangles[c]))
+      throw InputError("mesh " + source +
+                       ": a connected component cannot be made a surface by repair");
     PMP::polygon_soup_to_polygon_mesh(points[c], triangles[c], parts[c].mesh);
     parts[c].closed = !has_border(parts[c].mesh);
   }
@@ -290,23 +297,19 @@ Mesh repair_mesh(const Mesh& welded, MeshReport& report) {
   if (has_border(mesh)) fill_small_holes(mesh, kFillHoleShare * diagonal, repair);
 
   // 3. Per component: closed ones bound their volume, open ones face their bounding-box centre.
-  std::vector<Component> parts = split_components(mesh);
+  std::vector<Component> parts = split_components(mesh, report.source);
   repair.components = parts.size();
   std::vector<ExactMesh> shells;
   std::vector<const SurfaceMesh*> kept;  // open or self-intersecting components, as they are
   bool self_intersecting_shell = false;
   for (Component& part : parts) {
-    bool reverse = false;
-    if (part.closed) {
-      ++repair.closed_components;
-      if (!PMP::is_outward_oriented(part.mesh)) {
-        PMP::orient_to_bound_a_volume(part.mesh);
-        reverse = true;
-      }
-    } else if (signed_volume(part.mesh) < 0.0) {
-      PMP::reverse_face_orientations(part.mesh);
-      reverse = true;
-    }
+    // The signed volume, not PMP::is_outward_oriented: that one looks at the faces around the
+    // extreme vertex only, and asserts (or, with assertions off, may guess) when their projections
+    // are collinear, which a self-intersecting shell can make happen (fuzz regression
+    // mesh_off/extreme_vertex_collinear_neighbours.off).
+    if (part.closed) ++repair.closed_components;
+    const bool reverse = signed_volume(part.mesh) < 0.0;
+    if (reverse) PMP::reverse_face_orientations(part.mesh);
     for (std::size_t i = 0; i < part.flipped.size(); ++i)
       repair.reoriented_triangles += part.flipped[i] != reverse;
     if (part.closed) {

@@ -59,25 +59,36 @@ for t in "${TARGETS[@]}"; do
   echo "fuzz.sh: $t for ${SECONDS_PER_TARGET}s (log $log)"
   rc=0
   "$exe" -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 \
-    -print_final_stats=1 -artifact_prefix="$findings/" "${dict[@]}" "${FORK[@]}" \
+    -print_final_stats=1 -print_funcs=0 -artifact_prefix="$findings/" "${dict[@]}" "${FORK[@]}" \
     "$corpus" "tests/fuzz/$t" >"$log" 2>&1 || rc=$?
   found=$(($(find "$findings" -type f | wc -l) - before))
-  # The last status line ("#N DONE cov: C ft: F corp: U/S ...") and the final stats.
+  # The last status line ("#N DONE cov: C ft: F corp: U/S ..."; fork mode: "#N: cov: C ft: F
+  # corp: U exec/s R oom/timeout/crash: a/b/c ...") and the final stats (not printed in fork mode).
   last=$(grep -E '^#[0-9]+.*cov: ' "$log" | tail -1 || true)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  [ -n "$execs" ] || execs=$(sed -n 's/^#\([0-9]*\).*/\1/p' <<<"$last")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  [ -n "$rate" ] || [ -z "$execs" ] || rate=$((execs / (SECONDS_PER_TARGET > 0 ? SECONDS_PER_TARGET : 1)))
   cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
   corp=$(sed -n 's/.* corp: \([^ ]*\).*/\1/p' <<<"$last")
+  # Coverage as a share of the instrumented edges ("INFO: Loaded 1 modules (N inline 8-bit
+  # counters)"): cmg's libraries and the target; assimp and the other system libraries are not in it.
+  edges=$(sed -n 's/^INFO: Loaded 1 modules *(\([0-9]*\) inline.*/\1/p' "$log" | head -1)
+  share="?"
+  [ -z "$cov" ] || [ -z "$edges" ] || share="$((100 * cov / edges))%"
+  crashes=$(sed -n 's/.*oom\/timeout\/crash: \([0-9\/]*\).*/\1/p' <<<"$last")
+  if [ -n "$crashes" ] && [ "$crashes" != 0/0/0 ]; then found=$((found > 0 ? found : 1)); fi
   if [ "$rc" -ne 0 ] || [ "$found" -gt 0 ]; then
     status=1
     summary="$found finding(s), exit $rc: $(grep -m1 -E 'ERROR: |==ERROR|runtime error|Test unit written' "$log" || echo 'see log')"
   else
     summary="none"
   fi
-  rows+=("$(printf '%-12s %6ss %10s %8s %6s %6s %12s  %s' "$t" "$SECONDS_PER_TARGET" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$summary")")
+  [ -z "$crashes" ] || [ "$crashes" = 0/0/0 ] || summary="$summary (oom/timeout/crash $crashes)"
+  rows+=("$(printf '%-12s %6ss %10s %8s %6s %5s %6s %12s  %s' "$t" "$SECONDS_PER_TARGET" "${execs:-?}" "${rate:-?}" "${cov:-?}" "$share" "${ft:-?}" "${corp:-?}" "$summary")")
 done
-printf '\n%-12s %7s %10s %8s %6s %6s %12s  %s\n' target time execs exec/s cov ft corpus findings
+printf '\n%-12s %7s %10s %8s %6s %5s %6s %12s  %s\n' target time execs exec/s cov edges ft corpus findings
 printf '%s\n' "${rows[@]}"
 [ "$status" -eq 0 ] || echo "fuzz.sh: findings under fuzz-findings/; reproduce with $DIR/fuzz/fuzz_<target> <file>"
 exit "$status"

@@ -2,11 +2,15 @@
 // Small meshes and utilities shared by the tests.
 #include <sys/types.h>
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
+#include <initializer_list>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "models/error.h"
 #include "models/mesh.h"
 
 namespace cmg::test {
@@ -75,5 +79,18 @@ class CmgProcess {
   bool exited_ = false;
   int status_ = 0;
 };
+
+// Expects `f()` to throw an InputError whose message contains every fragment.
+template <typename F>
+void expect_error(F f, std::initializer_list<std::string> fragments) {
+  try {
+    f();
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    for (const auto& frag : fragments)
+      EXPECT_NE(std::string(e.what()).find(frag), std::string::npos)
+          << "message \"" << e.what() << "\" lacks \"" << frag << "\"";
+  }
+}
 
 }  // namespace cmg::test

@@ -21,25 +21,15 @@ std::string cube_obj() {
   std::string s;
   const Mesh m = test::box_mesh({0, 0, 0}, {1, 1, 1});
   for (const auto& v : m.vertices)
-    s += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+    s += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) +
+         "\n";
   for (const auto& t : m.triangles)
     s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " +
          std::to_string(t[2] + 1) + "\n";
   return s;
 }
 
-// Expects InputError whose message contains every fragment.
-template <typename F>
-void expect_error(F f, std::initializer_list<std::string> fragments) {
-  try {
-    f();
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    for (const auto& frag : fragments)
-      EXPECT_NE(std::string(e.what()).find(frag), std::string::npos)
-          << "message \"" << e.what() << "\" lacks \"" << frag << "\"";
-  }
-}
+using test::expect_error;
 
 TEST(MeshIo, LoadsObjCubeWatertight) {
   const auto dir = test::scratch_dir("mesh_obj");
@@ -75,15 +65,18 @@ TEST(MeshIo, LoadsStlPlyOffAndWelds) {
   for (const auto& v : cube.vertices)
     off += std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
   for (const auto& t : cube.triangles)
-    off += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+    off += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) +
+           "\n";
   write_text(dir / "c.off", off);
-  std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
-                    "property float z\nelement face 12\nproperty list uchar int vertex_indices\n"
-                    "end_header\n";
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 12\nproperty list uchar int vertex_indices\n"
+      "end_header\n";
   for (const auto& v : cube.vertices)
     ply += std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
   for (const auto& t : cube.triangles)
-    ply += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+    ply += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) +
+           "\n";
   write_text(dir / "c.ply", ply);
   for (const char* f : {"c.stl", "c.off", "c.ply"}) {
     MeshReport r;
@@ -186,8 +179,7 @@ TEST(MeshIo, BinaryPlyFaceIndexBeyondVerticesIsAnInputError) {
   ply.append(reinterpret_cast<const char*>(face), sizeof face);
   write_text(dir / "bad_index.ply", ply);
   MeshReport r;
-  expect_error([&] { load_mesh(dir / "bad_index.ply", r); },
-               {"bad_index.ply", "out of range"});
+  expect_error([&] { load_mesh(dir / "bad_index.ply", r); }, {"bad_index.ply", "out of range"});
 }
 
 // Found by fuzz_mesh_stl (tests/fuzz/regressions/mesh_stl/): a NUL byte after "vertex" makes

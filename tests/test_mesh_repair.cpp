@@ -214,6 +214,25 @@ TEST(MeshRepair, ClosedCleanMeshPassesUnchanged) {
   }
 }
 
+// A fuzz finding: a block with one vertex moved out so that the shell folds through itself. The
+// faces around its extreme vertex project collinear, where PMP::is_outward_oriented asserts (and
+// guesses when assertions are off); the signed volume decides instead, so every closed component
+// comes out bounding a positive volume, whichever way its triangles were wound. (In builds with
+// assertions, scripts/sanitize.sh and scripts/fuzz.sh, the former check aborted on this file.)
+TEST(MeshRepair, FoldedShellIsOrientedByItsSignedVolume) {
+  const auto file = std::filesystem::path(CMG_SOURCE_DIR) /
+                    "tests/fuzz/regressions/mesh_off/extreme_vertex_collinear_neighbours.off";
+  for (const bool inverted : {false, true}) {
+    MeshReport report;
+    Mesh input = load_mesh(file, report);  // loaded and repaired
+    if (inverted)
+      for (auto& t : input.triangles) std::swap(t[1], t[2]);
+    MeshReport again;
+    const Mesh out = repaired(input, again);
+    EXPECT_GT(out.volume(), 0.0) << (inverted ? "inverted: " : "") << again.summary();
+  }
+}
+
 // OMPL.app's alpha puzzle: double-sided COLLADA whose 18 strips along the tube do not share their
 // rims (gaps of 1.7e-4 to 4e-4 of the diagonal) and whose two tube ends are open (filled).
 TEST(MeshRepair, AlphaPuzzleIsRepairedAndItsStartAndGoalAreFree) {
