@@ -9,7 +9,13 @@ target_include_directories(cmg_mesh_repair PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cmg_mesh_repair PRIVATE CGAL::CGAL Eigen3::Eigen)
 # GCC 12 reports a false -Wmaybe-uninitialized inside CGAL's face-intersection test on the lazy
 # exact kernel (self_intersections.h, Strict_intersect_faces): silenced for this file only.
-target_compile_options(cmg_mesh_repair PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+target_compile_options(cmg_mesh_repair PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>
+                       # CGAL's assertions and preconditions stay on in every build type: on the
+                       # degenerate surfaces that fuzzing found, corefinement without them
+                       # dereferenced invalid handles (a crash in Release); with them it throws,
+                       # and repair_mesh turns that into a failed union or an InputError.
+                       # Its warnings (printed, not thrown) stay off.
+                       -UNDEBUG -DCGAL_NO_WARNINGS)
 add_library(cmg_models STATIC ${CMG_MODELS_SOURCES} $<TARGET_OBJECTS:cmg_mesh_repair>)
 # Headers include each other as "models/...", "planner/...": the source root, or include/cmg when
 # installed.

@@ -15,10 +15,13 @@
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/shape_predicates.h>
 #include <CGAL/Polygon_mesh_processing/stitch_borders.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/box_intersection_d.h>
+#include <CGAL/intersections.h>
 
 #include <algorithm>
 #include <array>
@@ -193,6 +196,66 @@ void append(const AnyMesh& mesh, Mesh& out) {
 
 // Unites every group of overlapping closed shells (touching, intersecting or nested) with exact
 // corefinement: the result has no face inside the union.
+// Corefinement's own preconditions beyond closed and self-intersection-free: a valid halfedge
+// structure, no degenerate triangle and no two vertices at one point. Fuzzed surfaces that broke
+// one of them made it assert, loop forever or crash; such shells are not united.
+std::vector<ExactKernel::Point_3> sorted_points(const ExactMesh& mesh) {
+  std::vector<ExactKernel::Point_3> points;
+  points.reserve(mesh.number_of_vertices());
+  for (const auto v : mesh.vertices()) points.push_back(mesh.point(v));
+  std::sort(points.begin(), points.end());
+  return points;
+}
+
+bool can_corefine(const ExactMesh& mesh) {
+  if (!CGAL::is_valid_polygon_mesh(mesh)) return false;
+  for (const auto f : mesh.faces())
+    if (PMP::is_degenerate_triangle_face(f, mesh)) return false;
+  const auto points = sorted_points(mesh);
+  return std::adjacent_find(points.begin(), points.end()) == points.end();
+}
+
+// Whether no corner of a triangle lies on the plane of a triangle of the other shell that it
+// meets (touching vertices, coplanar faces). Corefinement is meant to handle such contacts, but on
+// fuzzed surfaces it walked around a vertex forever in two of them (CGAL 5.5,
+// append_patches_to_triangle_mesh); such shells are not united. Edges crossing edges, as in two
+// overlapping boxes, are left to it.
+bool meet_in_general_position(const ExactMesh& a, const ExactMesh& b) {
+  using Face = ExactMesh::Face_index;
+  using FaceBox = CGAL::Box_intersection_d::Box_with_info_d<double, 3, Face>;
+  using Point = ExactKernel::Point_3;
+  auto corners = [](const ExactMesh& m, Face f) {
+    std::array<Point, 3> p;
+    int k = 0;
+    for (const auto v : CGAL::vertices_around_face(m.halfedge(f), m)) p[k++ % 3] = m.point(v);
+    return p;
+  };
+  auto boxes_of = [&](const ExactMesh& m) {
+    std::vector<FaceBox> boxes;
+    boxes.reserve(m.number_of_faces());
+    for (const Face f : m.faces()) {
+      const auto p = corners(m, f);
+      boxes.emplace_back(p[0].bbox() + p[1].bbox() + p[2].bbox(), f);
+    }
+    return boxes;
+  };
+  std::vector<FaceBox> boxes_a = boxes_of(a), boxes_b = boxes_of(b);
+  bool general = true;
+  CGAL::box_intersection_d(boxes_a.begin(), boxes_a.end(), boxes_b.begin(), boxes_b.end(),
+                           [&](const FaceBox& x, const FaceBox& y) {
+                             if (!general) return;
+                             const auto p = corners(a, x.info()), q = corners(b, y.info());
+                             if (!CGAL::do_intersect(ExactKernel::Triangle_3(p[0], p[1], p[2]),
+                                                     ExactKernel::Triangle_3(q[0], q[1], q[2])))
+                               return;
+                             for (int i = 0; i < 3; ++i)
+                               if (CGAL::orientation(q[0], q[1], q[2], p[i]) == CGAL::COPLANAR ||
+                                   CGAL::orientation(p[0], p[1], p[2], q[i]) == CGAL::COPLANAR)
+                                 general = false;
+                           });
+  return general;
+}
+
 std::vector<ExactMesh> unite_shells(std::vector<ExactMesh> pending, MeshRepairReport& repair) {
   std::vector<ExactMesh> done;
   while (!pending.empty()) {
@@ -206,9 +269,21 @@ std::vector<ExactMesh> unite_shells(std::vector<ExactMesh> pending, MeshRepairRe
                                CGAL::parameters::do_overlap_test_of_bounded_sides(true),
                                CGAL::parameters::do_overlap_test_of_bounded_sides(true)))
           continue;
+        if (!can_corefine(current) || !can_corefine(done[i]) ||
+            !meet_in_general_position(current, done[i])) {
+          ++repair.failed_unions;
+          continue;
+        }
         ExactMesh united;
         ExactMesh a = current, b = done[i];  // corefinement changes its operands
-        if (!PMP::corefine_and_compute_union(a, b, united)) {
+        bool united_ok = false;
+        try {
+          united_ok = PMP::corefine_and_compute_union(a, b, united);
+        } catch (const CGAL::Failure_exception&) {
+          // Degenerate contacts between shells fail corefinement's own checks (kept on in this
+          // file, see models/CMakeLists.txt): the shells stay as they are, signed by winding.
+        }
+        if (!united_ok) {
           ++repair.failed_unions;
           continue;
         }
@@ -244,9 +319,22 @@ double enclosed_share(const Mesh& mesh) {
   return total > 0.0 ? enclosed / total : 0.0;
 }
 
+Mesh repair_mesh_unchecked(const Mesh& welded, MeshReport& report);
+
 }  // namespace
 
 Mesh repair_mesh(const Mesh& welded, MeshReport& report) {
+  try {
+    return repair_mesh_unchecked(welded, report);
+  } catch (const CGAL::Failure_exception& e) {
+    throw InputError("mesh " + report.source + ": repair failed, CGAL refused the surface (" +
+                     e.expression() + ")");
+  }
+}
+
+namespace {
+
+Mesh repair_mesh_unchecked(const Mesh& welded, MeshReport& report) {
   const auto start = std::chrono::steady_clock::now();
   MeshRepairReport& repair = report.repair;
   repair = MeshRepairReport{};
@@ -359,6 +447,8 @@ Mesh repair_mesh(const Mesh& welded, MeshReport& report) {
   repair.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
+
+}  // namespace
 
 std::string repair_summary(const MeshReport& report) {
   const MeshRepairReport& r = report.repair;
