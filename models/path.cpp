@@ -145,8 +145,10 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
   out.frame = path.frame;
   if (path.poses.empty()) return out;
   // Counted first: each motion may take up to 1e8 steps, so a path with a far pose asked for
-  // gigabytes of poses before anything was checked (found by fuzz_path).
-  constexpr double kMaxDensePoses = 1e7;
+  // gigabytes of poses before anything was checked (found by fuzz_path). 1e6 poses are hours of
+  // replay (the largest path replayed in docs/results.md has 7,503); 1e7 took 30-40 s and 600 MB
+  // to build under ASan, which fuzz_path reported as hangs.
+  constexpr double kMaxDensePoses = 1e6;
   std::vector<int> steps(path.poses.size(), 0);
   double total = 1;
   for (std::size_t i = 1; i < path.poses.size(); ++i) {
@@ -161,7 +163,8 @@ Path densify(const Path& path, double max_translation, double max_rotation) {
   if (total > kMaxDensePoses)
     throw InputError("densifying the path to steps of " + message_number(max_translation) +
                      " (input units) and " + message_number(max_rotation) + " rad needs " +
-                     message_number(total) + " poses, more than 1e7 (a pose far away?)");
+                     message_number(total) +
+                     " poses, more than 1e6 (a pose far away, or a step too fine?)");
   out.poses.reserve(static_cast<std::size_t>(total));
   out.poses.push_back(path.poses.front());
   for (std::size_t i = 1; i < path.poses.size(); ++i) {

@@ -73,7 +73,7 @@ std::filesystem::path sidecar_problem_file(const nlohmann::json& sidecar,
 /// consecutive poses differ by more than `max_translation` (input units) or `max_rotation`
 /// (radians). Positions are those of path.frame's origin (a mesh-frame path: the mesh origin;
 /// OMPL.app's: the vertex mean), so a shipped OMPL.app path is densified along the motion OMPL.app
-/// checked. Keeps every original pose, and the frame. InputError when that takes more than 1e7
+/// checked. Keeps every original pose, and the frame. InputError when that takes more than 1e6
 /// poses.
 Path densify(const Path& path, double max_translation, double max_rotation);
 

@@ -117,12 +117,17 @@ TEST(Metric, InterpolationStepsAreExactOrRefused) {
   EXPECT_EQ(densify(path, 0.25, 1.0).poses.size(), 5u);
   EXPECT_THROW(densify(path, 1e-14, 1.0), InputError);
   // Found by fuzz_path (tests/fuzz/regressions/path/): one motion of 842960 units in steps of
-  // 0.05 asked for 1.7e7 poses (each motion may take up to 1e8); over 1e7 in all is refused.
+  // 0.05 asked for 1.7e7 poses (each motion may take up to 1e8); over 1e6 in all is refused, so
+  // 40,000 units (8e5 steps) pass and 60,000 (1.2e6) do not.
   Path far;
   far.poses = {Pose::from_wxyz({0, 0, 0}, 1, 0, 0, 0), Pose::from_wxyz({0, 0, 842960}, 1, 0, 0, 0)};
   EXPECT_THROW(densify(far, 0.05, 0.05), InputError);
   far.poses[1].position.z() = 10000;
   EXPECT_EQ(densify(far, 0.05, 0.05).poses.size(), 200001u);
+  far.poses[1].position.z() = 40000;
+  EXPECT_EQ(densify(far, 0.05, 0.05).poses.size(), 800001u);
+  far.poses[1].position.z() = 60000;
+  EXPECT_THROW(densify(far, 0.05, 0.05), InputError);
 }
 
 TEST(Workspace, AutoHoldsTheAssemblyStartAndGoalWithOneRadiusToSpare) {
