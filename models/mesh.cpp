@@ -271,12 +271,22 @@ void reject_impossible_header_counts(const std::filesystem::path& file, std::uin
   std::ifstream in(file, std::ios::binary);
   std::string line;
   if (extension == ".off") {
-    // "OFF" (or COFF, NOFF, ...), then "vertices faces edges", possibly on the same line.
+    // "OFF" (or COFF, NOFF, ...), then "vertices faces edges", possibly on the same line, and
+    // assimp also reads a count glued to the keyword ("OFF2147483647": 24 GB, found by
+    // fuzz_mesh_off).
     std::vector<std::string> tokens;
     while (tokens.size() < 3 && std::getline(in, line)) {
       if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
       std::istringstream words(line);
-      for (std::string w; tokens.size() < 3 && words >> w;) tokens.push_back(w);
+      for (std::string w; tokens.size() < 3 && words >> w;) {
+        const std::size_t off = tokens.empty() ? w.find("OFF") : std::string::npos;
+        if (off != std::string::npos && off + 3 < w.size()) {
+          tokens.push_back(w.substr(0, off + 3));
+          tokens.push_back(w.substr(off + 3));
+        } else {
+          tokens.push_back(w);
+        }
+      }
     }
     if (tokens.size() == 3 && tokens[0].size() >= 3 &&
         tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {

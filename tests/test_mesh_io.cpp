@@ -202,6 +202,8 @@ TEST(MeshIo, ImpossibleOffAndPlyHeadersAreInputErrors) {
   const auto dir = test::scratch_dir("mesh_bad_headers");
   write_text(dir / "many_faces.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   write_text(dir / "many_vertices.off", "COFF 2147483647 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  // The count glued to the keyword, which assimp reads too (found by fuzz_mesh_off).
+  write_text(dir / "glued_count.off", "OFF2147483647\n8 12 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   write_text(dir / "no_end_header.ply",
              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
              "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
@@ -215,6 +217,8 @@ TEST(MeshIo, ImpossibleOffAndPlyHeadersAreInputErrors) {
                {"many_faces.off", "1000000000 faces", "bytes"});
   expect_error([&] { load_mesh(dir / "many_vertices.off", r); },
                {"many_vertices.off", "2147483647 vertices"});
+  expect_error([&] { load_mesh(dir / "glued_count.off", r); },
+               {"glued_count.off", "2147483647 vertices"});
   expect_error([&] { load_mesh(dir / "no_end_header.ply", r); },
                {"no_end_header.ply", "end_header"});
   expect_error([&] { load_mesh(dir / "many_faces.ply", r); },
