@@ -7,6 +7,7 @@
 #include <array>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -252,6 +253,80 @@ void reject_non_finite_text(const std::filesystem::path& file) {
   }
 }
 
+// assimp 5.2's COLLADA importer dereferenced null on a <float_array> without its count attribute,
+// and allocated gigabytes or looped on bytes other than numbers in a <p> index list (found by
+// fuzz_mesh_dae). Number lists are checked here first: every <float_array> has a count and holds
+// numbers only; <p>, <vcount>, <h> and <int_array> hold integers only; counts are numbers.
+void reject_malformed_collada_lists(const std::filesystem::path& file) {
+  std::string extension = file.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".dae") return;
+  const std::string text = read_file(file);
+  const std::string name = file.string();
+  auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  // Every count and stride attribute is a whole number no larger than the file (each counted
+  // item takes a byte at least): a count that is not a number made assimp read a null array.
+  for (const std::string attribute : {"count=\"", "stride=\""}) {
+    for (std::size_t at = text.find(attribute); at != std::string::npos;
+         at = text.find(attribute, at + 1)) {
+      if (at == 0 || !is_space(text[at - 1])) continue;
+      const std::size_t begin = at + attribute.size(), end = text.find('"', begin);
+      unsigned long long value = 0;
+      const auto r = end == std::string::npos
+                         ? std::from_chars_result{nullptr, std::errc::invalid_argument}
+                         : std::from_chars(text.data() + begin, text.data() + end, value);
+      if (r.ec != std::errc() || r.ptr != text.data() + end || value > text.size())
+        throw InputError("mesh " + name + ": the attribute " +
+                         attribute.substr(0, attribute.size() - 2) + " \"" +
+                         text.substr(begin, std::min<std::size_t>(end - begin, 40)) +
+                         "\" is not a whole number up to the file's size");
+    }
+  }
+  for (const std::string tag : {"float_array", "p", "vcount", "h", "int_array"}) {
+    const std::string open = "<" + tag, close = "</" + tag + ">";
+    for (std::size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
+      const std::size_t after = at + open.size();
+      if (after >= text.size() ||
+          !(is_space(text[after]) || text[after] == '>' || text[after] == '/'))
+        continue;  // another tag that starts alike (<param>, <polylist>)
+      const std::size_t tag_end = text.find('>', after);
+      if (tag_end == std::string::npos) break;  // the XML parser reports it
+      if (text[tag_end - 1] == '/') continue;   // <p/>: empty
+      const std::string attributes = text.substr(after, tag_end - after);
+      if (tag == "float_array" && attributes.find("count=\"") == std::string::npos)
+        throw InputError("mesh " + name + ": a <float_array> has no count attribute");
+      const std::size_t end = text.find(close, tag_end);
+      if (end == std::string::npos)
+        throw InputError("mesh " + name + ": a <" + tag + "> is not closed");
+      for (std::size_t i = tag_end + 1; i < end;) {
+        while (i < end && is_space(text[i])) ++i;
+        std::size_t j = i;
+        while (j < end && !is_space(text[j])) ++j;
+        if (i == j) break;
+        const char* first = text.data() + i;
+        const char* last = text.data() + j;
+        bool ok = false;
+        if (tag == "float_array") {
+          double v = 0;
+          if (*first == '+') ++first;
+          const auto r = std::from_chars(first, last, v);
+          ok = r.ec == std::errc() && r.ptr == last;
+        } else {
+          long long v = 0;
+          if (tag == "int_array" && *first == '+') ++first;
+          const auto r = std::from_chars(first, last, v);
+          ok = r.ec == std::errc() && r.ptr == last && (tag == "int_array" || v >= 0);
+        }
+        if (!ok)
+          throw InputError("mesh " + name + ": <" + tag + "> holds \"" +
+                           text.substr(i, std::min<std::size_t>(j - i, 40)) + "\", not " +
+                           (tag == "float_array" ? "a number" : "an integer"));
+        i = j;
+      }
+    }
+  }
+}
+
 // assimp 5.2 trusts the counts in PLY and OFF headers: an OFF declaring 1e9 faces made it
 // construct 16 GB of faces before reading any, and a PLY header without "end_header" made it
 // loop forever. Every element takes at least one byte of the file, so a count beyond the file's
@@ -370,6 +445,7 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
 
   reject_non_finite_text(file);
   reject_impossible_header_counts(file, size);
+  reject_malformed_collada_lists(file);
 
   std::string extension = file.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

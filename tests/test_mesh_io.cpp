@@ -198,6 +198,37 @@ TEST(MeshIo, StlWithNulInVertexLineIsAnInputError) {
 // Found by fuzz_mesh_off and fuzz_mesh_ply (tests/fuzz/regressions/): assimp allocates what a
 // header declares (1e9 faces: 16 GB before reading one) and loops forever on a PLY header
 // without "end_header"; both are refused before assimp runs.
+// Found by fuzz_mesh_dae: assimp's COLLADA importer read a null array for a <float_array> without
+// a numeric count, and allocated gigabytes or looped on a non-integer in a <p> list.
+TEST(MeshIo, MalformedColladaListsAreInputErrors) {
+  const auto dir = test::scratch_dir("mesh_bad_collada");
+  const auto seeds = std::filesystem::path(CMG_SOURCE_DIR) / "tests" / "fuzz" / "mesh_dae";
+  const std::string cube = read_file(seeds / "cube.dae");
+  auto variant = [&](const std::string& name, const std::string& from, const std::string& to) {
+    std::string s = cube;
+    const std::size_t at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) s.replace(at, from.size(), to);
+    write_text(dir / name, s);
+    return dir / name;
+  };
+  MeshReport r;
+  EXPECT_NO_THROW(load_mesh(variant("good.dae", "<p>", "<p>"), r));
+  expect_error([&] { load_mesh(variant("no_count.dae", "count=\"24\"", "size=\"24\""), r); },
+               {"no_count.dae", "<float_array> has no count"});
+  expect_error([&] { load_mesh(variant("count_text.dae", "count=\"24\"", "count=\"2x\""), r); },
+               {"count_text.dae", "count \"2x\" is not a whole number"});
+  expect_error(
+      [&] { load_mesh(variant("count_big.dae", "count=\"24\"", "count=\"99999999\""), r); },
+      {"count_big.dae", "up to the file's size"});
+  expect_error([&] { load_mesh(variant("float_text.dae", "0 0 0 1", "0 0 0,1"), r); },
+               {"float_text.dae", "<float_array> holds \"0,1\", not a number"});
+  expect_error([&] { load_mesh(variant("index_text.dae", "<p>0 2 1", "<p>0 2 \xff" "1"), r); },
+               {"index_text.dae", "<p> holds", "not an integer"});
+  expect_error([&] { load_mesh(variant("index_negative.dae", "<p>0 2 1", "<p>0 -2 1"), r); },
+               {"index_negative.dae", "<p> holds \"-2\""});
+}
+
 TEST(MeshIo, ImpossibleOffAndPlyHeadersAreInputErrors) {
   const auto dir = test::scratch_dir("mesh_bad_headers");
   write_text(dir / "many_faces.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
