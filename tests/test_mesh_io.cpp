@@ -223,8 +223,14 @@ TEST(MeshIo, MalformedColladaListsAreInputErrors) {
       {"count_big.dae", "up to the file's size"});
   expect_error([&] { load_mesh(variant("float_text.dae", "0 0 0 1", "0 0 0,1"), r); },
                {"float_text.dae", "<float_array> holds \"0,1\", not a number"});
-  expect_error([&] { load_mesh(variant("index_text.dae", "<p>0 2 1", "<p>0 2 \xff" "1"), r); },
-               {"index_text.dae", "<p> holds", "not an integer"});
+  expect_error(
+      [&] {
+        load_mesh(variant("index_text.dae", "<p>0 2 1",
+                          "<p>0 2 \xff"
+                          "1"),
+                  r);
+      },
+      {"index_text.dae", "<p> holds", "not an integer"});
   expect_error([&] { load_mesh(variant("index_negative.dae", "<p>0 2 1", "<p>0 -2 1"), r); },
                {"index_negative.dae", "<p> holds \"-2\""});
 }
