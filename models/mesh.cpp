@@ -258,9 +258,6 @@ void reject_non_finite_text(const std::filesystem::path& file) {
 // fuzz_mesh_dae). Number lists are checked here first: every <float_array> has a count and holds
 // numbers only; <p>, <vcount>, <h> and <int_array> hold integers only; counts are numbers.
 void reject_malformed_collada_lists(const std::filesystem::path& file) {
-  std::string extension = file.extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension != ".dae") return;
   const std::string text = read_file(file);
   const std::string name = file.string();
   auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
@@ -327,14 +324,11 @@ void reject_malformed_collada_lists(const std::filesystem::path& file) {
   }
 }
 
-// assimp 5.2 trusts the counts in PLY and OFF headers: an OFF declaring 1e9 faces made it
-// construct 16 GB of faces before reading any, and a PLY header without "end_header" made it
-// loop forever. Every element takes at least one byte of the file, so a count beyond the file's
-// size is refused here, as is a PLY header that never ends (found by fuzz_mesh_off/_ply).
-void reject_impossible_header_counts(const std::filesystem::path& file, std::uintmax_t size) {
-  std::string extension = file.extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension != ".ply" && extension != ".off") return;
+// assimp 5.2 trusts the counts in OFF headers: an OFF declaring 1e9 faces made it construct
+// 16 GB of faces before reading any. Every element takes at least one byte of the file, so a
+// count beyond the file's size is refused here (found by fuzz_mesh_off; PLY's reader checks its
+// own counts, models/ply_reader.h).
+void reject_impossible_off_counts(const std::filesystem::path& file, std::uintmax_t size) {
   const std::string name = file.string();
   auto check_count = [&](const std::string& what, const std::string& token) {
     if (token.empty() || !std::isdigit(static_cast<unsigned char>(token[0]))) return;
@@ -345,44 +339,28 @@ void reject_impossible_header_counts(const std::filesystem::path& file, std::uin
   };
   std::ifstream in(file, std::ios::binary);
   std::string line;
-  if (extension == ".off") {
-    // "OFF" (or COFF, NOFF, ...), then "vertices faces edges", possibly on the same line, and
-    // assimp also reads a count glued to the keyword ("OFF2147483647": 24 GB, found by
-    // fuzz_mesh_off).
-    std::vector<std::string> tokens;
-    while (tokens.size() < 3 && std::getline(in, line)) {
-      if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-      std::istringstream words(line);
-      for (std::string w; tokens.size() < 3 && words >> w;) {
-        const std::size_t off = tokens.empty() ? w.find("OFF") : std::string::npos;
-        if (off != std::string::npos && off + 3 < w.size()) {
-          tokens.push_back(w.substr(0, off + 3));
-          tokens.push_back(w.substr(off + 3));
-        } else {
-          tokens.push_back(w);
-        }
+  // "OFF" (or COFF, NOFF, ...), then "vertices faces edges", possibly on the same line, and
+  // assimp also reads a count glued to the keyword ("OFF2147483647": 24 GB, found by
+  // fuzz_mesh_off).
+  std::vector<std::string> tokens;
+  while (tokens.size() < 3 && std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+    std::istringstream words(line);
+    for (std::string w; tokens.size() < 3 && words >> w;) {
+      const std::size_t off = tokens.empty() ? w.find("OFF") : std::string::npos;
+      if (off != std::string::npos && off + 3 < w.size()) {
+        tokens.push_back(w.substr(0, off + 3));
+        tokens.push_back(w.substr(off + 3));
+      } else {
+        tokens.push_back(w);
       }
     }
-    if (tokens.size() == 3 && tokens[0].size() >= 3 &&
-        tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {
-      check_count("vertices", tokens[1]);
-      check_count("faces", tokens[2]);
-    }
-    return;
   }
-  // PLY: the header is text up to "end_header" whatever the body's format.
-  constexpr std::size_t kMaxHeaderBytes = 1 << 20;
-  std::size_t read = 0;
-  while (std::getline(in, line) && read <= kMaxHeaderBytes) {
-    read += line.size() + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line == "end_header") return;
-    std::istringstream words(line);
-    std::string keyword, element, count;
-    if (words >> keyword >> element >> count && keyword == "element") check_count(element, count);
+  if (tokens.size() == 3 && tokens[0].size() >= 3 &&
+      tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {
+    check_count("vertices", tokens[1]);
+    check_count("faces", tokens[2]);
   }
-  throw InputError("mesh " + name + ": PLY header has no \"end_header\" line in its first " +
-                   std::to_string(std::min<std::uintmax_t>(size, kMaxHeaderBytes)) + " bytes");
 }
 
 // Every format but PLY (models/ply_reader.h says why) goes through assimp.
@@ -444,11 +422,10 @@ Mesh load_mesh(const std::filesystem::path& file, MeshReport& report) {
   }
 
   reject_non_finite_text(file);
-  reject_impossible_header_counts(file, size);
-  reject_malformed_collada_lists(file);
-
   std::string extension = file.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".off") reject_impossible_off_counts(file, size);
+  if (extension == ".dae") reject_malformed_collada_lists(file);
   Mesh raw = extension == ".ply" ? read_ply(file) : read_with_assimp(file);
   for (std::size_t v = 0; v < raw.vertices.size(); ++v) {
     const Eigen::Vector3d& p = raw.vertices[v];

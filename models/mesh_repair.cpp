@@ -199,19 +199,14 @@ void append(const AnyMesh& mesh, Mesh& out) {
 // Corefinement's own preconditions beyond closed and self-intersection-free: a valid halfedge
 // structure, no degenerate triangle and no two vertices at one point. Fuzzed surfaces that broke
 // one of them made it assert, loop forever or crash; such shells are not united.
-std::vector<ExactKernel::Point_3> sorted_points(const ExactMesh& mesh) {
-  std::vector<ExactKernel::Point_3> points;
-  points.reserve(mesh.number_of_vertices());
-  for (const auto v : mesh.vertices()) points.push_back(mesh.point(v));
-  std::sort(points.begin(), points.end());
-  return points;
-}
-
 bool can_corefine(const ExactMesh& mesh) {
   if (!CGAL::is_valid_polygon_mesh(mesh)) return false;
   for (const auto f : mesh.faces())
     if (PMP::is_degenerate_triangle_face(f, mesh)) return false;
-  const auto points = sorted_points(mesh);
+  std::vector<ExactKernel::Point_3> points;
+  points.reserve(mesh.number_of_vertices());
+  for (const auto v : mesh.vertices()) points.push_back(mesh.point(v));
+  std::sort(points.begin(), points.end());
   return std::adjacent_find(points.begin(), points.end()) == points.end();
 }
 

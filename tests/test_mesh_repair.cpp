@@ -217,8 +217,8 @@ TEST(MeshRepair, ClosedCleanMeshPassesUnchanged) {
 // A fuzz finding: a block with one vertex moved out so that the shell folds through itself. The
 // faces around its extreme vertex project collinear, where PMP::is_outward_oriented asserts (and
 // guesses when assertions are off); the signed volume decides instead, so every closed component
-// comes out bounding a positive volume, whichever way its triangles were wound. (In builds with
-// assertions, scripts/sanitize.sh and scripts/fuzz.sh, the former check aborted on this file.)
+// comes out bounding a positive volume, whichever way its triangles were wound. (The former check
+// threw CGAL's assertion on this file; CGAL's checks are on in mesh_repair.cpp in every build.)
 TEST(MeshRepair, FoldedShellIsOrientedByItsSignedVolume) {
   const auto file = std::filesystem::path(CMG_SOURCE_DIR) /
                     "tests/fuzz/regressions/mesh_off/extreme_vertex_collinear_neighbours.off";
